@@ -1,0 +1,60 @@
+# wetshear: the workflow's front door.  `make demo` and `make test` are the two set-up commands.
+SHELL := /bin/bash
+VENV  := .venv
+PY    := $(VENV)/bin/python
+STAMP := .stamps
+SCENE ?= demo
+NP    ?= 2
+export OMPI_ALLOW_RUN_AS_ROOT := 1
+export OMPI_ALLOW_RUN_AS_ROOT_CONFIRM := 1
+export OMPI_MCA_rmaps_base_oversubscribe := 1
+PLUGIN := liggghts_plugin/build/libliquidmigration.so
+
+.PHONY: setup apt venv plugin test demo validate bench bench-continuum bench-plugin bench-cg clean
+
+setup: $(STAMP)/apt $(STAMP)/venv plugin
+
+# Debian packages (LIGGGHTS 3.8, Open MPI); idempotent: installs only what is missing.
+$(STAMP)/apt: apt-packages.txt
+	@mkdir -p $(STAMP)
+	@missing=$$(for p in $$(grep -v '^#' apt-packages.txt); do dpkg -s $$p >/dev/null 2>&1 || echo $$p; done); \
+	if [ -n "$$missing" ]; then \
+	  echo "apt: installing $$missing"; \
+	  SUDO=$$( [ "$$(id -u)" = 0 ] || echo sudo ); \
+	  $$SUDO apt-get update -qq && DEBIAN_FRONTEND=noninteractive $$SUDO apt-get install -y -qq $$missing; \
+	fi
+	@v=$$(dpkg-query -W -f='$${Version}' liggghts); case "$$v" in 3.8.0*) ;; *) echo "wetshear needs LIGGGHTS 3.8.0, found $$v"; exit 1;; esac
+	@touch $@
+
+$(STAMP)/venv: requirements.txt pyproject.toml
+	@mkdir -p $(STAMP)
+	@test -x $(PY) || python3 -m venv $(VENV)
+	$(PY) -m pip install -q -r requirements.txt
+	$(PY) -m pip install -q --no-build-isolation --no-deps -e .
+	@touch $@
+
+plugin: $(STAMP)/apt
+	$(MAKE) -C liggghts_plugin
+
+test: setup
+	$(PY) -m pytest -q -ra tests
+
+demo: setup
+	$(MAKE) validate SCENE=demo
+
+bench: bench-continuum bench-cg bench-plugin
+
+bench-continuum: setup
+	$(PY) benchmarks/bench_continuum.py
+
+bench-cg: setup
+	$(PY) benchmarks/bench_cg.py
+
+bench-plugin: setup
+	$(PY) benchmarks/bench_plugin.py
+
+clean:
+	rm -rf runs liggghts_plugin/build $(STAMP)
+
+# The scene -> DEM -> CG -> fit -> calibrate -> continuum -> report pipeline (file-dependent targets).
+-include workflow/pipeline.mk

@@ -1,0 +1,1 @@
+"""wetshear coarse graining: LIGGGHTS dumps -> continuum fields (HDF5) and W(z) fits."""

@@ -1,0 +1,1 @@
+"""wetshear continuum: profiles, finite-volume solvers, analytical drift/diffusion, features."""

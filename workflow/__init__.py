@@ -1,0 +1,4 @@
+"""wetshear workflow: scenes, DEM runner, calibration, report, study and the `wetshear` CLI.
+
+Only this package knows the on-disk layout of a run (see workflow.layout).
+"""

@@ -1,0 +1,83 @@
+"""On-disk layout of one wetshear run (the only place that knows it).
+
+runs/SCENE/
+  dem/            LIGGGHTS input (in.liggghts), log, thermo, restarts/, complete.json
+  dem/dumps/      atoms.<step>.txt (dump custom), bridges.<step>.txt (dump local)
+  dem/run.json    scene values in SI needed downstream (d_p, V, L, L_y, H, Q0, dt, ...)
+  cg/fields.h5    coarse-grained fields (+ fields.xdmf); cg/fit.json: W(z) fit
+  calibrate/      calibration.json
+  continuum/      *.h5 continuum runs
+  report/         index.html, metrics.json, *.png
+"""
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+
+
+def runs_root() -> Path:
+    """Root of all runs: $WETSHEAR_RUNS or <repo>/runs."""
+    return Path(os.environ.get("WETSHEAR_RUNS", ROOT / "runs"))
+
+
+def run_dir(scene: str) -> Path:
+    return runs_root() / scene
+
+
+def dem_dir(run: Path) -> Path:
+    return Path(run) / "dem"
+
+
+def dumps_dir(run: Path) -> Path:
+    return dem_dir(run) / "dumps"
+
+
+def atoms_glob(run: Path) -> str:
+    return str(dumps_dir(run) / "atoms.*.txt")
+
+
+def bridges_glob(run: Path) -> str:
+    return str(dumps_dir(run) / "bridges.*.txt")
+
+
+def run_json(run: Path) -> Path:
+    return dem_dir(run) / "run.json"
+
+
+def dem_complete(run: Path) -> Path:
+    return dem_dir(run) / "complete.json"
+
+
+def cg_file(run: Path) -> Path:
+    return Path(run) / "cg" / "fields.h5"
+
+
+def fit_file(run: Path) -> Path:
+    return Path(run) / "cg" / "fit.json"
+
+
+def calibration_file(run: Path) -> Path:
+    return Path(run) / "calibrate" / "calibration.json"
+
+
+def continuum_dir(run: Path) -> Path:
+    return Path(run) / "continuum"
+
+
+def report_dir(run: Path) -> Path:
+    return Path(run) / "report"
+
+
+def scenes_dir() -> Path:
+    return ROOT / "dem_inputs" / "scenes"
+
+
+def templates_dir() -> Path:
+    return ROOT / "dem_inputs" / "templates"
+
+
+def plugin_library() -> Path:
+    """The liquid/migration plugin shared library built by `make plugin`."""
+    return Path(os.environ.get("WETSHEAR_PLUGIN", ROOT / "liggghts_plugin" / "build" / "libliquidmigration.so"))
