@@ -1,0 +1,298 @@
+"""Calibrate C_liq of the continuum model (MODEL.md 3.1) against a DEM run.
+
+What is fitted, and why: C_liq is found by least squares of the continuum field Q(x, z, t)
+against the coarse-grained DEM field at every snapshot after the start of shearing, at every
+CG point of the bulk (1 d_p away from the bottom plate and the free surface), both divided by
+Q0.  The whole field is used rather than x_c(t) at a few heights because (i) it uses every
+height and every snapshot, (ii) Q is linear in the data, while x_c needs a noise threshold
+(eps of MODEL.md 4.1) that makes it discontinuous in C_liq, and (iii) x_c(t) at the chosen
+heights then stays an independent check of the calibrated model (compare.py).
+
+The continuum model is solved once, with C_liq = 1: for a time-independent gdot the
+equation dQ/dt = C_liq lap(gdot Q) is linear in C_liq t, so Q(t; C) = Q(C t; 1) and one
+solution on a fine grid of scaled times s = C t gives the prediction for every C
+(linear interpolation in s).  The uncertainty is the larger of (a) the Gauss-Newton
+standard error sqrt(s^2 / J^T J) (J = dr/dC, s^2 = residual variance) and (b) the standard
+deviation of the estimates over a bootstrap of the snapshots, which also accounts for the
+spatial correlation of the CG noise inside one snapshot.
+"""
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from workflow.errors import UserError
+
+
+# ---------------------------------------------------------------------------------------
+# grids
+def interp_matrix(src: np.ndarray, dst: np.ndarray) -> np.ndarray:
+    """(len(dst), len(src)) matrix of 1D linear interpolation from ``src`` points to ``dst``
+    (clamped to the end values outside ``src``)."""
+    src = np.asarray(src, float)
+    dst = np.clip(np.asarray(dst, float), src[0], src[-1])
+    j = np.clip(np.searchsorted(src, dst) - 1, 0, src.size - 2) if src.size > 1 else np.zeros(dst.size, int)
+    M = np.zeros((dst.size, src.size))
+    if src.size == 1:
+        M[:, 0] = 1.0
+        return M
+    w = (dst - src[j]) / (src[j + 1] - src[j])
+    rows = np.arange(dst.size)
+    M[rows, j] = 1.0 - w
+    M[rows, j + 1] += w
+    return M
+
+
+def regrid(F: np.ndarray, x_src, z_src, x_dst, z_dst) -> np.ndarray:
+    """Bilinear regridding of F(..., z, x) (separable: Iz F Ix^T)."""
+    Ix = interp_matrix(x_src, x_dst)
+    Iz = interp_matrix(z_src, z_dst)
+    return np.einsum("ij,...jk,lk->...il", Iz, F, Ix)
+
+
+# ---------------------------------------------------------------------------------------
+# the continuum set-up derived from a DEM run
+@dataclass
+class ContinuumSetup:
+    """Non-dimensional continuum problem on the half cell matching one DEM run."""
+
+    x: np.ndarray          # (nx,) cell centres in [0, Lx]
+    z: np.ndarray          # (nz,) cell centres in [0, H]
+    gdot: np.ndarray       # (nz, nx) shear rate (MODEL.md 2.2 with W(z) of 2.1)
+    Q_init: np.ndarray     # (nz, nx) initial liquid content
+    Q0: float
+    V: float
+    Lx: float
+    H: float
+    W_top: float
+    H_fit: float
+    alpha: float
+    W_min: float
+    convention: str
+    initial: str
+
+    @property
+    def nx(self) -> int:
+        return self.x.size
+
+    @property
+    def nz(self) -> int:
+        return self.z.size
+
+    def describe(self) -> dict:
+        return {"nx": self.nx, "nz": self.nz, "Lx": self.Lx, "H": self.H, "V": self.V, "Q0": self.Q0,
+                "W_top": self.W_top, "H_fit": self.H_fit, "alpha": self.alpha, "W_min": self.W_min,
+                "convention": self.convention, "initial": self.initial}
+
+
+def centres(n: int, length: float) -> np.ndarray:
+    return (np.arange(n) + 0.5) * (length / n)
+
+
+def build_setup(dem, *, nx: int = 120, nz: int = 48, W_min: float = 1.5, convention: str = "erf",
+                initial: str = "dem") -> ContinuumSetup:
+    """Continuum problem for ``dem`` (a run_inputs.DemData).
+
+    gdot(x, z): (2.2) with W(z) of the fitted (2.1) (W_top, H_fit, alpha), floored at W_min.
+    convention "erf" (default) is the derivative of the erf profile the CG fit uses for v_y,
+    so gdot is the DEM's own shear rate; "paper" is the paper's prefactor (MODEL.md 2.2).
+    initial "dem": Q_init is the DEM initial state regridded (its wall and surface structure
+    is then carried by both models alike); "uniform": Q0 everywhere (the paper's choice).
+    """
+    from continuum.profiles import band_width, shear_rate
+
+    if nx < 4 or nz < 2:
+        raise UserError(f"continuum grid {nx} x {nz} too small (need nx >= 4, nz >= 2)")
+    if initial not in ("dem", "uniform"):
+        raise UserError(f"initial must be 'dem' or 'uniform', got {initial!r}")
+    x = centres(nx, dem.Lx)
+    z = centres(nz, dem.H)
+    W = np.asarray(band_width(z, W_top=dem.W_top, H=dem.H_fit, alpha=dem.alpha, W_min=W_min), float)
+    gdot = np.asarray(shear_rate(x[None, :], W[:, None], V=dem.V, convention=convention), float)
+    if initial == "dem":
+        Q_init = regrid(dem.Q[0], dem.x, dem.z, x, z)
+    else:
+        Q_init = np.full((nz, nx), dem.Q0)
+    return ContinuumSetup(x=x, z=z, gdot=gdot, Q_init=Q_init, Q0=dem.Q0, V=dem.V, Lx=dem.Lx, H=dem.H,
+                          W_top=dem.W_top, H_fit=dem.H_fit, alpha=dem.alpha, W_min=W_min,
+                          convention=convention, initial=initial)
+
+
+def solve_setup(setup: ContinuumSetup, times, *, C_liq: float = 1.0, scheme: str = "fast", dt=None):
+    """The full model (3.1) of ``setup`` at ``times`` -> continuum.solvers.ContinuumResult."""
+    from continuum.solvers import solve_full
+
+    return solve_full(times=np.asarray(times, float), C_liq=C_liq, Q0=setup.Q0, nx=setup.nx, nz=setup.nz,
+                      Lx=setup.Lx, H=setup.H, gdot=setup.gdot, scheme=scheme, dt=dt, V=setup.V,
+                      W_top=setup.W_top, alpha=setup.alpha, W_min=setup.W_min,
+                      convention=setup.convention, Q_init=setup.Q_init)
+
+
+# ---------------------------------------------------------------------------------------
+# Q(t; C) = Q(C t; 1)
+@dataclass
+class ScaledSolution:
+    """Solution at C_liq = 1 on scaled times s (ascending, s[0] = 0); fields (ns, ...)."""
+
+    s: np.ndarray
+    F: np.ndarray
+
+    def at(self, s_query) -> np.ndarray:
+        """Fields at scaled times s_query (linear in s); raises beyond the solved range."""
+        s_query = np.atleast_1d(np.asarray(s_query, float))
+        if s_query.max() > self.s[-1] * (1 + 1e-12):
+            raise ValueError(f"scaled time {s_query.max():g} beyond the solved range {self.s[-1]:g}")
+        j = np.clip(np.searchsorted(self.s, s_query) - 1, 0, self.s.size - 2)
+        w = (s_query - self.s[j]) / (self.s[j + 1] - self.s[j])
+        w = w.reshape((-1,) + (1,) * (self.F.ndim - 1))
+        return (1 - w) * self.F[j] + w * self.F[j + 1]
+
+
+def scaled_time_grid(t_data, c_lo: float, c_hi: float, n: int = 320) -> np.ndarray:
+    """s = 0 plus n geometric points covering C t for C in [c_lo, c_hi] and every data time."""
+    tpos = np.asarray(t_data, float)
+    tpos = tpos[tpos > 0]
+    return np.concatenate([[0.0], np.geomspace(c_lo * tpos.min() * 0.999, c_hi * tpos.max() * 1.001, n)])
+
+
+# ---------------------------------------------------------------------------------------
+@dataclass
+class FitResult:
+    C: float
+    C_err: float
+    C_err_jacobian: float
+    C_err_bootstrap: float
+    rss: float
+    n_points: int
+    n_snapshots: int
+    rms_residual: float
+    at_bound: bool
+    bootstrap_samples: int
+
+    def as_dict(self) -> dict:
+        return {k: (float(v) if isinstance(v, (float, np.floating)) else v) for k, v in self.__dict__.items()}
+
+
+def sse_per_snapshot(model: ScaledSolution, t, data, C) -> np.ndarray:
+    """(nC, nt) sums of squared residuals; model.F is (ns, m) observations, data (nt, m)."""
+    C = np.atleast_1d(np.asarray(C, float))
+    out = np.empty((C.size, len(t)))
+    for i, c in enumerate(C):                       # nC small (a few hundred); inner work vectorised
+        r = model.at(c * np.asarray(t)) - data
+        out[i] = np.einsum("ij,ij->i", r, r)
+    return out
+
+
+def fit_c_liq(model: ScaledSolution, t, data, *, c_lo: float, c_hi: float, n_boot: int = 200,
+              seed: int = 0) -> FitResult:
+    """Least-squares C_liq of ``data`` (nt, m) at times ``t`` (> 0) given the unit solution ``model``."""
+    from scipy.optimize import minimize_scalar
+
+    t = np.asarray(t, float)
+    if t.size < 1 or np.any(t <= 0):
+        raise UserError("calibration needs snapshots after the start of shearing (t > 0)")
+    grid = np.geomspace(c_lo, c_hi, 241)
+    sse = sse_per_snapshot(model, t, data, grid).sum(axis=1)
+    k = int(np.argmin(sse))
+    a, b = grid[max(k - 1, 0)], grid[min(k + 1, grid.size - 1)]
+    res = minimize_scalar(lambda lc: sse_per_snapshot(model, t, data, math.exp(lc)).sum(),
+                          bounds=(math.log(a), math.log(b)), method="bounded",
+                          options={"xatol": 1e-7})
+    C = float(math.exp(res.x))
+    at_bound = bool(C <= c_lo * 1.02 or C >= c_hi / 1.02)
+
+    # (a) Gauss-Newton standard error from the Jacobian dr/dC
+    r0 = (model.at(C * t) - data).ravel()
+    h = 1e-4 * C
+    J = ((model.at((C + h) * t) - model.at((C - h) * t)) / (2 * h)).ravel()
+    n = r0.size
+    s2 = float(r0 @ r0) / max(n - 1, 1)
+    jj = float(J @ J)
+    err_j = math.sqrt(s2 / jj) if jj > 0 else float("inf")
+
+    # (b) bootstrap over snapshots on a fine local grid, parabola-refined
+    err_b = float("nan")
+    if t.size >= 3 and n_boot > 0:
+        fine = C * np.geomspace(1 / 3, 3, 481)
+        fine = fine[(fine >= c_lo) & (fine <= c_hi)]
+        S = sse_per_snapshot(model, t, data, fine)                   # (nf, nt)
+        rng = np.random.default_rng(seed)
+        idx = rng.integers(0, t.size, size=(n_boot, t.size))
+        w = np.zeros((n_boot, t.size))
+        np.add.at(w, (np.repeat(np.arange(n_boot), t.size), idx.ravel()), 1.0)
+        obj = w @ S.T                                                # (B, nf)
+        kb = np.clip(np.argmin(obj, axis=1), 1, fine.size - 2)
+        lf = np.log(fine)
+        y0, y1, y2 = (obj[np.arange(n_boot), kb + d] for d in (-1, 0, 1))
+        den = y0 - 2 * y1 + y2
+        shift = np.where(den > 0, 0.5 * (y0 - y2) / np.where(den > 0, den, 1), 0.0)
+        est = np.exp(lf[kb] + np.clip(shift, -1, 1) * (lf[1] - lf[0]))
+        err_b = float(np.std(est, ddof=1))
+    err = max(err_j, err_b) if math.isfinite(err_b) else err_j
+    return FitResult(C=C, C_err=err, C_err_jacobian=err_j, C_err_bootstrap=err_b, rss=float(r0 @ r0),
+                     n_points=n, n_snapshots=int(t.size), rms_residual=math.sqrt(float(r0 @ r0) / n),
+                     at_bound=at_bound, bootstrap_samples=n_boot if math.isfinite(err_b) else 0)
+
+
+# ---------------------------------------------------------------------------------------
+def observation_mask(dem, margin: float = 1.0) -> np.ndarray:
+    """Rows of the DEM grid used in the fit: 1 d_p (``margin``) away from the plate and the surface."""
+    rows = (dem.z >= margin) & (dem.z <= dem.H - margin)
+    if rows.sum() < 2:
+        rows = np.ones_like(dem.z, bool)
+    return rows
+
+
+def calibrate(dem, *, nx: int = 120, nz: int = 48, W_min: float = 1.5, convention: str = "erf",
+              initial: str = "dem", c_lo: float = 1e-2, c_hi: float = 1e2, n_s: int = 320,
+              n_boot: int = 200, margin: float = 1.0) -> dict:
+    """Calibrate C_liq of ``dem`` (run_inputs.DemData); returns the calibration.json content."""
+    if not (0 < c_lo < c_hi):
+        raise UserError(f"C_liq bounds must satisfy 0 < lo < hi, got {c_lo}, {c_hi}")
+    t0 = time.perf_counter()
+    setup = build_setup(dem, nx=nx, nz=nz, W_min=W_min, convention=convention, initial=initial)
+    rows = observation_mask(dem, margin)
+    t_data = dem.t[1:]
+    data = (dem.Q[1:][:, rows, :] / dem.Q0).reshape(t_data.size, -1)
+
+    hi = c_hi
+    for attempt in range(3):                    # extend the range if the optimum sits at the top
+        s = scaled_time_grid(t_data, c_lo, hi, n_s)
+        tf = time.perf_counter()
+        res = solve_setup(setup, s, C_liq=1.0, scheme="fast")
+        forward_wall = time.perf_counter() - tf
+        obs = regrid(np.asarray(res.Q), setup.x, setup.z, dem.x, dem.z[rows]) / dem.Q0
+        model = ScaledSolution(s=s, F=obs.reshape(s.size, -1))
+        fit = fit_c_liq(model, t_data, data, c_lo=c_lo, c_hi=hi, n_boot=n_boot)
+        if not (fit.at_bound and fit.C >= hi / 1.02) or attempt == 2:
+            break
+        hi *= 10
+    sc = dem.scales
+    return {
+        "C_liq": fit.C,
+        "C_liq_err": fit.C_err,
+        "C_liq_err_jacobian": fit.C_err_jacobian,
+        "C_liq_err_bootstrap": fit.C_err_bootstrap,
+        "C_liq_m2": sc.c_liq_to_si(fit.C),
+        "C_liq_err_m2": sc.c_liq_to_si(fit.C_err),
+        "units": "C_liq non-dimensional (C_liq/d_p^2); *_m2 in m^2",
+        "objective": "least squares of Q/Q0, continuum vs DEM, every CG point with "
+                     f"{margin} <= z <= H-{margin} (d_p), every snapshot after shear start",
+        "fit": fit.as_dict(),
+        "bounds": [c_lo, hi],
+        "setup": setup.describe(),
+        "margin": margin,
+        "t": dem.t.tolist(),
+        "Q0": dem.Q0,
+        "V": dem.V,
+        "W_top": dem.W_top, "H_fit": dem.H_fit, "alpha": dem.alpha, **dem.fit_err,
+        "scales": sc.as_attrs(),
+        "forward_solve_wall_s": forward_wall,
+        "forward_solve_info": {k: v for k, v in dict(getattr(res, "info", {}) or {}).items()
+                               if isinstance(v, (int, float, str, bool))},
+        "wall_s": time.perf_counter() - t0,
+        "inputs": dem.paths,
+    }

@@ -1,0 +1,187 @@
+"""Load what the validation needs from one DEM run, converted to non-dimensional units.
+
+Inputs (SI, see workflow/layout.py): dem/run.json (scene values), cg/fields.h5 (coarse-grained
+fields over the cell), cg/fit.json (erf fits of v_y -> W(z) and the (2.1) parameters).
+Output: a ``DemData`` in the units of MODEL.md 2 (``workflow.units.Scales``), with Q folded onto
+the half cell x >= 0 (the cell is mirror symmetric about the slit, MODEL.md 2) and time counted
+from the start of shearing.
+"""
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from workflow import layout
+from workflow.errors import UserError
+from workflow.units import Scales
+
+# run.json keys (SI) accepted for each quantity, first match wins.  The scene helper's names
+# come first; the others keep the workflow working with hand-written run.json files.
+RUN_KEYS = {
+    "d_p": ("d_p", "d_p_m", "diameter_m", "particle_diameter_m"),
+    "V": ("V", "V_m_s", "shear_velocity_m_s"),
+    "L": ("L", "L_m", "cell_width_m"),
+    "H": ("H", "H_m", "filling_height_m", "bed_height_m"),
+    "Q0": ("Q0", "q0"),
+    "t_shear": ("shear_start_s", "t_shear_start", "shear_start_time_s", "t_shear", "shear_start"),
+}
+
+
+def _need(path: Path, what: str) -> Path:
+    if not path.exists():
+        raise UserError(f"{path}: missing ({what}); run the earlier pipeline stage first")
+    return path
+
+
+def read_json(path: Path, what: str) -> dict:
+    _need(path, what)
+    try:
+        return json.loads(path.read_text())
+    except json.JSONDecodeError as exc:
+        raise UserError(f"{path}: not valid JSON ({exc})") from None
+
+
+def run_value(run: dict, name: str, path: Path, default=None) -> float:
+    """One SI number of run.json by any of its accepted keys (RUN_KEYS), searched also in sub-tables."""
+    flat = dict(run)
+    for v in run.values():
+        if isinstance(v, dict):
+            for k, vv in v.items():
+                flat.setdefault(k, vv)
+    for key in RUN_KEYS[name]:
+        if key in flat and flat[key] is not None:
+            try:
+                val = float(flat[key])
+            except (TypeError, ValueError):
+                raise UserError(f"{path}: field {key!r} must be a number, got {flat[key]!r}") from None
+            if not math.isfinite(val):
+                raise UserError(f"{path}: field {key!r} is not finite")
+            return val
+    if default is not None:
+        return default
+    raise UserError(f"{path}: missing field {RUN_KEYS[name][0]!r} (also tried {', '.join(RUN_KEYS[name][1:])})")
+
+
+@dataclass
+class DemData:
+    """One DEM run in non-dimensional units (lengths / d_p, time * gdot_c^s)."""
+
+    scales: Scales
+    x: np.ndarray            # (nx,) half-cell centres, x >= 0
+    z: np.ndarray            # (nz,) heights of the CG rows inside the bed
+    t: np.ndarray            # (nt,) time since shear start; t[0] is the initial state
+    Q: np.ndarray            # (nt, nz, nx) liquid content, folded onto x >= 0
+    Q0: float                # mean liquid content of the initial state in the bulk
+    V: float                 # V* (shear velocity)
+    Lx: float                # half-cell width L/2
+    H: float                 # bed (filling) height
+    W_top: float             # fit of (2.1), non-dimensional
+    H_fit: float
+    alpha: float
+    fit_err: dict            # W_top_err, H_err, alpha_err
+    W_z: np.ndarray          # measured W(z) of the erf fits
+    W_zz: np.ndarray         # heights of W_z
+    t_si: np.ndarray         # snapshot times in s (absolute, as in fields.h5)
+    paths: dict = field(default_factory=dict)
+    raw: dict = field(default_factory=dict)   # SI arrays kept for figures (x_full, vy)
+
+
+def fold_half(x_full: np.ndarray, F: np.ndarray):
+    """Average F(..., x) and F(..., -x) onto the centres x >= 0 (mirror symmetry about the slit)."""
+    x_full = np.asarray(x_full, float)
+    if x_full.min() >= 0:
+        return x_full, F
+    xh = np.sort(np.abs(x_full[x_full > 0]))
+    lo = F.reshape(-1, F.shape[-1])
+    out = np.empty((lo.shape[0], xh.size))
+    for i, row in enumerate(lo):      # rows only (nt*nz), each np.interp is vectorised over x
+        out[i] = 0.5 * (np.interp(xh, x_full, row) + np.interp(-xh, x_full, row))
+    return xh, out.reshape(F.shape[:-1] + (xh.size,))
+
+
+def load(run: Path) -> DemData:
+    """Read run.json, cg/fields.h5 and cg/fit.json of ``run`` and convert them (MODEL.md 2)."""
+    import h5py
+
+    run = Path(run)
+    rj_path = layout.run_json(run)
+    rj = read_json(rj_path, "DEM run description; run `wetshear dem run SCENE`")
+    fit_path = layout.fit_file(run)
+    fit = read_json(fit_path, "W(z) fit; run `wetshear fit RUN_DIR`")
+    cg_path = _need(layout.cg_file(run), "coarse-grained fields; run `wetshear cg RUN_DIR`")
+
+    d_p = run_value(rj, "d_p", rj_path)
+    V = run_value(rj, "V", rj_path)
+    L = run_value(rj, "L", rj_path)
+    H = run_value(rj, "H", rj_path)
+    t_shear = run_value(rj, "t_shear", rj_path, default=0.0)
+    for k in ("W_top", "H", "alpha"):
+        if k not in fit or fit[k] is None or not np.isfinite(float(fit[k])):
+            raise UserError(f"{fit_path}: missing or non-finite field {k!r}")
+    W_top = float(fit["W_top"])
+    if W_top <= 0:
+        raise UserError(f"{fit_path}: field 'W_top' must be positive, got {W_top}")
+    scales = Scales(d_p=d_p, V=V, W_top=W_top)
+
+    try:
+        with h5py.File(cg_path, "r") as f:
+            missing = [k for k in ("x", "z", "t", "Q") if k not in f]
+            if missing:
+                raise UserError(f"{cg_path}: missing dataset(s) {', '.join(missing)}")
+            x_full = f["x"][()]
+            z_all = f["z"][()]
+            t_all = f["t"][()]
+            Q_all = f["Q"][()]
+            vy = f["vy"][()] if "vy" in f else None
+    except OSError as exc:
+        raise UserError(f"{cg_path}: cannot read HDF5 ({exc})") from None
+    if Q_all.shape != (t_all.size, z_all.size, x_full.size):
+        raise UserError(f"{cg_path}: dataset Q has shape {Q_all.shape}, expected (nt, nz, nx) = "
+                        f"{(t_all.size, z_all.size, x_full.size)}")
+    if not np.all(np.isfinite(Q_all)):
+        raise UserError(f"{cg_path}: dataset Q holds non-finite values")
+
+    # initial state = last snapshot at or before the start of shearing (else the first one)
+    before = np.nonzero(t_all <= t_shear + 1e-12)[0]
+    i0 = int(before[-1]) if before.size else 0
+    t_origin = t_shear if before.size else float(t_all[0])
+    keep = np.arange(i0, t_all.size)
+    if keep.size < 2:
+        raise UserError(f"{cg_path}: needs at least one snapshot after the initial state "
+                        f"(shear starts at {t_shear} s; snapshot times {t_all.tolist()})")
+    t_nd = scales.time_to_nd(np.concatenate([[t_origin], t_all[keep[1:]]]) - t_origin)
+
+    rows = (z_all >= 0) & (z_all <= H + 1e-12)
+    if rows.sum() < 3:
+        raise UserError(f"{cg_path}: fewer than 3 CG rows inside the bed 0 <= z <= H = {H} m")
+    xh, Qh = fold_half(x_full, Q_all[keep][:, rows, :])
+    x_nd = scales.length_to_nd(xh)
+    z_nd = scales.length_to_nd(z_all[rows])
+
+    # Q0: mean of the initial state in the bulk (1 d_p away from plates, side wall and surface)
+    Hn, Lxn = scales.length_to_nd(H), scales.length_to_nd(L / 2)
+    bz = (z_nd >= 1.0) & (z_nd <= Hn - 1.0)
+    bx = x_nd <= Lxn - 1.0
+    if not bz.any() or not bx.any():
+        bz, bx = np.ones_like(z_nd, bool), np.ones_like(x_nd, bool)
+    Q0 = float(Qh[0][np.ix_(bz, bx)].mean())
+    if not Q0 > 0:
+        raise UserError(f"{cg_path}: the initial state holds no liquid (mean Q = {Q0}); a dry run "
+                        "cannot calibrate C_liq")
+
+    W_list = np.asarray(fit.get("W", []), float)
+    Wz = np.asarray(fit.get("z", []), float)
+    errs = {k: float(fit.get(f"{k}_err", float("nan")) or float("nan")) for k in ("W_top", "H", "alpha")}
+    return DemData(
+        scales=scales, x=x_nd, z=z_nd, t=t_nd, Q=Qh, Q0=Q0, V=scales.V_nd, Lx=Lxn, H=Hn,
+        W_top=scales.length_to_nd(W_top), H_fit=scales.length_to_nd(float(fit["H"])),
+        alpha=float(fit["alpha"]),
+        fit_err={"W_top_err": errs["W_top"] / d_p, "H_err": errs["H"] / d_p, "alpha_err": errs["alpha"]},
+        W_z=W_list / d_p, W_zz=Wz / d_p, t_si=t_all[keep],
+        paths={"run_json": str(rj_path), "fit": str(fit_path), "cg": str(cg_path)},
+        raw={"x_full_m": x_full, "z_m": z_all, "vy_m_s": vy, "t_all_s": t_all, "t_shear_s": t_shear},
+    )

@@ -1,0 +1,132 @@
+"""The calibrated continuum runs of one DEM run (pipeline stage continuum/calibrated.h5).
+
+Full model (3.1) with the calibrated C_liq at the DEM snapshot times and on a fine time
+series; simplified model (5.1) and the analytical drift / diffusion solutions (MODEL.md 2,
+drift + diffusion split) at the comparison heights.  Everything non-dimensional; the file
+records the scales (workflow.units) as attributes.
+"""
+from __future__ import annotations
+
+import json
+import math
+import time
+from pathlib import Path
+
+import numpy as np
+
+from workflow import layout
+from workflow.atomic import atomic_path
+from workflow.calibrate import build_setup, solve_setup
+from workflow.compare import default_heights, nearest_rows, row_baseline
+from workflow.errors import UserError
+from workflow.run_inputs import load, read_json
+
+N_FINE = 49
+
+
+def calibrated_file(run: Path) -> Path:
+    return layout.continuum_dir(run) / "calibrated.h5"
+
+
+def analytic_V(V: float, convention: str) -> float:
+    """V to pass to the paper-convention closed forms: the erf profile V/(sqrt(pi) W) e^-(x/W)^2
+    equals the paper's sqrt(2/pi) V'/W e^-(x/W)^2 with V' = V / sqrt(2) (MODEL.md 2.2)."""
+    return V / math.sqrt(2.0) if convention == "erf" else V
+
+
+def load_calibration(run: Path) -> dict:
+    cal = read_json(layout.calibration_file(run), "calibration; run `wetshear calibrate RUN_DIR`")
+    for k in ("C_liq", "setup"):
+        if k not in cal:
+            raise UserError(f"{layout.calibration_file(run)}: missing field {k!r}")
+    return cal
+
+
+def run_calibrated(run: Path) -> Path:
+    """Solve every calibrated continuum tier for ``run`` and write continuum/calibrated.h5."""
+    import h5py
+    from continuum.analytic import diffusion_solution, drift_solution
+    from continuum.profiles import band_width, shear_rate
+    from continuum.solvers import solve_simplified
+
+    run = Path(run)
+    dem = load(run)
+    cal = load_calibration(run)
+    st = cal["setup"]
+    setup = build_setup(dem, nx=int(st["nx"]), nz=int(st["nz"]), W_min=float(st["W_min"]),
+                        convention=st["convention"], initial=st["initial"])
+    C = float(cal["C_liq"])
+    t_fine = np.linspace(0.0, float(dem.t[-1]), N_FINE)
+    walls = {}
+    t0 = time.perf_counter()
+    res_dem = solve_setup(setup, dem.t, C_liq=C)
+    res_fine = solve_setup(setup, t_fine, C_liq=C)
+    walls["full"] = time.perf_counter() - t0
+
+    heights = [float(dem.z[r]) for r in nearest_rows(dem.z, default_heights(dem.H))]
+    simp, drift, diff = {}, {}, {}
+    Va = analytic_V(setup.V, setup.convention)
+    for h in heights:
+        W = float(np.asarray(band_width(np.array([h]), W_top=setup.W_top, H=setup.H_fit, alpha=setup.alpha,
+                                        W_min=setup.W_min))[0])
+        q0, _ = row_baseline(dem.x, dem.Q[0, nearest_rows(dem.z, [h])[0]], dem.Lx)
+        gd = np.asarray(shear_rate(setup.x, W, V=setup.V, convention=setup.convention), float)
+        t1 = time.perf_counter()
+        rs = solve_simplified(times=t_fine, gdot=gd, C_liq=C, Q0=q0, nx=setup.nx, Lx=setup.Lx, scheme="fast")
+        walls.setdefault("simplified", 0.0)
+        walls["simplified"] += time.perf_counter() - t1
+        t1 = time.perf_counter()
+        dr = np.array([np.asarray(drift_solution(setup.x, float(tt), W=W, C_liq=C, V=Va, Q0=q0), float)
+                       for tt in t_fine])
+        walls.setdefault("drift", 0.0)
+        walls["drift"] += time.perf_counter() - t1
+        t1 = time.perf_counter()
+        df = np.array([np.asarray(diffusion_solution(setup.x, float(tt), W=W, C_liq=C, V=Va, Q0=q0), float)
+                       for tt in t_fine])
+        walls.setdefault("diffusion", 0.0)
+        walls["diffusion"] += time.perf_counter() - t1
+        simp[h], drift[h], diff[h] = (np.asarray(rs.Q, float), W, q0), dr, df
+
+    out = calibrated_file(run)
+    with atomic_path(out) as tmp:
+        with h5py.File(tmp, "w") as f:
+            f["x"], f["z"] = setup.x, setup.z
+            f["t"], f["t_fine"] = dem.t, t_fine
+            f["Q"], f["Q_fine"] = np.asarray(res_dem.Q), np.asarray(res_fine.Q)
+            f["gdot"], f["Q_init"] = setup.gdot, setup.Q_init
+            f["mass"] = np.asarray(res_dem.mass)
+            for i, h in enumerate(heights):
+                g = f.create_group(f"height_{i}")
+                g.attrs["z"], g.attrs["W"], g.attrs["Q0"] = h, simp[h][1], simp[h][2]
+                g["Q_simplified"], g["Q_drift"], g["Q_diffusion"] = simp[h][0], drift[h], diff[h]
+            f.attrs["C_liq"] = C
+            f.attrs["units"] = "non-dimensional (MODEL.md 2): x, z / d_p; t * gdot_c^s; Q volume fraction"
+            f.attrs["scales"] = json.dumps(dem.scales.as_attrs())
+            for k, v in dem.scales.as_attrs().items():
+                f.attrs[f"scale_{k}"] = v
+            f.attrs["setup"] = json.dumps(setup.describe())
+            f.attrs["wall_s"] = json.dumps(walls)
+            f.attrs["scheme"] = str(getattr(res_dem, "scheme", "fast"))
+    return out
+
+
+def read_calibrated(run: Path) -> dict:
+    """calibrated.h5 as a dict of arrays (+ 'heights': list of dicts, 'attrs')."""
+    import h5py
+
+    path = calibrated_file(run)
+    if not path.exists():
+        raise UserError(f"{path}: missing (calibrated continuum runs); run `wetshear calibrate RUN_DIR --continuum`")
+    with h5py.File(path, "r") as f:
+        d = {k: f[k][()] for k in ("x", "z", "t", "t_fine", "Q", "Q_fine", "gdot", "Q_init", "mass")}
+        d["heights"] = []
+        i = 0
+        while f"height_{i}" in f:
+            g = f[f"height_{i}"]
+            d["heights"].append({"z": float(g.attrs["z"]), "W": float(g.attrs["W"]), "Q0": float(g.attrs["Q0"]),
+                                 "Q_simplified": g["Q_simplified"][()], "Q_drift": g["Q_drift"][()],
+                                 "Q_diffusion": g["Q_diffusion"][()]})
+            i += 1
+        d["attrs"] = {"C_liq": float(f.attrs["C_liq"]), "wall_s": json.loads(f.attrs["wall_s"]),
+                      "setup": json.loads(f.attrs["setup"]), "scales": json.loads(f.attrs["scales"])}
+    return d
