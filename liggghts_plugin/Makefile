@@ -1,0 +1,26 @@
+# wetshear: builds build/libliquidmigration.so against Debian's LIGGGHTS 3.8 (libliggghts-dev).
+LIGGGHTS_INC ?= /usr/include/liggghts
+CXX          ?= mpicxx
+CXX          := mpicxx
+CXXFLAGS     ?= -O2 -g0
+BUILD        := build
+GEN          := $(BUILD)/include
+LIB          := $(BUILD)/libliquidmigration.so
+SRCS         := cohesion_model_liquid_migration.cpp register_liquid_migration.cpp
+OBJS         := $(SRCS:%.cpp=$(BUILD)/%.o)
+
+.PHONY: all clean
+all: $(LIB)
+
+$(GEN)/style_cohesion_model.h: gen_style_headers.sh
+	sh gen_style_headers.sh $(LIGGGHTS_INC) $(GEN)
+
+$(BUILD)/%.o: %.cpp cohesion_model_liquid_migration.h $(GEN)/style_cohesion_model.h
+	$(CXX) $(CXXFLAGS) -std=c++11 -fPIC -Wall -Wno-unused-variable -Wno-unused-but-set-variable \
+	  -I$(GEN) -I$(LIGGGHTS_INC) -c $< -o $@
+
+$(LIB): $(OBJS)
+	$(CXX) -shared -o $@ $(OBJS) -lliggghts
+
+clean:
+	rm -rf $(BUILD)

@@ -1,0 +1,442 @@
+/* wetshear: implementation of the liquid/migration cohesion model (see the header and
+ * docs/plugin.md).  Equation numbers refer to MODEL.md section 3.
+ *
+ * Conservation under domain decomposition (LIGGGHTS newton_pair off):
+ *  - an owned/ghost pair is evaluated on both ranks, each with its own copy of V_b; a
+ *    periodic pair twice on one rank.  Every evaluation changes per-particle sums only for
+ *    its owned atom i, and for j only if j < nlocal (then the pair is evaluated once).
+ *  - all changes of V_b are decided in endPass from data that is identical on every copy:
+ *    the history value itself and per-atom values forward-communicated in endPass
+ *    (film snapshot, liquid released by ruptures, number of surviving wet bridges, number
+ *    of formation candidates).
+ */
+#include "cohesion_model_liquid_migration.h"
+
+#include "atom.h"
+#include "comm.h"
+#include "error.h"
+#include "fix_property_atom.h"
+#include "fix_property_global.h"
+#include "force.h"
+#include "modify.h"
+#include "neighbor.h"
+#include "update.h"
+#include <mpi.h>
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <limits>
+#include <string>
+
+using namespace LAMMPS_NS;
+
+namespace LIGGGHTS {
+namespace ContactModels {
+
+namespace {
+const char *CALLER = "cohesion model liquid/migration";
+const char *EXCH = "liquidMigrationExchange";
+enum { X_FILM = 0, X_RELEASED = 1, X_NWET = 2, X_NFORM = 3, X_N = 4 };
+}
+
+CohesionModel<COHESION_LIQUID_MIGRATION>::CohesionModel(LAMMPS *lmp, IContactHistorySetup *hsetup,
+                                                        ContactModelBase *cmb)
+    : CohesionModelBase(lmp, hsetup, cmb),
+      history_offset(0), is_wall_model(cmb ? cmb->is_wall() : false),
+      surfaceTension(0.), maxBridgeVolume(0.), minBridgeVolume(0.), chi(1.), stopOnLost(false),
+      fix_film(0), fix_share(0), fix_pairshare(0), fix_wallshare(0), fix_lost(0), fix_exch(0),
+      pass_active(false)
+{
+  // bridge volume V_b (m^3); symmetric ("0"): both copies of a pair hold the same value
+  history_offset = hsetup->add_history_value("liquidBridgeVolume", "0");
+}
+
+void CohesionModel<COHESION_LIQUID_MIGRATION>::registerSettings(Settings &) {}
+
+void CohesionModel<COHESION_LIQUID_MIGRATION>::postSettings(IContactHistorySetup *, ContactModelBase *)
+{
+  // create the per-atom properties when pair_style / fix wall/gran is parsed, so that
+  // `set ... property/atom liquidFilmVolume` works and restart data is picked up
+  createPerAtomProperties();
+}
+
+void CohesionModel<COHESION_LIQUID_MIGRATION>::createPerAtomProperties()
+{
+  struct Spec { const char *name; const char *style; const char *restart; const char *ghost; int nval; };
+  const Spec specs[] = {
+      {"liquidFilmVolume", "scalar", "yes", "yes", 1},
+      {"liquidBridgeShare", "scalar", "yes", "no", 1},
+      {"liquidPairShare", "scalar", "yes", "no", 1},
+      {"liquidWallBridge", "scalar", "yes", "no", 1},
+      {"liquidLost", "scalar", "yes", "no", 1},
+      {EXCH, "vector", "no", "yes", X_N},
+  };
+  for (const Spec &s : specs) {
+    if (modify->find_fix_property(s.name, "property/atom", s.style, 0, 0, CALLER, false)) continue;
+    if (modify->find_fix(s.name) >= 0) {
+      char msg[256];
+      snprintf(msg, sizeof msg, "liquid/migration: fix ID %s exists but is not a fix property/atom %s %s",
+               s.name, s.name, s.style);
+      error->all(FLERR, msg);
+    }
+    std::vector<const char *> args = {s.name, "all", "property/atom", s.name, s.style, s.restart, s.ghost, "no"};
+    for (int k = 0; k < s.nval; k++) args.push_back("0");
+    modify->add_fix((int)args.size(), const_cast<char **>(args.data()));
+  }
+}
+
+void CohesionModel<COHESION_LIQUID_MIGRATION>::findPerAtomProperties()
+{
+  fix_film = static_cast<FixPropertyAtom *>(modify->find_fix_property("liquidFilmVolume", "property/atom", "scalar", 0, 0, CALLER));
+  fix_share = static_cast<FixPropertyAtom *>(modify->find_fix_property("liquidBridgeShare", "property/atom", "scalar", 0, 0, CALLER));
+  fix_pairshare = static_cast<FixPropertyAtom *>(modify->find_fix_property("liquidPairShare", "property/atom", "scalar", 0, 0, CALLER));
+  fix_wallshare = static_cast<FixPropertyAtom *>(modify->find_fix_property("liquidWallBridge", "property/atom", "scalar", 0, 0, CALLER));
+  fix_lost = static_cast<FixPropertyAtom *>(modify->find_fix_property("liquidLost", "property/atom", "scalar", 0, 0, CALLER));
+  fix_exch = static_cast<FixPropertyAtom *>(modify->find_fix_property(EXCH, "property/atom", "vector", X_N, 0, CALLER));
+}
+
+// ---------------------------------------------------------------- parameters
+
+void CohesionModel<COHESION_LIQUID_MIGRATION>::readParameters()
+{
+  char msg[512];
+  auto scalar = [&](const char *name, bool required, double dflt) -> double {
+    Fix *f = modify->find_fix_property(name, "property/global", "scalar", 0, 0, CALLER, false);
+    if (!f) {
+      if (required) {
+        snprintf(msg, sizeof msg, "liquid/migration: missing fix property/global %s (scalar)", name);
+        error->all(FLERR, msg);
+      }
+      return dflt;
+    }
+    return static_cast<FixPropertyGlobal *>(f)->compute_scalar();
+  };
+  auto invalid = [&](const char *name, double v, const char *rule) {
+    snprintf(msg, sizeof msg, "liquid/migration: invalid %s = %g (%s)", name, v, rule);
+    error->all(FLERR, msg);
+  };
+
+  surfaceTension = scalar("surfaceTension", true, 0.);
+  if (!(surfaceTension >= 0.)) invalid("surfaceTension", surfaceTension, "must be >= 0 N/m");
+  maxBridgeVolume = scalar("maxBridgeVolume", true, 0.);
+  if (!(maxBridgeVolume > 0.)) invalid("maxBridgeVolume", maxBridgeVolume, "must be > 0 m^3");
+  minBridgeVolume = scalar("minBridgeVolume", false, 0.);
+  if (!(minBridgeVolume >= 0. && minBridgeVolume < maxBridgeVolume))
+    invalid("minBridgeVolume", minBridgeVolume, "must be >= 0 and < maxBridgeVolume");
+  chi = scalar("distributionCoefficient", false, 1.);
+  if (!(chi >= 0. && chi <= 1.)) invalid("distributionCoefficient", chi, "must be in [0, 1]");
+  const double stop = scalar("stopOnLostLiquid", false, 0.);
+  if (!(stop == 0. || stop == 1.)) invalid("stopOnLostLiquid", stop, "must be 0 or 1");
+  stopOnLost = (stop == 1.);
+
+  const int ntypes = atom->ntypes;
+  Fix *fa = modify->find_fix_property("contactAngle", "property/global", "peratomtype", 0, 0, CALLER, false);
+  if (!fa) error->all(FLERR, "liquid/migration: missing fix property/global contactAngle (peratomtype, degrees)");
+  FixPropertyGlobal *ca = static_cast<FixPropertyGlobal *>(
+      modify->find_fix_property("contactAngle", "property/global", "peratomtype", ntypes, 0, CALLER));
+  contactAngle.assign(ntypes + 1, 0.);
+  for (int t = 1; t <= ntypes; t++) {
+    const double deg = ca->compute_vector(t - 1);
+    if (!(deg >= 0. && deg < 90.)) {
+      snprintf(msg, sizeof msg, "liquid/migration: invalid contactAngle = %g for atom type %d (must be in [0, 90) degrees)", deg, t);
+      error->all(FLERR, msg);
+    }
+    contactAngle[t] = deg * M_PI / 180.;
+  }
+}
+
+double CohesionModel<COHESION_LIQUID_MIGRATION>::pairAngle(int itype, int jtype) const
+{
+  const int n = (int)contactAngle.size() - 1;
+  const double ti = contactAngle[std::min(std::max(itype, 1), n)];
+  const double tj = contactAngle[std::min(std::max(jtype, 1), n)];
+  return 0.5 * (ti + tj);
+}
+
+void CohesionModel<COHESION_LIQUID_MIGRATION>::connectToProperties(PropertyRegistry &registry)
+{
+  readParameters();
+  createPerAtomProperties();
+  findPerAtomProperties();
+
+  // cut-off: the largest rupture distance s_c(V_max) (eq. 3.2) must stay inside the range
+  // where LIGGGHTS calls surfacesClose: pairs s < (cdf-1)(r_i+r_j), walls gap < (cdf-1) r_i
+  double rmin_local = std::numeric_limits<double>::max();
+  for (int i = 0; i < atom->nlocal; i++) rmin_local = std::min(rmin_local, atom->radius[i]);
+  double rmin = 0.;
+  MPI_Allreduce(&rmin_local, &rmin, 1, MPI_DOUBLE, MPI_MIN, world);
+  const double rreg = registry.min_radius();
+  if (rreg > 0. && rreg < rmin) rmin = rreg;
+  if (!(rmin > 0. && rmin < std::numeric_limits<double>::max()))
+    error->all(FLERR, "liquid/migration: no particle radius known at init (create or insert particles before the first run)");
+  double thetamax = 0.;
+  for (size_t t = 1; t < contactAngle.size(); t++) thetamax = std::max(thetamax, contactAngle[t]);
+  const double scmax = (1. + 0.5 * thetamax) * std::cbrt(maxBridgeVolume);
+  const double reach = is_wall_model ? rmin : 2. * rmin;
+  neighbor->register_contact_dist_factor(1. + 1.1 * scmax / reach);
+}
+
+// ---------------------------------------------------------------- forces
+
+void CohesionModel<COHESION_LIQUID_MIGRATION>::applyForce(double F, const double en[3], double area_ratio,
+                                                          bool is_wall, ForceData &i_forces,
+                                                          ForceData &j_forces) const
+{
+  // attractive: pulls i towards j (en points from j to i)
+  const double fx = -F * en[0], fy = -F * en[1], fz = -F * en[2];
+  if (is_wall) {
+    i_forces.delta_F[0] += fx * area_ratio;
+    i_forces.delta_F[1] += fy * area_ratio;
+    i_forces.delta_F[2] += fz * area_ratio;
+  } else {
+    i_forces.delta_F[0] += fx;
+    i_forces.delta_F[1] += fy;
+    i_forces.delta_F[2] += fz;
+    j_forces.delta_F[0] -= fx;
+    j_forces.delta_F[1] -= fy;
+    j_forces.delta_F[2] -= fz;
+  }
+}
+
+// Willett et al. (2000), simplified (MODEL.md 3.2): F0 / (1 + 1.05 s^ + 2.5 s^^2), s^ = s sqrt(r/V_b)
+static inline double willett(double F0, double s, double reff, double Vb)
+{
+  if (s <= 0.) return F0;
+  const double sh = s * std::sqrt(reff / Vb);
+  return F0 / (1. + 1.05 * sh + 2.5 * sh * sh);
+}
+
+// ---------------------------------------------------------------- pass hooks (pairs)
+
+void CohesionModel<COHESION_LIQUID_MIGRATION>::ensurePassBuffers()
+{
+  const int nlocal = atom->nlocal;
+  seen.assign(nlocal, 0.);
+  wet.clear();
+  form.clear();
+}
+
+void CohesionModel<COHESION_LIQUID_MIGRATION>::beginPass(SurfacesIntersectData &sidata, ForceData &, ForceData &)
+{
+  pass_active = sidata.computeflag && sidata.shearupdate;
+  if (!pass_active) return;
+  ensurePassBuffers();
+  double **x = fix_exch->array_atom;
+  const int nall = atom->nlocal + atom->nghost;
+  for (int p = 0; p < nall; p++) x[p][X_RELEASED] = x[p][X_NWET] = x[p][X_NFORM] = 0.;
+}
+
+void CohesionModel<COHESION_LIQUID_MIGRATION>::surfacesIntersect(SurfacesIntersectData &sidata,
+                                                                  ForceData &i_forces, ForceData &j_forces)
+{
+  if (sidata.is_wall) { wallContact(sidata, true, sidata.en, i_forces, j_forces); return; }
+
+  double *h = &sidata.contact_history[history_offset];
+  const double Vb = h[0];
+  const int i = sidata.i, j = sidata.j;
+  const bool own_j = j < atom->nlocal;
+  if (Vb > 0.) {
+    // touching and wet: constant force 2 pi r gamma cos(theta), r = 2 R1 R2/(R1+R2) (3.2)
+    const double reff = 2. * sidata.radi * sidata.radj / (sidata.radi + sidata.radj);
+    const double F0 = 2. * M_PI * reff * surfaceTension * std::cos(pairAngle(sidata.itype, sidata.jtype));
+    applyForce(F0, sidata.en, 1., false, i_forces, j_forces);
+    if (sidata.contact_flags) *sidata.contact_flags |= CONTACT_COHESION_MODEL;
+    if (pass_active) {
+      wet.push_back({h, sidata.contact_flags, i, j});
+      double **x = fix_exch->array_atom;
+      x[i][X_NWET] += 1.;
+      seen[i] += 0.5 * Vb;
+      if (own_j) { x[j][X_NWET] += 1.; seen[j] += 0.5 * Vb; }
+    }
+  } else if (pass_active) {
+    // dry contact: candidate for formation (3.1), decided in endPass
+    form.push_back({h, sidata.contact_flags, i, j});
+    double **x = fix_exch->array_atom;
+    x[i][X_NFORM] += 1.;
+    if (own_j) x[j][X_NFORM] += 1.;
+  }
+}
+
+void CohesionModel<COHESION_LIQUID_MIGRATION>::surfacesClose(SurfacesCloseData &scdata, ForceData &i_forces,
+                                                              ForceData &j_forces)
+{
+  const double r = std::sqrt(scdata.rsq);
+  const double dn = std::sqrt(scdata.delta[0] * scdata.delta[0] + scdata.delta[1] * scdata.delta[1] +
+                              scdata.delta[2] * scdata.delta[2]);
+  const double en[3] = {scdata.delta[0] / dn, scdata.delta[1] / dn, scdata.delta[2] / dn};
+  if (scdata.is_wall) { wallContact(scdata, false, en, i_forces, j_forces); return; }
+
+  double *h = &scdata.contact_history[history_offset];
+  const double Vb = h[0];
+  if (!(Vb > 0.)) return;  // dry and separated: nothing
+  const int i = scdata.i, j = scdata.j;
+  const bool own_j = j < atom->nlocal;
+  const double theta = pairAngle(scdata.itype, scdata.jtype);
+  const double s = r - scdata.radsum;
+  const double sc = (1. + 0.5 * theta) * std::cbrt(Vb);  // rupture distance (3.2, Lian et al.)
+  if (s > sc) {
+    // rupture: half to each side, shared out in endPass (3.3)
+    if (pass_active) {
+      h[0] = 0.;
+      if (scdata.contact_flags) *scdata.contact_flags &= ~CONTACT_COHESION_MODEL;
+      double **x = fix_exch->array_atom;
+      x[i][X_RELEASED] += 0.5 * Vb;
+      seen[i] += 0.5 * Vb;
+      if (own_j) { x[j][X_RELEASED] += 0.5 * Vb; seen[j] += 0.5 * Vb; }
+    }
+    return;
+  }
+  const double reff = 2. * scdata.radi * scdata.radj / scdata.radsum;
+  const double F0 = 2. * M_PI * reff * surfaceTension * std::cos(theta);
+  applyForce(willett(F0, s, reff, Vb), en, 1., false, i_forces, j_forces);
+  scdata.has_force_update = true;
+  if (scdata.contact_flags) *scdata.contact_flags |= CONTACT_COHESION_MODEL;
+  if (pass_active) {
+    wet.push_back({h, scdata.contact_flags, i, j});
+    double **x = fix_exch->array_atom;
+    x[i][X_NWET] += 1.;
+    seen[i] += 0.5 * Vb;
+    if (own_j) { x[j][X_NWET] += 1.; seen[j] += 0.5 * Vb; }
+  }
+}
+
+void CohesionModel<COHESION_LIQUID_MIGRATION>::endPass(SurfacesIntersectData &, ForceData &, ForceData &)
+{
+  if (!pass_active) return;
+  pass_active = false;
+  const int nlocal = atom->nlocal;
+  double *film = fix_film->vector_atom;
+  double **x = fix_exch->array_atom;
+  for (int p = 0; p < nlocal; p++) x[p][X_FILM] = film[p];
+  fix_exch->do_forward_comm();
+  x = fix_exch->array_atom;
+
+  credit.assign(nlocal, 0.);
+  debit.assign(nlocal, 0.);
+  newshare.assign(nlocal, 0.);
+
+  // (3.3) feed the surviving wet bridges of each particle that released liquid:
+  // each gets chi * released / n_wet; a bridge pushed past V_max keeps V_max and the
+  // excess goes to the films of the feeding sides, in proportion to what each side fed
+  for (const BridgeRef &b : wet) {
+    const bool own_j = b.j < nlocal;
+    const double ai = x[b.i][X_RELEASED] > 0. ? chi * x[b.i][X_RELEASED] / x[b.i][X_NWET] : 0.;
+    const double aj = x[b.j][X_RELEASED] > 0. ? chi * x[b.j][X_RELEASED] / x[b.j][X_NWET] : 0.;
+    double Vb = b.hist[0] + ai + aj;
+    if (Vb > maxBridgeVolume) {
+      const double excess = Vb - maxBridgeVolume;
+      const double ei = excess * (ai / (ai + aj));
+      credit[b.i] += ei;
+      if (own_j) credit[b.j] += excess - ei;
+      Vb = maxBridgeVolume;
+    }
+    b.hist[0] = Vb;
+    newshare[b.i] += 0.5 * Vb;
+    if (own_j) newshare[b.j] += 0.5 * Vb;
+  }
+  // released liquid not given to bridges: all of it without wet neighbours, else (1 - chi)
+  for (int p = 0; p < nlocal; p++) {
+    const double R = x[p][X_RELEASED];
+    if (R > 0.) credit[p] += (x[p][X_NWET] > 0.) ? (1. - chi) * R : R;
+  }
+
+  // (3.1) formation on contact: each particle offers (V_f - V_min) / n_form to each of its
+  // formation candidates of this step; the bridge takes all of it up to V_max, beyond
+  // that V_max with shares proportional to the offers
+  for (const BridgeRef &b : form) {
+    const bool own_j = b.j < nlocal;
+    const double ci = std::max(x[b.i][X_FILM] - minBridgeVolume, 0.) / x[b.i][X_NFORM];
+    const double cj = std::max(x[b.j][X_FILM] - minBridgeVolume, 0.) / x[b.j][X_NFORM];
+    const double avail = ci + cj;
+    if (!(avail > minBridgeVolume) || !(avail > 0.)) continue;
+    double Vb, di, dj;
+    if (avail <= maxBridgeVolume) { Vb = avail; di = ci; dj = cj; }
+    else { Vb = maxBridgeVolume; const double f = maxBridgeVolume / avail; di = ci * f; dj = cj * f; }
+    b.hist[0] = Vb;
+    if (b.flags) *b.flags |= CONTACT_COHESION_MODEL;
+    debit[b.i] += di;
+    newshare[b.i] += 0.5 * Vb;
+    if (own_j) { debit[b.j] += dj; newshare[b.j] += 0.5 * Vb; }
+  }
+
+  // apply to owned atoms; lost liquid = pair-bridge share held at the start of the step
+  // that no evaluated contact accounted for (a wet pair that left the lists unruptured)
+  double *share = fix_share->vector_atom;
+  double *pairshare = fix_pairshare->vector_atom;
+  double *wallshare = fix_wallshare->vector_atom;
+  double *lost = fix_lost->vector_atom;
+  int nlost = 0;
+  for (int p = 0; p < nlocal; p++) {
+    film[p] += credit[p] - debit[p];
+    const double missing = pairshare[p] - seen[p];
+    if (std::fabs(missing) > 1e-9 * std::max(pairshare[p], seen[p])) {
+      lost[p] += missing;
+      if (missing > 0.) nlost++;
+    }
+    pairshare[p] = newshare[p];
+    share[p] = newshare[p] + wallshare[p];
+  }
+  if (stopOnLost) {
+    int nlost_all = 0;
+    MPI_Allreduce(&nlost, &nlost_all, 1, MPI_INT, MPI_SUM, world);
+    if (nlost_all > 0) {
+      char msg[256];
+      snprintf(msg, sizeof msg, "liquid/migration: %d particle(s) lost bridge liquid at step " BIGINT_FORMAT
+               " (wet pair left the neighbour list before rupture; stopOnLostLiquid = 1)", nlost_all, update->ntimestep);
+      error->all(FLERR, msg);
+    }
+  }
+}
+
+// ---------------------------------------------------------------- walls
+
+// Particle-wall bridge (MODEL.md 3.1): forms on contact from the particle's film up to V_max,
+// force with r = 2R (3.2), rupture at s_c; the wall holds no liquid, so the ruptured bridge
+// returns to the particle's film.  Only the owned particle is involved: no communication.
+void CohesionModel<COHESION_LIQUID_MIGRATION>::wallContact(SurfacesCloseData &scdata, bool touching,
+                                                            const double en[3], ForceData &i_forces,
+                                                            ForceData &j_forces)
+{
+  if (!scdata.contact_history) return;
+  double *h = &scdata.contact_history[history_offset];
+  const double Vb = h[0];
+  const int i = scdata.i;
+  const bool mutate = scdata.computeflag && scdata.shearupdate;
+  const double theta = pairAngle(scdata.itype, scdata.jtype);
+  const double reff = 2. * scdata.radi;
+  const double F0 = 2. * M_PI * reff * surfaceTension * std::cos(theta);
+  if (touching) {
+    if (Vb > 0.) {
+      applyForce(F0, en, scdata.area_ratio, true, i_forces, j_forces);
+    } else if (mutate) {
+      double *film = fix_film->vector_atom;
+      const double avail = film[i] - minBridgeVolume;
+      if (avail > minBridgeVolume && avail > 0.) {
+        const double V = std::min(avail, maxBridgeVolume);
+        h[0] = V;
+        film[i] -= V;
+        fix_wallshare->vector_atom[i] += V;
+        fix_share->vector_atom[i] += V;
+      }
+    }
+    return;
+  }
+  if (!(Vb > 0.)) return;
+  const double s = std::sqrt(scdata.rsq) - scdata.radi;
+  const double sc = (1. + 0.5 * theta) * std::cbrt(Vb);
+  if (s > sc) {
+    if (mutate) {
+      h[0] = 0.;
+      fix_film->vector_atom[i] += Vb;
+      fix_wallshare->vector_atom[i] -= Vb;
+      fix_share->vector_atom[i] -= Vb;
+    }
+    return;
+  }
+  applyForce(willett(F0, s, reff, Vb), en, scdata.area_ratio, true, i_forces, j_forces);
+  scdata.has_force_update = true;
+}
+
+}  // namespace ContactModels
+}  // namespace LIGGGHTS
