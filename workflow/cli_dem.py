@@ -1,0 +1,39 @@
+"""`wetshear dem run SCENE [--np N] [--resume] [--force]`: a split-bottom scene on LIGGGHTS."""
+from __future__ import annotations
+
+import sys
+
+
+def add_arguments(parser) -> None:
+    sub = parser.add_subparsers(dest="dem_command", metavar="ACTION", required=True)
+    p = sub.add_parser("run", help="validate, render and run a scene (runs/SCENE/dem/)",
+                       description="Validate the scene, render the LIGGGHTS input into "
+                       "runs/SCENE/dem/ and run it with mpirun, chunk by chunk (a checkpoint "
+                       "after each chunk).")
+    p.add_argument("scene", help="scene name (dem_inputs/scenes/NAME.toml) or path to a .toml file")
+    p.add_argument("--np", type=int, default=1, dest="ranks", help="MPI ranks (default 1)")
+    g = p.add_mutually_exclusive_group()
+    g.add_argument("--resume", action="store_true",
+                   help="continue an interrupted run from its last complete checkpoint")
+    g.add_argument("--force", action="store_true",
+                   help="delete this scene's DEM outputs (even a finished run) and start over")
+    p.add_argument("--check", action="store_true",
+                   help="only validate the scene and print its derived values (no run)")
+
+
+def run(args) -> int:
+    from workflow.dem_runner import DemRunError, run_scene
+    from workflow.scene import load_scene
+
+    scene = load_scene(args.scene)
+    if args.check:
+        print(f"{scene.name}: {scene.n_free} free particles, t_c = {scene.collision_time_s:.4g} s, "
+              f"dt = {scene.timestep_s:.4g} s, steps: dump {scene.dump_steps}, "
+              f"checkpoint {scene.checkpoint_steps}")
+        return 0
+    try:
+        run_scene(scene, ranks=args.ranks, resume=args.resume, force=args.force)
+    except DemRunError as exc:
+        print(f"wetshear dem: error: {exc}", file=sys.stderr)
+        return 1
+    return 0

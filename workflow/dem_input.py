@@ -1,0 +1,265 @@
+"""Render a `Scene` into LIGGGHTS input files (templates in dem_inputs/templates).
+
+A run is a sequence of chunks, each one LIGGGHTS process: chunk 0 builds the cell and inserts
+the particles, every later chunk starts from the restart file the previous chunk wrote.  An
+uninterrupted run and a run resumed after a kill therefore execute the very same processes and
+end in the same state.  Stages: fill (insertion + fall), settle, shear (walls move); the films
+are set at the start of the first shear chunk (value computed from the settled bed, see
+`film_volume`).
+
+Coordinates: x across the slit (x = 0), free cell |x| < L/2; y periodic in [0, L_y); z up with
+the top of the (mean) glued bottom layer at z = 0.  Glued particles: type 2 (x < 0, moves at
+-V/2 in y) and type 3 (x > 0, +V/2); free particles type 1.
+"""
+from __future__ import annotations
+
+import math
+import re
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from workflow.layout import templates_dir
+from workflow.scene import Scene
+
+INSERT_VOLUME_FRACTION = 0.25  # of the insertion region (random sequential insertion)
+FREE_TYPE, LEFT_TYPE, RIGHT_TYPE = 1, 2, 3
+ATOM_COLUMNS = ["id", "type", "x", "y", "z", "vx", "vy", "vz", "radius", "mass",
+                "f_liquidFilmVolume", "f_liquidBridgeShare"]
+BRIDGE_COLUMNS = ["xi", "yi", "zi", "xj", "yj", "zj", "id_i", "id_j", "periodic", "bridge_volume"]
+THERMO_COLUMNS = ["step", "atoms", "ke", "film_total", "bridge_share_total", "liquid_total",
+                  "film_min", "bridge_share_min", "lost_total"]
+
+
+@dataclass(frozen=True)
+class Chunk:
+    """One LIGGGHTS process: steps (step0, step1] of one stage."""
+
+    index: int
+    stage: str          # "fill" | "settle" | "shear"
+    step0: int
+    step1: int
+    first_of_stage: bool
+    last_of_stage: bool
+
+    @property
+    def nsteps(self) -> int:
+        return self.step1 - self.step0
+
+
+def plan_chunks(scene: Scene) -> list[Chunk]:
+    """Split fill / settle / shear into checkpoint-sized chunks (multiples of the dump interval)."""
+    chunks: list[Chunk] = []
+    step = 0
+    for stage, secs in (("fill", scene.fill_duration_s), ("settle", scene.settle_duration_s),
+                        ("shear", scene.shear_duration_s)):
+        n = scene.stage_steps(secs)
+        end = step + n
+        first = True
+        while step < end:
+            nxt = min(step + scene.checkpoint_steps, end)
+            chunks.append(Chunk(len(chunks), stage, step, nxt, first, nxt == end))
+            first = False
+            step = nxt
+    return chunks
+
+
+def stage_bounds(chunks: list[Chunk]) -> dict[str, tuple[int, int]]:
+    out: dict[str, tuple[int, int]] = {}
+    for c in chunks:
+        lo, hi = out.get(c.stage, (c.step0, c.step1))
+        out[c.stage] = (min(lo, c.step0), max(hi, c.step1))
+    return out
+
+
+# ---- geometry ----------------------------------------------------------------------------
+def glued_positions(scene: Scene) -> tuple[np.ndarray, np.ndarray]:
+    """Centres [m] (n, 3) and types of the glued particles of both L-shaped halves.
+
+    Square lattices of spacing >= d_p: the bottom plate (centres at z = -d_p/2) and the side
+    walls (centres at x = -+(L/2 + d_p/2), up to H + side_wall_extra_height_dp d_p).  Each glued
+    particle is shifted along the wall normal by a seeded uniform random amount of total
+    width wall_roughness_dp d_p, so the walls are rough and do not impose a crystal.
+    """
+    d = scene.diameter_m
+    L, Ly, H = scene.width_m, scene.periodic_length_m, scene.fill_height_m
+    rng = np.random.default_rng(scene.seed)
+    amp = scene.wall_roughness_dp * d
+    ny = max(1, int(math.floor(Ly / d + 1e-9)))
+    y = (np.arange(ny) + 0.5) * (Ly / ny)
+    nx = max(1, int(math.floor(0.5 * L / d + 1e-9)))
+    xs = (np.arange(nx) + 0.5) * (0.5 * L / nx)
+    top = H + scene.side_wall_extra_height_dp * d
+    nz = max(1, int(math.ceil((top + 0.5 * d) / d)))
+    zs = -0.5 * d + np.arange(1, nz + 1) * d       # side column above the bottom row
+    pos, typ = [], []
+    for sign, t in ((-1.0, LEFT_TYPE), (1.0, RIGHT_TYPE)):
+        bx, by = np.meshgrid(xs, y, indexing="ij")
+        bottom = np.column_stack([sign * bx.ravel(), by.ravel(), np.full(bx.size, -0.5 * d)])
+        # the corner column and the side wall
+        cx = np.concatenate([[-0.5 * d], zs])
+        sz, sy = np.meshgrid(cx, y, indexing="ij")
+        side = np.column_stack([np.full(sz.size, sign * (0.5 * L + 0.5 * d)), sy.ravel(), sz.ravel()])
+        bottom[:, 2] += rng.uniform(-0.5, 0.5, len(bottom)) * amp
+        side[:, 0] += sign * rng.uniform(-0.5, 0.5, len(side)) * amp
+        pos += [bottom, side]
+        typ += [np.full(len(bottom), t), np.full(len(side), t)]
+    return np.concatenate(pos), np.concatenate(typ)
+
+
+def box_bounds(scene: Scene) -> dict[str, float]:
+    """Simulation box, safety planes and insertion region [m]."""
+    d = scene.diameter_m
+    L, Ly, H = scene.width_m, scene.periodic_length_m, scene.fill_height_m
+    amp = scene.wall_roughness_dp * d
+    ins_h = scene.n_free * scene.particle_volume_m3 / (INSERT_VOLUME_FRACTION * L * Ly)
+    ins_zlo = 0.5 * d + 0.5 * amp
+    ins_zhi = ins_zlo + max(ins_h, 2.0 * d)
+    safe = d + 0.5 * amp + 0.05 * d
+    return {
+        "xlo": -0.5 * L - safe - d, "xhi": 0.5 * L + safe + d,
+        "zlo": -safe - d, "zhi": ins_zhi + 2.0 * d,
+        "safe_z": -safe, "safe_xlo": -0.5 * L - safe, "safe_xhi": 0.5 * L + safe,
+        "ins_xlo": -0.5 * L + 0.5 * amp, "ins_xhi": 0.5 * L - 0.5 * amp,
+        "ins_zlo": ins_zlo, "ins_zhi": ins_zhi,
+    }
+
+
+def film_volume(scene: Scene, z_free: np.ndarray) -> tuple[float, float, float]:
+    """Film per free particle [m^3], Q0 and bed height H_bed [m] for settled centres z_free [m].
+
+    Q0 := total liquid / (L L_y H_bed), H_bed := 2 <z_i> over the free particles (for a bed of
+    uniform density from the plate top z = 0 to H_bed the mean centre height is H_bed / 2).
+    """
+    n = len(z_free)
+    h_bed = 2.0 * float(np.mean(z_free))
+    vol = scene.width_m * scene.periodic_length_m * h_bed
+    if scene.film_volume_per_particle_m3 is not None:
+        film = scene.film_volume_per_particle_m3
+        return film, film * n / vol, h_bed
+    q0 = scene.liquid_content_m3_m3
+    return q0 * vol / n, q0, h_bed
+
+
+# ---- rendering ---------------------------------------------------------------------------
+_PLACEHOLDER = re.compile(r"@([A-Za-z0-9_]+)@")
+
+
+def render_template(name: str, values: dict[str, object]) -> str:
+    """Fill @key@ placeholders of dem_inputs/templates/NAME.liggghts; every key must be given."""
+    text = (templates_dir() / f"{name}.liggghts").read_text()
+
+    def sub(m):
+        key = m.group(1)
+        if key not in values:
+            raise KeyError(f"template {name}.liggghts: no value for @{key}@")
+        v = values[key]
+        return f"{v:.17g}" if isinstance(v, float) else str(v)
+
+    return _PLACEHOLDER.sub(sub, text)
+
+
+def _pairs(value: float, n: int = 3) -> str:
+    return " ".join([f"{value:.17g}"] * (n * n))
+
+
+def _per_type(value: float, n: int = 3) -> str:
+    return " ".join([f"{value:.17g}"] * n)
+
+
+def model_values(scene: Scene) -> dict[str, object]:
+    """Placeholder values shared by all chunks."""
+    d = scene.diameter_m
+    normal = "hooke/stiffness" if scene.contact_model == "hooke" else "hertz"
+    kn = scene.normal_stiffness_N_m
+    vals: dict[str, object] = {
+        "scene": scene.name, "d_p": d, "r_p": scene.radius_m, "density": scene.density_kg_m3,
+        "Ly": scene.periodic_length_m, "dt": scene.timestep_s, "g": scene.gravity_m_s2,
+        "normal": normal, "skin": 0.25 * d,
+        "cohesion": "" if scene.liquid_mode == "off" else "cohesion liquid/migration",
+        "kn9": _pairs(kn), "kt9": _pairs(kn * scene.tangential_stiffness_ratio),
+        "gn9": _pairs(scene.gamman_per_s), "gt9": _pairs(0.0),
+        "mu9": _pairs(scene.friction), "E3": _per_type(scene.youngs_modulus_Pa),
+        "nu3": _per_type(scene.poisson_ratio), "e9": _pairs(scene.restitution),
+        "thermo_steps": scene.thermo_steps, "dump_steps": scene.dump_steps,
+        "n_free": scene.n_free, "seed1": _prime_seed(scene.seed, 1),
+        "seed2": _prime_seed(scene.seed, 2), "seed3": _prime_seed(scene.seed, 3),
+        "vminus": -0.5 * scene.shear_velocity_m_s, "vplus": 0.5 * scene.shear_velocity_m_s,
+    }
+    vals.update(box_bounds(scene))
+    return vals
+
+
+def _prime_seed(seed: int, k: int) -> int:
+    """LIGGGHTS insertion seeds must be primes > 10000: the k-th prime above 10007 + 1000 seed."""
+    n = 10007 + 1000 * (seed % 100000) + 97 * k
+    while not _is_prime(n):
+        n += 1
+    return n
+
+
+def _is_prime(n: int) -> bool:
+    if n < 2 or n % 2 == 0:
+        return n == 2
+    f = 3
+    while f * f <= n:
+        if n % f == 0:
+            return False
+        f += 2
+    return True
+
+
+def liquid_block(scene: Scene) -> str:
+    """Plugin settings; mode "passive" = bridges and migration with surface tension 0 (no force)."""
+    if scene.liquid_mode == "off":
+        return ""
+    gamma = scene.surface_tension_N_m if scene.liquid_mode == "full" else 0.0
+    return render_template("liquid_migration", {
+        "liquid_mode": scene.liquid_mode, "surface_tension": float(gamma),
+        "theta3": _per_type(scene.contact_angle_deg), "vmax": scene.max_bridge_volume_m3,
+        "vmin": scene.min_bridge_volume_m3, "chi": scene.distribution_coefficient})
+
+
+def glued_file_text(scene: Scene) -> str:
+    pos, typ = glued_positions(scene)
+    lines = [f"# {len(pos)} glued wall particles (type 2: x < 0, type 3: x > 0)"]
+    lines += [f"create_atoms {t} single {x:.17g} {y:.17g} {z:.17g} units box"
+              for (x, y, z), t in zip(pos, typ)]
+    return "\n".join(lines) + "\n"
+
+
+def render_chunk(scene: Scene, chunk: Chunk, *, dem_dir: Path, restart_in: Path | None,
+                 restart_out: Path, film: float | None = None, q0: float | None = None,
+                 liquid_block: str = "") -> str:
+    """The complete LIGGGHTS input of one chunk (paths absolute)."""
+    vals = model_values(scene)
+    vals.update(chunk=chunk.index, stage=chunk.stage, step0=chunk.step0, step1=chunk.step1,
+                nsteps=chunk.nsteps, glued_file=dem_dir / "glued.liggghts",
+                restart_in=restart_in, restart_out=restart_out,
+                dumps_dir=dem_dir / "dumps", settled_file=dem_dir / "settled.txt")
+    parts = ["header"]
+    parts.append("box_create" if chunk.index == 0 else "box_restart")
+    parts.append("model_hooke" if scene.contact_model == "hooke" else "model_hertz")
+    text = [render_template(p, vals) for p in parts]
+    text.append(render_template("model_common", vals))
+    text.append(liquid_block if scene.liquid_mode != "off" else render_template("liquid_dry", vals))
+    if chunk.index == 0:
+        text.append(render_template("fill", vals))
+    if chunk.stage == "shear" and scene.liquid_mode != "off":
+        text.append(render_template("bridges_compute", vals))
+    if chunk.stage == "shear":
+        if chunk.first_of_stage and scene.liquid_mode != "off":
+            vals.update(film=float(film), q0=float(q0))
+            text.append(render_template("wet", vals))
+        text.append(render_template("shear", vals))
+    text.append(render_template("output", vals))
+    if chunk.stage == "shear":
+        text.append(render_template("dumps", vals))
+        if scene.liquid_mode != "off":
+            text.append(render_template("bridges", vals))
+    text.append(render_template("run", vals))
+    if chunk.stage == "settle" and chunk.last_of_stage:
+        text.append(render_template("settled", vals))
+    text.append(render_template("restart", vals))
+    return "\n".join(text)

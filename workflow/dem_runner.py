@@ -1,0 +1,352 @@
+"""Run a scene on LIGGGHTS with mpirun, chunk by chunk, with checkpoints and --resume.
+
+Each chunk (workflow.dem_input.plan_chunks) is one `mpirun -np N liggghts` process that starts
+from the previous chunk's restart file and ends with `write_restart` (the command runs the
+contact-history pre_exchange, so the checkpoint holds consistent contact history; a mid-run
+`restart N` would not).  The runner records each finished chunk in state.json; `--resume`
+re-runs from the first unfinished chunk, so a resumed run executes exactly the processes of an
+uninterrupted one.  While a chunk runs, its thermo rows are parsed: progress (simulated time,
+steps/s, time left) is printed and the total liquid (films + bridge shares) is checked against
+its value when the films were set; a relative drift above LIQUID_TOLERANCE or a negative film
+stops the run with `DemRunError`.
+"""
+from __future__ import annotations
+
+import json
+import os
+import shutil
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+from workflow import run_paths as rp
+from workflow.atomic import atomic_path, write_json
+from workflow.dem_input import (ATOM_COLUMNS, BRIDGE_COLUMNS, THERMO_COLUMNS, Chunk,
+                                film_volume, glued_file_text, liquid_block, plan_chunks,
+                                render_chunk, stage_bounds)
+from workflow.errors import UserError
+from workflow.layout import dem_complete, dem_dir, dumps_dir, plugin_library, run_dir, run_json
+from workflow.scene import Scene
+
+LIQUID_TOLERANCE = 1e-9
+
+
+class DemRunError(RuntimeError):
+    """LIGGGHTS failed or the run broke an invariant (liquid drift, lost liquid)."""
+
+
+# ---- preparation -------------------------------------------------------------------------
+def check_tools(scene: Scene) -> tuple[str, str, Path | None]:
+    """mpirun, liggghts and (when the liquid model is on) the plugin; UserError if missing."""
+    mpirun = shutil.which("mpirun")
+    liggghts = shutil.which("liggghts")
+    if not mpirun:
+        raise UserError("mpirun not found on PATH: run `make setup`")
+    if not liggghts:
+        raise UserError("liggghts not found on PATH: run `make setup`")
+    lib = None
+    if scene.liquid_mode != "off":
+        lib = plugin_library().resolve()
+        if not lib.is_file():
+            raise UserError(f"scene {scene.name}: liquid.mode = {scene.liquid_mode!r} needs the "
+                            f"plugin {lib} (missing: run `make plugin`)")
+    return mpirun, liggghts, lib
+
+
+def prepare_run_dir(scene: Scene, *, resume: bool, force: bool) -> tuple[Path, dict]:
+    """Decide fresh start / resume; never touch a finished run unless `force`."""
+    run = run_dir(scene.name)
+    dem = dem_dir(run)
+    state_path = rp.state_file(run)
+    if dem_complete(run).exists() and not force:
+        raise UserError(f"{dem} holds a finished run (complete.json); use --force to run again")
+    if force and dem.exists():
+        shutil.rmtree(dem)
+    if resume and state_path.exists():
+        state = json.loads(state_path.read_text())
+        if state.get("scene_digest") != scene.digest():
+            raise UserError(f"{dem}: the scene {scene.source} changed since this run started; "
+                            "use --force to start over")
+        return run, state
+    if dem.exists() and any(dem.iterdir()) and not resume:
+        raise UserError(f"{dem} holds an unfinished run; use --resume to continue it "
+                        "or --force to start over")
+    for d in (dem, dumps_dir(run), rp.chunks_dir(run), rp.logs_dir(run), rp.restarts_dir(run),
+              rp.thermo_dir(run)):
+        d.mkdir(parents=True, exist_ok=True)
+    rp.glued_file(run).write_text(glued_file_text(scene))
+    state = {"scene": scene.name, "scene_digest": scene.digest(), "next_chunk": 0,
+             "liquid_reference": None, "film_volume_m3": None, "Q0": None, "H_bed_m": None,
+             "wall_time_s": 0.0, "chunk_wall_s": {}, "ranks": None, "max_liquid_drift": 0.0}
+    write_json(state_path, state)
+    return run, state
+
+
+# ---- one chunk ---------------------------------------------------------------------------
+def _parse_thermo(line: str) -> list[float] | None:
+    parts = line.split()
+    if len(parts) != len(THERMO_COLUMNS):
+        return None
+    try:
+        return [float(p) for p in parts]
+    except ValueError:
+        return None
+
+
+class Progress:
+    """Prints simulated time, steps/s and expected time left, at most every `every` s."""
+
+    def __init__(self, scene: Scene, total_steps: int, out=sys.stdout, every: float = 2.0):
+        self.scene, self.total, self.out, self.every = scene, total_steps, out, every
+        self.t_last = 0.0
+        self.rate = None
+        self._mark = None
+
+    def start_chunk(self, step: int):
+        self._mark = (time.monotonic(), step)
+
+    def update(self, stage: str, step: int, force: bool = False):
+        now = time.monotonic()
+        t0, s0 = self._mark
+        if now > t0 and step > s0:
+            self.rate = (step - s0) / (now - t0)
+        if not force and now - self.t_last < self.every:
+            return
+        self.t_last = now
+        left = (self.total - step) / self.rate if self.rate else float("nan")
+        rate = f"{self.rate:8.0f}" if self.rate else "       ?"
+        print(f"dem {self.scene.name}: {stage:6s} t = {step * self.scene.timestep_s:8.4f} s  "
+              f"step {step:>8d}/{self.total}  {rate} steps/s  ETA {left:6.0f} s",
+              file=self.out, flush=True)
+
+
+def _stop(proc: subprocess.Popen):
+    """Stop mpirun and its ranks (SIGTERM is forwarded; LIGGGHTS may ignore it: then KILL)."""
+    if proc.poll() is not None:
+        return
+    proc.send_signal(signal.SIGTERM)
+    try:
+        proc.wait(timeout=5)
+    except subprocess.TimeoutExpired:
+        proc.kill()
+        proc.wait()
+
+
+def mpirun_command(mpirun: str, liggghts: str, lib: Path | None, ranks: int,
+                   input_file: Path) -> list[str]:
+    cmd = [mpirun, "-np", str(ranks)]
+    if ranks > (os.cpu_count() or 1):
+        cmd.append("--oversubscribe")
+    if lib is not None:
+        cmd += ["-x", f"LD_PRELOAD={lib}"]
+    return cmd + [liggghts, "-in", str(input_file), "-log", "none", "-echo", "none"]
+
+
+def run_chunk(scene: Scene, run: Path, chunk: Chunk, state: dict, cmd: list[str],
+              progress: Progress) -> list[list[float]]:
+    """Run one chunk; return its thermo rows.  Raises DemRunError on failure or liquid drift."""
+    env = dict(os.environ)
+    if hasattr(os, "geteuid") and os.geteuid() == 0:
+        env.setdefault("OMPI_ALLOW_RUN_AS_ROOT", "1")
+        env.setdefault("OMPI_ALLOW_RUN_AS_ROOT_CONFIRM", "1")
+    rows: list[list[float]] = []
+    errors: list[str] = []
+    progress.start_chunk(chunk.step0)
+    ref = state.get("liquid_reference")
+    t0 = time.monotonic()
+    with open(rp.chunk_log(run, chunk.index), "w") as log:
+        proc = subprocess.Popen(cmd, cwd=dem_dir(run), env=env, stdout=subprocess.PIPE,
+                                stderr=subprocess.STDOUT, text=True, bufsize=1)
+        try:
+            for line in proc.stdout:
+                log.write(line)
+                if "ERROR" in line:
+                    errors.append(line.strip())
+                row = _parse_thermo(line)
+                if row is None:
+                    continue
+                rows.append(row)
+                step = int(row[0])
+                liquid = row[THERMO_COLUMNS.index("liquid_total")]
+                if chunk.stage == "shear" and chunk.first_of_stage and ref is None \
+                        and scene.liquid_mode != "off" and step == chunk.step0:
+                    ref = liquid
+                    _check_reference(scene, state, ref)
+                    state["liquid_reference"] = ref
+                if ref:
+                    drift = abs(liquid - ref) / ref
+                    state["max_liquid_drift"] = max(state["max_liquid_drift"], drift)
+                    fmin = row[THERMO_COLUMNS.index("film_min")]
+                    smin = row[THERMO_COLUMNS.index("bridge_share_min")]
+                    lost = row[THERMO_COLUMNS.index("lost_total")]
+                    if (drift > LIQUID_TOLERANCE or min(fmin, smin) < -LIQUID_TOLERANCE * ref
+                            or lost > 0.0):
+                        _stop(proc)
+                        raise DemRunError(
+                            f"liquid not conserved at step {step} (chunk {chunk.index}): total "
+                            f"{liquid:.17g} m^3 vs {ref:.17g} m^3 at the start, relative drift "
+                            f"{drift:.3g} (limit {LIQUID_TOLERANCE:g}); lost {lost:.3g} m^3, min film "
+                            f"{fmin:.3g}, min bridge share {smin:.3g}; log {rp.chunk_log(run, chunk.index)}")
+                progress.update(chunk.stage, step)
+            rc = proc.wait()
+        except BaseException:
+            _stop(proc)
+            raise
+    wall = time.monotonic() - t0
+    restart = rp.chunk_restart(run, chunk.index)
+    if rc != 0 or not restart.is_file():
+        why = errors[-1] if errors else f"exit code {rc}"
+        raise DemRunError(f"LIGGGHTS failed in chunk {chunk.index} ({chunk.stage}): {why}; "
+                          f"log {rp.chunk_log(run, chunk.index)}")
+    if not rows or int(rows[-1][0]) != chunk.step1:
+        raise DemRunError(f"chunk {chunk.index}: thermo ended at step "
+                          f"{int(rows[-1][0]) if rows else '?'}, expected {chunk.step1}")
+    state["chunk_wall_s"][str(chunk.index)] = wall
+    state["wall_time_s"] = float(sum(state["chunk_wall_s"].values()))
+    return rows
+
+
+def _check_reference(scene: Scene, state: dict, ref: float):
+    """The liquid right after the films were set must be n_free * film (nothing lost on setup)."""
+    expected = state["film_volume_m3"] * state["n_free"]
+    if abs(ref - expected) > LIQUID_TOLERANCE * expected:
+        raise DemRunError(f"total liquid after setting films is {ref:.17g} m^3, expected "
+                          f"{expected:.17g} m^3 (= {state['n_free']} x {state['film_volume_m3']:.6g})")
+
+
+# ---- whole run ---------------------------------------------------------------------------
+def run_scene(scene: Scene, *, ranks: int = 1, resume: bool = False, force: bool = False,
+              out=sys.stdout) -> Path:
+    """Run (or resume) the scene; return the run dir (runs/SCENE)."""
+    if ranks < 1:
+        raise UserError(f"--np {ranks}: the number of MPI ranks must be >= 1")
+    mpirun, liggghts, lib = check_tools(scene)
+    run, state = prepare_run_dir(scene, resume=resume, force=force)
+    chunks = plan_chunks(scene)
+    bounds = stage_bounds(chunks)
+    total = chunks[-1].step1
+    if state.get("ranks") not in (None, ranks):
+        print(f"dem {scene.name}: note: resuming on {ranks} ranks a run started on "
+              f"{state['ranks']} (the result will not be bit-identical)", file=out)
+    state["ranks"] = ranks
+    state["n_chunks"] = len(chunks)
+    progress = Progress(scene, total, out=out)
+    first = state["next_chunk"]
+    if first > 0:
+        print(f"dem {scene.name}: resuming after chunk {first - 1} "
+              f"(step {chunks[first - 1].step1} of {total})", file=out, flush=True)
+    for chunk in chunks[first:]:
+        if chunk.stage == "shear" and chunk.first_of_stage:
+            _set_films(scene, run, state)
+            write_json(run_json(run), run_record(scene, run, state, chunks, bounds))
+        restart_in = rp.chunk_restart(run, chunk.index - 1) if chunk.index else None
+        text = render_chunk(scene, chunk, dem_dir=dem_dir(run).resolve(),
+                            restart_in=restart_in.resolve() if restart_in else None,
+                            restart_out=rp.chunk_restart(run, chunk.index).resolve(),
+                            film=state.get("film_volume_m3"), q0=state.get("Q0"),
+                            liquid_block=liquid_block(scene))
+        inp = rp.chunk_input(run, chunk.index)
+        with atomic_path(inp) as tmp:
+            tmp.write_text(text)
+        shutil.copyfile(inp, dem_dir(run) / "in.liggghts")
+        cmd = mpirun_command(mpirun, liggghts, lib, ranks, inp.resolve())
+        rows = run_chunk(scene, run, chunk, state, cmd, progress)
+        with atomic_path(rp.chunk_thermo(run, chunk.index)) as tmp:
+            np.savetxt(tmp, np.array(rows), fmt="%.17g", header=" ".join(THERMO_COLUMNS))
+        state["next_chunk"] = chunk.index + 1
+        write_json(rp.state_file(run), state)
+        progress.update(chunk.stage, chunk.step1, force=True)
+        old = rp.chunk_restart(run, chunk.index - 1)
+        if chunk.index >= 1 and old.exists():
+            old.unlink()  # keep only the last checkpoint
+    thermo = merge_thermo(run, len(chunks))
+    write_json(run_json(run), run_record(scene, run, state, chunks, bounds))
+    write_json(dem_complete(run), completion_record(scene, state, chunks, thermo))
+    print(f"dem {scene.name}: complete in {state['wall_time_s']:.1f} s on {ranks} rank(s); "
+          f"outputs in {dem_dir(run)}", file=out, flush=True)
+    return run
+
+
+def _set_films(scene: Scene, run: Path, state: dict):
+    settled = np.loadtxt(rp.settled_file(run), skiprows=9, ndmin=2)
+    z = settled[settled[:, 1] == 1, 4]
+    state["n_free"] = int(len(z))
+    if scene.liquid_mode == "off":
+        state["H_bed_m"] = 2.0 * float(np.mean(z))
+        return
+    film, q0, h_bed = film_volume(scene, z)
+    state.update(film_volume_m3=film, Q0=q0, H_bed_m=h_bed)
+
+
+def merge_thermo(run: Path, n_chunks: int) -> np.ndarray:
+    """thermo.txt: the rows of all chunks; at a chunk boundary the later (restarted) row wins."""
+    by_step: dict[int, np.ndarray] = {}
+    for k in range(n_chunks):
+        rows = np.loadtxt(rp.chunk_thermo(run, k), ndmin=2)
+        for r in rows:
+            by_step[int(r[0])] = r
+    table = np.array([by_step[s] for s in sorted(by_step)])
+    with atomic_path(rp.thermo_file(run)) as tmp:
+        np.savetxt(tmp, table, fmt="%.17g", header=" ".join(THERMO_COLUMNS))
+    return table
+
+
+def run_record(scene: Scene, run: Path, state: dict, chunks: list[Chunk], bounds) -> dict:
+    """run.json: the SI values downstream needs (see docs/scenes.md)."""
+    dt = scene.timestep_s
+    s0, s1 = bounds["shear"]
+    dump_steps = list(range(s0, s1 + 1, scene.dump_steps))
+    return {
+        "scene": scene.name, "scene_file": scene.source, "units": "SI",
+        "d_p": scene.diameter_m, "density": scene.density_kg_m3,
+        "particle_mass": scene.mass_kg, "V": scene.shear_velocity_m_s,
+        "L": scene.width_m, "L_y": scene.periodic_length_m, "H": scene.fill_height_m,
+        "H_bed": state.get("H_bed_m"),
+        "Q0": state.get("Q0"),
+        "Q0_definition": "total liquid / (L * L_y * H_bed), H_bed = 2 * mean centre height of "
+                         "the free particles after settling (plate top at z = 0)",
+        "film_volume_per_particle": state.get("film_volume_m3"),
+        "n_free": state.get("n_free"), "gravity": [0.0, 0.0, -scene.gravity_m_s2],
+        "dt": dt, "collision_time": scene.collision_time_s,
+        "timestep_fraction_tc": scene.timestep_fraction_tc,
+        "geometry": {"x": "across the slit, slit at x = 0, free cell |x| < L/2",
+                     "y": "periodic, [0, L_y)", "z": "up, plate top at z = 0",
+                     "types": {"1": "free", "2": "glued, x < 0, v_y = -V/2",
+                               "3": "glued, x > 0, v_y = +V/2"}},
+        "contact": {"model": scene.contact_model, "kn": scene.normal_stiffness_N_m,
+                    "kt": scene.normal_stiffness_N_m * scene.tangential_stiffness_ratio,
+                    "gamman": scene.gamman_per_s, "restitution": scene.restitution,
+                    "friction": scene.friction, "youngs_modulus": scene.youngs_modulus_Pa,
+                    "poisson_ratio": scene.poisson_ratio},
+        "liquid": {"mode": scene.liquid_mode, "surface_tension": scene.surface_tension_N_m,
+                   "contact_angle_deg": scene.contact_angle_deg,
+                   "max_bridge_volume": scene.max_bridge_volume_m3,
+                   "min_bridge_volume": scene.min_bridge_volume_m3,
+                   "distribution_coefficient": scene.distribution_coefficient},
+        "steps": {k: list(v) for k, v in bounds.items()},
+        "shear_start_step": s0, "shear_start_time": s0 * dt, "shear_start_s": s0 * dt,
+        "dump_steps": dump_steps, "dump_times": [s * dt for s in dump_steps],
+        "dump_times_since_shear_start": [(s - s0) * dt for s in dump_steps],
+        "atoms_columns": ATOM_COLUMNS,
+        "bridges_columns": BRIDGE_COLUMNS if scene.liquid_mode != "off" else None,
+        "thermo_columns": THERMO_COLUMNS,
+        "checkpoint_steps": scene.checkpoint_steps, "seed": scene.seed,
+    }
+
+
+def completion_record(scene: Scene, state: dict, chunks: list[Chunk], thermo: np.ndarray) -> dict:
+    atoms = int(thermo[-1, THERMO_COLUMNS.index("atoms")])
+    steps = chunks[-1].step1
+    wall = state["wall_time_s"]
+    return {
+        "scene": scene.name, "wall_time_s": wall, "ranks": state["ranks"],
+        "atoms": atoms, "n_free": state.get("n_free"), "steps": steps,
+        "particle_steps_per_s": atoms * steps / wall if wall > 0 else None,
+        "chunks": len(chunks), "liquid_reference_m3": state.get("liquid_reference"),
+        "liquid_drift_max_rel": state.get("max_liquid_drift"),
+        "finished_utc": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
+    }

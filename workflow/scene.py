@@ -1,0 +1,395 @@
+"""Split-bottom shear cell scenes: TOML file -> validated `Scene` in SI units.
+
+A scene file has the sections below; every key names its unit (``_m``, ``_s``, ``_kg_m3``,
+``_dp`` = particle diameters, ``_dp3`` = d_p^3, ``_deg``, ...); keys without a unit are
+dimensionless.  Anything a scene leaves out takes the default in ``DEFAULTS`` (documented in
+docs/scenes.md).  A length may be given either in metres (``*_m``) or in particle diameters
+(``*_dp``), never both.  Validation raises `UserError` with one line naming file, key and value.
+
+Collision time of the linear spring-dashpot (hooke) contact, m_eff = m/2 for two equal spheres:
+    t_c = pi / sqrt(k_n/m_eff - (gamma_n/2)^2),   gamma_n = 2 zeta sqrt(k_n/m_eff)   [1/s]
+    zeta = -ln(e) / sqrt(pi^2 + ln(e)^2)
+and of the Hertz contact at the impact speed v (Johnson 1985):
+    t_c = 2.868 (m_eff^2 / (R_eff E_eff^2 v))^(1/5),  E_eff = E / (2 (1 - nu^2)),  R_eff = R/2.
+"""
+from __future__ import annotations
+
+import hashlib
+import json
+import math
+import tomllib
+from dataclasses import asdict, dataclass
+from pathlib import Path
+
+from workflow.errors import UserError
+from workflow.layout import scenes_dir
+
+LIQUID_MODES = ("off", "passive", "full")
+CONTACT_MODELS = ("hooke", "hertz")
+
+# section -> key -> default (None: no default / optional).  Lengths in the [cell] section and
+# the bridge volumes also accept the _dp / _dp3 spelling (see _ALIASES).
+DEFAULTS: dict[str, dict[str, object]] = {
+    "particles": {
+        "diameter_m": 2.2e-3,
+        "density_kg_m3": 2000.0,
+    },
+    "contact": {
+        "model": "hooke",
+        "normal_stiffness_N_m": 120.0,          # hooke
+        "tangential_stiffness_ratio": 2.0 / 7.0,  # k_t / k_n, hooke
+        "youngs_modulus_Pa": 5.0e6,             # hertz
+        "poisson_ratio": 0.45,                  # hertz
+        "impact_velocity_m_s": None,            # hertz t_c; default sqrt(g d_p)
+        "restitution": 0.5,
+        "friction": 0.5,
+    },
+    "liquid": {
+        "mode": "full",
+        "surface_tension_N_m": 0.020,
+        "contact_angle_deg": 20.0,
+        "max_bridge_volume_m3": None,           # default 0.007 d_p^3
+        "min_bridge_volume_m3": 0.0,
+        "distribution_coefficient": 1.0,
+        "liquid_content_m3_m3": 6.9e-3,         # Q0, see docs/scenes.md
+        "film_volume_per_particle_m3": None,    # alternative to Q0
+    },
+    "cell": {
+        "width_m": None,                        # L
+        "periodic_length_m": None,              # L_y
+        "fill_height_m": None,                  # H
+        "packing_fraction": 0.6,
+        "wall_roughness_dp": 0.2,
+        "side_wall_extra_height_dp": 2.0,
+    },
+    "shear": {
+        "velocity_m_s": 0.018,                  # V: halves move at -V/2, +V/2
+    },
+    "time": {
+        "timestep_fraction_tc": 0.02,
+        "fill_duration_s": 0.15,
+        "settle_duration_s": 0.25,
+        "shear_duration_s": None,
+        "thermo_interval_s": None,              # default dump_interval_s / 5
+        "dump_interval_s": None,
+        "checkpoint_interval_s": None,
+    },
+    "run": {
+        "seed": 5489,
+        "gravity_m_s2": 10.0,
+    },
+}
+# key in the file -> (canonical key, factor kind)
+_ALIASES = {
+    "cell": {"width_dp": "width_m", "periodic_length_dp": "periodic_length_m",
+             "fill_height_dp": "fill_height_m"},
+    "liquid": {"max_bridge_volume_dp3": "max_bridge_volume_m3",
+               "min_bridge_volume_dp3": "min_bridge_volume_m3",
+               "film_volume_per_particle_dp3": "film_volume_per_particle_m3"},
+}
+MAX_TIMESTEP_FRACTION = 0.2
+
+
+@dataclass(frozen=True)
+class Scene:
+    """A validated scene, all values SI (m, s, kg, N, Pa, rad where stated)."""
+
+    name: str
+    source: str
+    diameter_m: float
+    density_kg_m3: float
+    contact_model: str
+    normal_stiffness_N_m: float
+    tangential_stiffness_ratio: float
+    youngs_modulus_Pa: float
+    poisson_ratio: float
+    impact_velocity_m_s: float
+    restitution: float
+    friction: float
+    liquid_mode: str
+    surface_tension_N_m: float
+    contact_angle_deg: float
+    max_bridge_volume_m3: float
+    min_bridge_volume_m3: float
+    distribution_coefficient: float
+    liquid_content_m3_m3: float | None
+    film_volume_per_particle_m3: float | None
+    width_m: float
+    periodic_length_m: float
+    fill_height_m: float
+    packing_fraction: float
+    wall_roughness_dp: float
+    side_wall_extra_height_dp: float
+    shear_velocity_m_s: float
+    timestep_fraction_tc: float
+    fill_duration_s: float
+    settle_duration_s: float
+    shear_duration_s: float
+    thermo_interval_s: float
+    dump_interval_s: float
+    checkpoint_interval_s: float
+    seed: int
+    gravity_m_s2: float
+
+    # ---- derived quantities -------------------------------------------------------------
+    @property
+    def radius_m(self) -> float:
+        return 0.5 * self.diameter_m
+
+    @property
+    def particle_volume_m3(self) -> float:
+        return math.pi / 6.0 * self.diameter_m**3
+
+    @property
+    def mass_kg(self) -> float:
+        return self.density_kg_m3 * self.particle_volume_m3
+
+    @property
+    def meff_kg(self) -> float:
+        return 0.5 * self.mass_kg
+
+    @property
+    def damping_ratio(self) -> float:
+        le = math.log(self.restitution)
+        return -le / math.sqrt(math.pi**2 + le**2)
+
+    @property
+    def gamman_per_s(self) -> float:
+        """hooke/stiffness gamman (non-absolute damping: force = gamman m_eff v_n) [1/s]."""
+        return 2.0 * self.damping_ratio * math.sqrt(self.normal_stiffness_N_m / self.meff_kg)
+
+    @property
+    def collision_time_s(self) -> float:
+        if self.contact_model == "hooke":
+            w0 = math.sqrt(self.normal_stiffness_N_m / self.meff_kg)
+            return math.pi / (w0 * math.sqrt(1.0 - self.damping_ratio**2))
+        e_eff = self.youngs_modulus_Pa / (2.0 * (1.0 - self.poisson_ratio**2))
+        r_eff = 0.5 * self.radius_m
+        return 2.868 * (self.meff_kg**2 / (r_eff * e_eff**2 * self.impact_velocity_m_s)) ** 0.2
+
+    @property
+    def timestep_s(self) -> float:
+        return self.timestep_fraction_tc * self.collision_time_s
+
+    @property
+    def n_free(self) -> int:
+        """Free particles inserted: packing_fraction * L L_y H / V_p."""
+        vol = self.width_m * self.periodic_length_m * self.fill_height_m
+        return int(round(self.packing_fraction * vol / self.particle_volume_m3))
+
+    def steps(self, seconds: float) -> int:
+        return max(1, int(round(seconds / self.timestep_s)))
+
+    @property
+    def thermo_steps(self) -> int:
+        return self.steps(self.thermo_interval_s)
+
+    @property
+    def dump_steps(self) -> int:
+        """Dump interval, a multiple of the thermo interval."""
+        t = self.thermo_steps
+        return t * max(1, int(round(self.dump_interval_s / self.timestep_s / t)))
+
+    @property
+    def checkpoint_steps(self) -> int:
+        """Checkpoint (chunk) length, a multiple of the dump interval."""
+        d = self.dump_steps
+        return d * max(1, int(round(self.checkpoint_interval_s / self.timestep_s / d)))
+
+    def stage_steps(self, seconds: float) -> int:
+        """A stage length rounded up to a multiple of the dump interval."""
+        d = self.dump_steps
+        return d * max(1, math.ceil(seconds / self.timestep_s / d - 1e-9))
+
+    def to_dict(self) -> dict:
+        return asdict(self)
+
+    def digest(self) -> str:
+        """Hash of every value that changes the simulation (not the name or file path)."""
+        data = {k: v for k, v in asdict(self).items() if k not in ("name", "source")}
+        return hashlib.sha256(json.dumps(data, sort_keys=True).encode()).hexdigest()[:16]
+
+
+# ---- loading and validation ---------------------------------------------------------------
+def scene_path(scene: str) -> Path:
+    """A scene name (dem_inputs/scenes/NAME.toml) or a path to a .toml file."""
+    p = Path(scene)
+    if p.suffix == ".toml" or p.exists():
+        path = p
+    else:
+        path = scenes_dir() / f"{scene}.toml"
+    if not path.is_file():
+        known = ", ".join(sorted(q.stem for q in scenes_dir().glob("*.toml")))
+        raise UserError(f"scene file {path} not found (shipped scenes: {known})")
+    return path
+
+
+def load_scene(scene: str) -> Scene:
+    """Read, complete with defaults and validate a scene; UserError names file/key/value."""
+    path = scene_path(scene)
+    try:
+        raw = tomllib.loads(path.read_text())
+    except tomllib.TOMLDecodeError as exc:
+        raise UserError(f"{path}: not valid TOML: {exc}") from None
+    return scene_from_dict(raw, name=path.stem, source=str(path))
+
+
+def _merge(raw: dict, src: str) -> dict[str, dict[str, object]]:
+    values = {sec: dict(keys) for sec, keys in DEFAULTS.items()}
+    for sec, keys in raw.items():
+        if sec == "name":
+            continue
+        if sec not in DEFAULTS:
+            raise UserError(f"{src}: unknown section [{sec}] (known: {', '.join(DEFAULTS)})")
+        if not isinstance(keys, dict):
+            raise UserError(f"{src}: [{sec}] must be a table of keys, got {keys!r}")
+        seen = set()
+        for key, val in keys.items():
+            canon = _ALIASES.get(sec, {}).get(key, key)
+            if canon not in DEFAULTS[sec]:
+                raise UserError(f"{src}: unknown key {sec}.{key} = {val!r}")
+            if canon in seen:
+                raise UserError(f"{src}: {sec}.{key} given twice (in _m and _dp form)")
+            seen.add(canon)
+            values[sec][canon] = (key, val)
+    return values
+
+
+def _num(src, sec, key, val, *, positive=True, allow_zero=False):
+    if isinstance(val, bool) or not isinstance(val, (int, float)):
+        raise UserError(f"{src}: {sec}.{key} = {val!r} must be a number")
+    v = float(val)
+    if not math.isfinite(v):
+        raise UserError(f"{src}: {sec}.{key} = {val!r} must be finite")
+    if positive and (v < 0 or (v == 0 and not allow_zero)):
+        kind = "negative" if v < 0 else "zero"
+        raise UserError(f"{src}: {sec}.{key} = {val!r} is {kind}; it must be > 0"
+                        + (" or = 0" if allow_zero else ""))
+    return v
+
+
+def scene_from_dict(raw: dict, name: str = "scene", source: str = "<dict>") -> Scene:
+    src = source
+    v = _merge(raw, src)
+    name = str(raw.get("name", name))
+
+    def get(sec, key, *, required=False, positive=True, allow_zero=False, d_p=None, power=1):
+        entry = v[sec][key]
+        if isinstance(entry, tuple):
+            given_key, val = entry
+            x = _num(src, sec, given_key, val, positive=positive, allow_zero=allow_zero)
+            if given_key != key:  # _dp / _dp3 spelling
+                x *= d_p**power
+            return x
+        if entry is None:
+            if required:
+                raise UserError(f"{src}: missing key {sec}.{key}")
+            return None
+        return float(entry)
+
+    def raw_value(sec, key):
+        entry = v[sec][key]
+        return entry[1] if isinstance(entry, tuple) else entry
+
+    d_p = get("particles", "diameter_m")
+    rho = get("particles", "density_kg_m3")
+
+    model = raw_value("contact", "model")
+    if model not in CONTACT_MODELS:
+        raise UserError(f"{src}: contact.model = {model!r} must be one of {', '.join(CONTACT_MODELS)}")
+    restitution = get("contact", "restitution")
+    if not 0.0 < restitution < 1.0:
+        raise UserError(f"{src}: contact.restitution = {restitution!r} must lie in (0, 1)")
+    friction = get("contact", "friction", allow_zero=True)
+    g = get("run", "gravity_m_s2")
+    impact = get("contact", "impact_velocity_m_s")
+    if impact is None:
+        impact = math.sqrt(g * d_p)
+    poisson = get("contact", "poisson_ratio", allow_zero=True)
+    if not poisson < 0.5:
+        raise UserError(f"{src}: contact.poisson_ratio = {poisson!r} must be < 0.5")
+
+    mode = raw_value("liquid", "mode")
+    if mode not in LIQUID_MODES:
+        raise UserError(f"{src}: liquid.mode = {mode!r} must be one of {', '.join(LIQUID_MODES)}")
+    theta = get("liquid", "contact_angle_deg", allow_zero=True)
+    if theta >= 90.0:
+        raise UserError(f"{src}: liquid.contact_angle_deg = {theta!r} must be < 90 "
+                        "(a non-wetting liquid forms no bridges)")
+    vmax = get("liquid", "max_bridge_volume_m3", d_p=d_p, power=3)
+    if vmax is None:
+        vmax = 0.007 * d_p**3
+    vmin = get("liquid", "min_bridge_volume_m3", allow_zero=True, d_p=d_p, power=3)
+    if vmin >= vmax:
+        raise UserError(f"{src}: liquid.min_bridge_volume_m3 = {vmin!r} must be below "
+                        f"max_bridge_volume_m3 = {vmax!r}")
+    chi = get("liquid", "distribution_coefficient", allow_zero=True)
+    if chi > 1.0:
+        raise UserError(f"{src}: liquid.distribution_coefficient = {chi!r} must lie in [0, 1]")
+    film = get("liquid", "film_volume_per_particle_m3", allow_zero=True, d_p=d_p, power=3)
+    q0_given = isinstance(v["liquid"]["liquid_content_m3_m3"], tuple)
+    if film is not None and q0_given:
+        raise UserError(f"{src}: give liquid.liquid_content_m3_m3 or "
+                        "liquid.film_volume_per_particle_m3, not both")
+    q0 = None if film is not None else get("liquid", "liquid_content_m3_m3", allow_zero=True)
+
+    L = get("cell", "width_m", required=True, d_p=d_p)
+    Ly = get("cell", "periodic_length_m", required=True, d_p=d_p)
+    H = get("cell", "fill_height_m", required=True, d_p=d_p)
+    phi = get("cell", "packing_fraction")
+    if not phi < 0.74:
+        raise UserError(f"{src}: cell.packing_fraction = {phi!r} must be < 0.74 (densest packing)")
+    if Ly < 3.0 * d_p:
+        raise UserError(f"{src}: cell.periodic_length = {Ly!r} m is below 3 d_p = {3 * d_p!r} m")
+    if L < 6.0 * d_p:
+        raise UserError(f"{src}: cell.width = {L!r} m is below 6 d_p = {6 * d_p!r} m")
+    if H < 2.0 * d_p:
+        raise UserError(f"{src}: cell.fill_height = {H!r} m is below 2 d_p = {2 * d_p!r} m")
+    if q0 is not None and q0 >= 1.0 - phi:
+        raise UserError(f"{src}: liquid.liquid_content_m3_m3 = {q0!r} exceeds what the pores hold "
+                        f"(1 - packing_fraction = {1.0 - phi:.3g})")
+    if film is not None and film >= (1.0 - phi) / phi * math.pi / 6.0 * d_p**3:
+        raise UserError(f"{src}: liquid.film_volume_per_particle_m3 = {film!r} exceeds what the "
+                        "pores hold per particle")
+    rough = get("cell", "wall_roughness_dp", allow_zero=True)
+    if rough > 0.5:
+        raise UserError(f"{src}: cell.wall_roughness_dp = {rough!r} must be <= 0.5")
+    extra = get("cell", "side_wall_extra_height_dp", allow_zero=True)
+
+    V = get("shear", "velocity_m_s", allow_zero=True)
+    frac = get("time", "timestep_fraction_tc")
+    if frac > MAX_TIMESTEP_FRACTION:
+        raise UserError(f"{src}: time.timestep_fraction_tc = {frac!r} is above "
+                        f"{MAX_TIMESTEP_FRACTION} t_c (unstable contacts)")
+    shear_s = get("time", "shear_duration_s", required=True)
+    dump_s = get("time", "dump_interval_s", required=True)
+    thermo_s = get("time", "thermo_interval_s")
+    if thermo_s is None:
+        thermo_s = dump_s / 5.0
+    ckpt_s = get("time", "checkpoint_interval_s", required=True)
+
+    seed = raw_value("run", "seed")
+    if isinstance(seed, bool) or not isinstance(seed, int) or seed <= 0:
+        raise UserError(f"{src}: run.seed = {seed!r} must be a positive integer")
+
+    scene = Scene(
+        name=name, source=src, diameter_m=d_p, density_kg_m3=rho, contact_model=model,
+        normal_stiffness_N_m=get("contact", "normal_stiffness_N_m"),
+        tangential_stiffness_ratio=get("contact", "tangential_stiffness_ratio"),
+        youngs_modulus_Pa=get("contact", "youngs_modulus_Pa"), poisson_ratio=poisson,
+        impact_velocity_m_s=impact, restitution=restitution, friction=friction,
+        liquid_mode=mode, surface_tension_N_m=get("liquid", "surface_tension_N_m", allow_zero=True),
+        contact_angle_deg=theta, max_bridge_volume_m3=vmax, min_bridge_volume_m3=vmin,
+        distribution_coefficient=chi, liquid_content_m3_m3=q0, film_volume_per_particle_m3=film,
+        width_m=L, periodic_length_m=Ly, fill_height_m=H, packing_fraction=phi,
+        wall_roughness_dp=rough, side_wall_extra_height_dp=extra, shear_velocity_m_s=V,
+        timestep_fraction_tc=frac,
+        fill_duration_s=get("time", "fill_duration_s"),
+        settle_duration_s=get("time", "settle_duration_s"),
+        shear_duration_s=shear_s, thermo_interval_s=thermo_s, dump_interval_s=dump_s,
+        checkpoint_interval_s=ckpt_s, seed=seed, gravity_m_s2=g,
+    )
+    if scene.dump_interval_s < scene.timestep_s:
+        raise UserError(f"{src}: time.dump_interval_s = {dump_s!r} is below the time step "
+                        f"{scene.timestep_s:.3g} s")
+    return scene
