@@ -25,9 +25,10 @@ RUN_KEYS = {
     "d_p": ("d_p", "d_p_m", "diameter_m", "particle_diameter_m"),
     "V": ("V", "V_m_s", "shear_velocity_m_s"),
     "L": ("L", "L_m", "cell_width_m"),
-    "H": ("H", "H_m", "filling_height_m", "bed_height_m"),
+    "H": ("H_bed", "H", "H_m", "filling_height_m", "bed_height_m"),
     "Q0": ("Q0", "q0"),
-    "t_shear": ("shear_start_s", "t_shear_start", "shear_start_time_s", "t_shear", "shear_start"),
+    "dt": ("dt", "dt_s", "timestep_s"),
+    "t_shear": ("shear_start_time", "shear_start_s", "t_shear_start", "shear_start_time_s", "t_shear", "shear_start"),
 }
 
 
@@ -137,8 +138,11 @@ def load(run: Path) -> DemData:
             t_all = f["t"][()]
             Q_all = f["Q"][()]
             vy = f["vy"][()] if "vy" in f else None
+            t_unit = str(f.attrs.get("t_unit", "s"))
     except OSError as exc:
         raise UserError(f"{cg_path}: cannot read HDF5 ({exc})") from None
+    if t_unit == "timestep":             # CG written without dt: convert with the run's time step
+        t_all = t_all * run_value(rj, "dt", rj_path)
     if Q_all.shape != (t_all.size, z_all.size, x_full.size):
         raise UserError(f"{cg_path}: dataset Q has shape {Q_all.shape}, expected (nt, nz, nx) = "
                         f"{(t_all.size, z_all.size, x_full.size)}")

@@ -1,0 +1,23 @@
+"""`wetshear report RUN`: the validation report runs/S/report/index.html + metrics.json + PNGs
+(needs the calibration and calibrated continuum runs; the study and variants when present)."""
+from __future__ import annotations
+
+from workflow import layout
+
+
+def add_arguments(p):
+    p.add_argument("run", metavar="RUN", help="run directory (runs/SCENE) or scene name")
+
+
+def run(args) -> int:
+    from workflow.report import build_report
+    from workflow.run_arg import resolve_run
+    from workflow.validation_runs import calibrated_file
+
+    run_dir = resolve_run(args.run, need=calibrated_file,
+                          what="calibrated continuum runs; run `wetshear calibrate RUN` then "
+                               "`wetshear calibrate RUN --continuum`")
+    out = build_report(run_dir)
+    print(out)
+    print(layout.report_dir(run_dir) / "metrics.json")
+    return 0

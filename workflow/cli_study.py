@@ -1,0 +1,33 @@
+"""`wetshear study RUN`: cost and error of every modelling tier on a calibrated run
+(continuum/study.json; needs calibrate/calibration.json)."""
+from __future__ import annotations
+
+from workflow import layout
+from workflow.atomic import write_json
+from workflow.errors import UserError
+
+
+def add_arguments(p):
+    p.add_argument("run", metavar="RUN", help="run directory (runs/SCENE) or scene name")
+    p.add_argument("--quick", action="store_true", help="coarse grids only (for tests; seconds)")
+    p.add_argument("--max-paper-steps", type=int, default=40000,
+                   help="skip paper-scheme tiers needing more time steps (default 40000)")
+
+
+def run(args) -> int:
+    from workflow.run_arg import resolve_run
+    from workflow.study import run_study, study_file
+
+    if args.max_paper_steps < 0:
+        raise UserError(f"--max-paper-steps must be >= 0, got {args.max_paper_steps}")
+    run_dir = resolve_run(args.run, need=layout.calibration_file, what="calibration; run `wetshear calibrate RUN`")
+    st = run_study(run_dir, quick=args.quick, max_paper_steps=args.max_paper_steps)
+    write_json(study_file(run_dir), st)
+    print(f"{'tier':32s} {'wall_s':>9s} {'x_c/ref':>9s} {'x_c/DEM':>9s} {'prof/ref':>9s} {'prof/DEM':>9s}")
+    for t in st["tiers"]:
+        print(f"{t['tier']:32s} {t['wall_s']:9.3g} {t['error_ref']['x_c']:9.3g} {t['error_dem']['x_c']:9.3g} "
+              f"{t['error_ref']['profile']:9.3g} {t['error_dem']['profile']:9.3g}")
+    for s in st["skipped"]:
+        print(f"skipped {s['tier']}: {s['reason']}")
+    print(study_file(run_dir))
+    return 0

@@ -1,0 +1,54 @@
+# The validation pipeline of one scene (included by the top-level Makefile):
+#   make validate SCENE=name     (make demo = make validate SCENE=demo)
+# Stages are file targets, each written atomically by its command (tmp name + rename), so an
+# interrupted pipeline resumes at the first missing output; the DEM stage itself resumes from
+# its last checkpoint (`wetshear dem run --resume`).  Each stage's wall time goes to
+# $(RUN)/timings/STAGE.json and into the report.  docs/workflow.md describes every stage.
+RUNS_ROOT   ?= $(or $(WETSHEAR_RUNS),runs)
+RUN         := $(RUNS_ROOT)/$(SCENE)
+WETSHEAR    := $(PY) -m workflow.cli
+STUDY_FLAGS ?=
+CAL_FLAGS   ?=
+
+# $(call timed,STAGE,COMMAND): run COMMAND, record its wall time (atomically) on success.
+define timed
+@mkdir -p $(RUN)/timings
+@s=$$(date +%s.%N); $(2) && e=$$(date +%s.%N) && \
+  printf '{"wall_s": %s}\n' "$$(awk "BEGIN{print $$e - $$s}")" > $(RUN)/timings/.$(1).tmp && \
+  mv -f $(RUN)/timings/.$(1).tmp $(RUN)/timings/$(1).json
+endef
+
+.PHONY: validate validate-check
+validate: validate-check $(RUN)/report/index.html
+	@echo "validate $(SCENE): $(RUN)/report/index.html"
+
+# fail early, with one line, on a scene name that is neither a scene file nor an existing run
+validate-check:
+	@test -n "$(SCENE)" || { echo "validate: error: give SCENE=name"; exit 2; }
+	@test -f dem_inputs/scenes/$(SCENE).toml -o -f $(RUN)/dem/complete.json || \
+	  { echo "validate: error: unknown scene '$(SCENE)': no dem_inputs/scenes/$(SCENE).toml" \
+	    "(scenes: $$(ls dem_inputs/scenes/ 2>/dev/null | sed -n 's/\.toml$$//p' | tr '\n' ' '))"; exit 2; }
+
+$(RUN)/dem/complete.json:
+	$(call timed,dem,$(WETSHEAR) dem run $(SCENE) --np $(NP) --resume)
+
+$(RUN)/cg/fields.h5: $(RUN)/dem/complete.json
+	$(call timed,cg,$(WETSHEAR) cg $(RUN))
+
+$(RUN)/cg/fit.json: $(RUN)/cg/fields.h5
+	$(call timed,fit,$(WETSHEAR) fit $(RUN))
+
+$(RUN)/calibrate/calibration.json: $(RUN)/cg/fit.json
+	$(call timed,calibrate,$(WETSHEAR) calibrate $(RUN) $(CAL_FLAGS))
+
+$(RUN)/continuum/calibrated.h5: $(RUN)/calibrate/calibration.json
+	$(call timed,continuum,$(WETSHEAR) calibrate $(RUN) --continuum)
+
+$(RUN)/continuum/study.json: $(RUN)/continuum/calibrated.h5
+	$(call timed,study,$(WETSHEAR) study $(RUN) $(STUDY_FLAGS))
+
+$(RUN)/continuum/variants.json: $(RUN)/continuum/calibrated.h5
+	$(call timed,variants,$(WETSHEAR) calibrate $(RUN) --variants)
+
+$(RUN)/report/index.html: $(RUN)/continuum/study.json $(RUN)/continuum/variants.json
+	$(call timed,report,$(WETSHEAR) report $(RUN))

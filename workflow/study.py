@@ -1,0 +1,250 @@
+"""Speed-accuracy study of every modelling tier on one calibrated DEM run.
+
+Every continuum tier solves the calibrated problem (C_liq, gdot(x, z) of calibration.json)
+from the uniform initial state Q0 (the only one the analytical tiers can take), to the last
+DEM snapshot time, and is scored at the comparison heights (compare.default_heights) and at
+every DEM snapshot time t > 0 on
+- x_c: mean relative error of x_c(t) (4.1),
+- phi: mean relative error of phi(t) (4.2),
+- profile: RMS of Q(x) - Q_ref(x) at the last time over Q0,
+each the maximum over the heights, against (a) the finest continuum reference (full model,
+fast scheme, finest grid) and (b) the DEM.  Cost = wall seconds measured here, on a shared
+2-core machine.  The DEM tier costs its complete.json wall time.
+
+Tiers: drift, diffusion (closed forms, MODEL.md 2 split) and drift+diffusion (their additive
+combination Q_drift + Q_diff - Q0, valid for short times), simplified 1D (5.1) at two grids,
+full 2D (3.1) with the fast scheme at several grids and the paper's theta scheme at coarse
+grids and two time steps (skipped, saying why, when it would exceed ``max_paper_steps``).
+"""
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from workflow import layout
+from workflow.calibrate import centres
+from workflow.compare import default_heights, nearest_rows, row_baseline
+from workflow.validation_runs import analytic_V
+
+QUANTITIES = ("x_c", "phi", "profile")
+
+
+def study_file(run: Path) -> Path:
+    return layout.continuum_dir(run) / "study.json"
+
+
+@dataclass
+class Problem:
+    """The calibrated, non-dimensional problem every tier solves."""
+
+    C: float
+    V: float
+    Q0: float
+    Lx: float
+    H: float
+    W_top: float
+    H_fit: float
+    alpha: float
+    W_min: float
+    convention: str
+    heights: list
+    t: np.ndarray                   # evaluation times (> 0)
+    dem: dict = field(default_factory=dict)   # per height: x, Q (nt, nx) DEM, Q0_z, eps_z
+
+    def W(self, z):
+        from continuum.profiles import band_width
+        return np.asarray(band_width(np.asarray(z, float), W_top=self.W_top, H=self.H_fit,
+                                     alpha=self.alpha, W_min=self.W_min), float)
+
+    def gdot(self, x, z):
+        from continuum.profiles import shear_rate
+        return np.asarray(shear_rate(np.asarray(x)[None, :], self.W(z)[:, None], V=self.V,
+                                     convention=self.convention), float)
+
+    def gdot_max(self, z_cells):
+        return float(self.gdot(np.array([0.0]), z_cells).max())
+
+
+@dataclass
+class TierOutput:
+    """Profiles of one tier at the heights: {height: (x, Q (nt, nx))}, and its wall time."""
+
+    name: str
+    family: str
+    params: dict
+    wall_s: float
+    profiles: dict
+    info: dict = field(default_factory=dict)
+
+
+# ---------------------------------------------------------------------------------------
+def _rows_of(z_cells, heights):
+    return [int(np.argmin(np.abs(z_cells - h))) for h in heights]
+
+
+def tier_full(p: Problem, nx: int, nz: int, scheme: str, dt=None, name=None) -> TierOutput:
+    from continuum.solvers import solve_full
+
+    x, z = centres(nx, p.Lx), centres(nz, p.H)
+    gd = p.gdot(x, z)
+    t0 = time.perf_counter()
+    res = solve_full(times=p.t, C_liq=p.C, Q0=p.Q0, nx=nx, nz=nz, Lx=p.Lx, H=p.H, gdot=gd, scheme=scheme,
+                     dt=dt, V=p.V, W_top=p.W_top, alpha=p.alpha, W_min=p.W_min, convention=p.convention)
+    wall = time.perf_counter() - t0
+    Q = np.asarray(res.Q, float)
+    prof = {h: (x, Q[:, r, :]) for h, r in zip(p.heights, _rows_of(z, p.heights))}
+    info = {k: v for k, v in dict(getattr(res, "info", {}) or {}).items() if isinstance(v, (int, float, str))}
+    return TierOutput(name or f"full-2D {scheme} {nx}x{nz}" + (f" dt={dt:g}" if dt else ""), f"full-{scheme}",
+                      {"nx": nx, "nz": nz, "scheme": scheme, "dt": dt}, wall, prof, info)
+
+
+def tier_simplified(p: Problem, nx: int) -> TierOutput:
+    from continuum.solvers import solve_simplified
+
+    x = centres(nx, p.Lx)
+    prof, wall = {}, 0.0
+    for h in p.heights:
+        gd = p.gdot(x, np.array([h]))[0]
+        t0 = time.perf_counter()
+        res = solve_simplified(times=p.t, gdot=gd, C_liq=p.C, Q0=p.Q0, nx=nx, Lx=p.Lx, scheme="fast", V=p.V,
+                               convention=p.convention)
+        wall += time.perf_counter() - t0
+        prof[h] = (x, np.asarray(res.Q, float))
+    return TierOutput(f"simplified-1D {nx}", "simplified", {"nx": nx}, wall, prof)
+
+
+def tier_analytic(p: Problem, kind: str, nx: int = 400) -> TierOutput:
+    from continuum.analytic import diffusion_solution, drift_solution
+
+    x = centres(nx, p.Lx)
+    Va = analytic_V(p.V, p.convention)
+    prof, wall = {}, 0.0
+    for h in p.heights:
+        W = float(p.W(np.array([h]))[0])
+        t0 = time.perf_counter()
+        parts = []
+        for fn in ((drift_solution,) if kind == "drift" else (diffusion_solution,) if kind == "diffusion"
+                   else (drift_solution, diffusion_solution)):
+            parts.append(np.array([np.asarray(fn(x, float(tt), W=W, C_liq=p.C, V=Va, Q0=p.Q0), float)
+                                   for tt in p.t]))
+        Q = parts[0] if len(parts) == 1 else parts[0] + parts[1] - p.Q0   # additive split (MODEL.md 2)
+        wall += time.perf_counter() - t0
+        prof[h] = (x, Q)
+    return TierOutput(f"analytic {kind}", "analytic", {"kind": kind, "nx": nx}, wall, prof)
+
+
+# ---------------------------------------------------------------------------------------
+def _feat(x, Q, q0, eps):
+    from continuum.features import accumulated_liquid, peak_location
+    return np.asarray(peak_location(x, Q, q0, eps), float), np.asarray(accumulated_liquid(x, Q, q0, eps), float)
+
+
+def _mean_rel(a, b):
+    ok = np.isfinite(a) & np.isfinite(b) & (np.abs(b) > 0)
+    return float(np.mean(np.abs(a[ok] - b[ok]) / np.abs(b[ok]))) if ok.any() else float("nan")
+
+
+def errors_against(tier_prof: dict, ref_prof: dict, heights, ref_baseline: dict) -> dict:
+    """Max over heights of the x_c, phi and profile errors of a tier vs a reference.
+
+    ref_baseline: height -> (Q0_z, eps_z) used for both (eps > 0 for DEM data)."""
+    errs = {q: [] for q in QUANTITIES}
+    for h in heights:
+        (xt, Qt), (xr, Qr) = tier_prof[h], ref_prof[h]
+        q0, eps = ref_baseline[h]
+        xc_t, ph_t = _feat(xt, Qt, q0, eps)
+        xc_r, ph_r = _feat(xr, Qr, q0, eps)
+        errs["x_c"].append(_mean_rel(xc_t, xc_r))
+        errs["phi"].append(_mean_rel(ph_t, ph_r))
+        errs["profile"].append(float(np.sqrt(np.mean((np.interp(xr, xt, Qt[-1]) - Qr[-1]) ** 2)) / q0))
+    return {q: (float(np.max(v)) if np.all(np.isfinite(v)) else float("nan")) for q, v in errs.items()}
+
+
+def problem_from_run(run: Path, dem=None, cal=None) -> Problem:
+    from workflow.run_inputs import load
+    from workflow.validation_runs import load_calibration
+
+    dem = dem or load(run)
+    cal = cal or load_calibration(run)
+    st = cal["setup"]
+    rows = nearest_rows(dem.z, default_heights(dem.H))
+    heights = [float(dem.z[r]) for r in rows]
+    demd = {}
+    for h, r in zip(heights, rows):
+        q0, eps = row_baseline(dem.x, dem.Q[0, r], dem.Lx)
+        demd[h] = {"x": dem.x, "Q": dem.Q[1:, r, :], "Q0": q0, "eps": eps}
+    return Problem(C=float(cal["C_liq"]), V=dem.V, Q0=dem.Q0, Lx=dem.Lx, H=dem.H, W_top=dem.W_top,
+                   H_fit=dem.H_fit, alpha=dem.alpha, W_min=float(st["W_min"]), convention=st["convention"],
+                   heights=heights, t=dem.t[1:], dem=demd)
+
+
+def default_tiers(p: Problem, quick: bool, max_paper_steps: int):
+    """(callable, description) pairs, cheapest families first; the reference is the last fast tier."""
+    tiers = [(lambda: tier_analytic(p, "drift"), "analytic drift"),
+             (lambda: tier_analytic(p, "diffusion"), "analytic diffusion"),
+             (lambda: tier_analytic(p, "drift+diffusion"), "analytic drift+diffusion"),
+             (lambda: tier_simplified(p, 100), "simplified 100"),
+             (lambda: tier_simplified(p, 400), "simplified 400")]
+    grids_fast = [(25, 8), (50, 16), (100, 32)] if quick else [(50, 12), (100, 25), (200, 50), (400, 100)]
+    grids_paper = [(25, 8)] if quick else [(50, 12), (100, 25)]
+    skipped = []
+    for nx, nz in grids_paper:
+        dx = p.Lx / nx
+        dt_cfl = 0.5 * dx * dx / (p.C * p.gdot_max(centres(nz, p.H)))     # CFL 0.5 (appendix C)
+        for dt in (dt_cfl, dt_cfl / 2):
+            steps = int(math.ceil(p.t[-1] / dt))
+            if steps > max_paper_steps:
+                skipped.append({"tier": f"full-2D paper {nx}x{nz} dt={dt:.3g}",
+                                "reason": f"needs {steps} steps > max_paper_steps={max_paper_steps}"})
+                continue
+            tiers.append((lambda nx=nx, nz=nz, dt=dt: tier_full(p, nx, nz, "paper", dt=dt),
+                          f"paper {nx}x{nz} {dt:g}"))
+    for nx, nz in grids_fast:
+        tiers.append((lambda nx=nx, nz=nz: tier_full(p, nx, nz, "fast"), f"fast {nx}x{nz}"))
+    return tiers, skipped
+
+
+def dem_tier(run: Path, p: Problem) -> dict | None:
+    """The DEM run itself as a tier: its cost and its distance from the finest continuum model."""
+    from workflow.run_inputs import read_json
+    c = layout.dem_complete(run)
+    if not c.exists():
+        return None
+    comp = read_json(c, "DEM completion record")
+    wall = comp.get("wall_s", comp.get("wall_time_s"))
+    return {"wall_s": float(wall) if wall is not None else float("nan"),
+            "particles": comp.get("atoms", comp.get("n_particles"))}
+
+
+def run_study(run: Path, *, quick: bool = False, max_paper_steps: int = 40000, dem=None, cal=None) -> dict:
+    """Run every tier, score it and return the study.json content."""
+    p = problem_from_run(run, dem=dem, cal=cal)
+    tiers, skipped = default_tiers(p, quick, max_paper_steps)
+    outputs = [fn() for fn, _ in tiers]
+    ref = outputs[-1]                                   # finest fast full-2D grid
+    dem_prof = {h: (d["x"], d["Q"]) for h, d in p.dem.items()}
+    base_ref = {h: (p.Q0, 0.0) for h in p.heights}
+    base_dem = {h: (d["Q0"], d["eps"]) for h, d in p.dem.items()}
+    rows = []
+    for o in outputs:
+        e_ref = errors_against(o.profiles, ref.profiles, p.heights, base_ref)
+        e_dem = errors_against(o.profiles, dem_prof, p.heights, base_dem)
+        rows.append({"tier": o.name, "family": o.family, "params": o.params, "wall_s": o.wall_s,
+                     "error_ref": e_ref, "error_dem": e_dem, "info": o.info,
+                     "is_reference": o is ref})
+    d = dem_tier(run, p)
+    if d is not None:
+        e_ref = errors_against(dem_prof, ref.profiles, p.heights, base_dem)
+        rows.append({"tier": "DEM (this run)", "family": "dem", "params": {"particles": d["particles"]},
+                     "wall_s": d["wall_s"], "error_ref": e_ref,
+                     "error_dem": {q: 0.0 for q in QUANTITIES}, "info": {}, "is_reference": False})
+    return {"run": str(run), "C_liq": p.C, "heights": p.heights, "t": p.t.tolist(), "quick": quick,
+            "reference": ref.name, "quantities": list(QUANTITIES), "tiers": rows, "skipped": skipped,
+            "dem_sizes_note": "one DEM size (this run); a second size needs another DEM run of the scene "
+                              "at a different L_y, not run by the study",
+            "error_definitions": "max over heights; x_c, phi: mean relative error over DEM snapshot "
+                                 "times t > 0; profile: RMS(Q - Q_ref)/Q0 at the last time"}
