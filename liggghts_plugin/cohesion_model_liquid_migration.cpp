@@ -45,7 +45,7 @@ CohesionModel<COHESION_LIQUID_MIGRATION>::CohesionModel(LAMMPS *lmp, IContactHis
     : CohesionModelBase(lmp, hsetup, cmb),
       history_offset(0), is_wall_model(cmb ? cmb->is_wall() : false),
       surfaceTension(0.), maxBridgeVolume(0.), minBridgeVolume(0.), chi(1.), stopOnLost(false),
-      fix_film(0), fix_share(0), fix_pairshare(0), fix_wallshare(0), fix_lost(0), fix_exch(0),
+      fix_film(0), fix_share(0), fix_pairshare(0), fix_wallshare(0), fix_lost(0), fix_events(0), fix_exch(0),
       pass_active(false)
 {
   // bridge volume V_b (m^3); symmetric ("0"): both copies of a pair hold the same value
@@ -70,6 +70,7 @@ void CohesionModel<COHESION_LIQUID_MIGRATION>::createPerAtomProperties()
       {"liquidPairShare", "scalar", "yes", "no", 1},
       {"liquidWallBridge", "scalar", "yes", "no", 1},
       {"liquidLost", "scalar", "yes", "no", 1},
+      {"liquidBridgeEvents", "vector", "yes", "no", 2},
       {EXCH, "vector", "no", "yes", X_N},
   };
   for (const Spec &s : specs) {
@@ -93,6 +94,7 @@ void CohesionModel<COHESION_LIQUID_MIGRATION>::findPerAtomProperties()
   fix_pairshare = static_cast<FixPropertyAtom *>(modify->find_fix_property("liquidPairShare", "property/atom", "scalar", 0, 0, CALLER));
   fix_wallshare = static_cast<FixPropertyAtom *>(modify->find_fix_property("liquidWallBridge", "property/atom", "scalar", 0, 0, CALLER));
   fix_lost = static_cast<FixPropertyAtom *>(modify->find_fix_property("liquidLost", "property/atom", "scalar", 0, 0, CALLER));
+  fix_events = static_cast<FixPropertyAtom *>(modify->find_fix_property("liquidBridgeEvents", "property/atom", "vector", 2, 0, CALLER));
   fix_exch = static_cast<FixPropertyAtom *>(modify->find_fix_property(EXCH, "property/atom", "vector", X_N, 0, CALLER));
 }
 
@@ -283,7 +285,8 @@ void CohesionModel<COHESION_LIQUID_MIGRATION>::surfacesClose(SurfacesCloseData &
       double **x = fix_exch->array_atom;
       x[i][X_RELEASED] += 0.5 * Vb;
       seen[i] += 0.5 * Vb;
-      if (own_j) { x[j][X_RELEASED] += 0.5 * Vb; seen[j] += 0.5 * Vb; }
+      fix_events->array_atom[i][1] += 0.5;
+      if (own_j) { x[j][X_RELEASED] += 0.5 * Vb; seen[j] += 0.5 * Vb; fix_events->array_atom[j][1] += 0.5; }
     }
     return;
   }
@@ -357,7 +360,8 @@ void CohesionModel<COHESION_LIQUID_MIGRATION>::endPass(SurfacesIntersectData &, 
     if (b.flags) *b.flags |= CONTACT_COHESION_MODEL;
     debit[b.i] += di;
     newshare[b.i] += 0.5 * Vb;
-    if (own_j) { debit[b.j] += dj; newshare[b.j] += 0.5 * Vb; }
+    fix_events->array_atom[b.i][0] += 0.5;
+    if (own_j) { debit[b.j] += dj; newshare[b.j] += 0.5 * Vb; fix_events->array_atom[b.j][0] += 0.5; }
   }
 
   // apply to owned atoms; lost liquid = pair-bridge share held at the start of the step
@@ -418,6 +422,7 @@ void CohesionModel<COHESION_LIQUID_MIGRATION>::wallContact(SurfacesCloseData &sc
         film[i] -= V;
         fix_wallshare->vector_atom[i] += V;
         fix_share->vector_atom[i] += V;
+        fix_events->array_atom[i][0] += 1.;
       }
     }
     return;
@@ -431,6 +436,7 @@ void CohesionModel<COHESION_LIQUID_MIGRATION>::wallContact(SurfacesCloseData &sc
       fix_film->vector_atom[i] += Vb;
       fix_wallshare->vector_atom[i] -= Vb;
       fix_share->vector_atom[i] -= Vb;
+      fix_events->array_atom[i][1] += 1.;
     }
     return;
   }

@@ -65,6 +65,7 @@ private:
   FixPropertyAtom *fix_pairshare;  // liquidPairShare    (internal: half of each pair bridge)
   FixPropertyAtom *fix_wallshare;  // liquidWallBridge   (internal: all wall bridges)
   FixPropertyAtom *fix_lost;       // liquidLost         (liquid of wet pairs that vanished unruptured)
+  FixPropertyAtom *fix_events;     // liquidBridgeEvents [formations, ruptures]: 1/2 per pair side, 1 per wall bridge
   FixPropertyAtom *fix_exch;       // liquidMigrationExchange (internal, ghost comm: film, released, n_wet, n_form)
 
   // pass state (pair instance only)

@@ -1,0 +1,171 @@
+"""Run the real LIGGGHTS with the liquid/migration plugin and parse its output.
+
+Used by the tests in tests/plugin only: write an input script, run
+`mpirun -np N -x LD_PRELOAD=<plugin> liggghts -in in.lmp` under `timeout -s KILL`,
+then read thermo columns from the log, `dump local` and `dump custom` files.
+"""
+from __future__ import annotations
+
+import os
+import shutil
+import subprocess
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[2]
+PLUGIN = Path(os.environ.get("WETSHEAR_PLUGIN", ROOT / "liggghts_plugin" / "build" / "libliquidmigration.so"))
+
+# Material block shared by the tests (SI units).  Hertz with a soft Young's modulus keeps
+# the time step large; the liquid parameters are MODEL.md-like (2 mm glass beads, water).
+MATERIALS = """\
+fix m1 all property/global youngsModulus peratomtype {E}
+fix m2 all property/global poissonsRatio peratomtype 0.45
+fix m3 all property/global coefficientRestitution peratomtypepair 1 {e}
+fix m4 all property/global coefficientFriction peratomtypepair 1 0.5
+"""
+
+LIQUID = """\
+fix l1 all property/global surfaceTension scalar {gamma}
+fix l2 all property/global contactAngle peratomtype {theta}
+fix l3 all property/global maxBridgeVolume scalar {vmax}
+"""
+
+
+def materials(E=5e6, e=0.9):
+    return MATERIALS.format(E=E, e=e)
+
+
+def liquid(gamma=0.072, theta=20.0, vmax=8e-11, vmin=None, chi=None, stop_on_lost=None):
+    s = LIQUID.format(gamma=gamma, theta=theta, vmax=vmax)
+    if vmin is not None:
+        s += f"fix l4 all property/global minBridgeVolume scalar {vmin}\n"
+    if chi is not None:
+        s += f"fix l5 all property/global distributionCoefficient scalar {chi}\n"
+    if stop_on_lost is not None:
+        s += f"fix l6 all property/global stopOnLostLiquid scalar {stop_on_lost}\n"
+    return s
+
+
+def header(box=0.01, boundary="f f f", processors=None):
+    """Common start of an input: granular atoms, SI units, a cubic box of half width `box`."""
+    procs = f"processors {processors}\n" if processors else ""
+    return f"""\
+atom_style granular
+atom_modify map array
+boundary {boundary}
+newton off
+communicate single vel yes
+units si
+{procs}region domain block -{box} {box} -{box} {box} -{box} {box} units box
+create_box 1 domain
+neighbor 0.0002 bin
+neigh_modify delay 0
+"""
+
+
+@dataclass
+class Result:
+    returncode: int
+    output: str
+    workdir: Path
+
+    @property
+    def log(self) -> str:
+        p = self.workdir / "log.liggghts"
+        return p.read_text() if p.exists() else ""
+
+    def thermo(self) -> dict[str, np.ndarray]:
+        """All thermo blocks of the log concatenated: column name -> values."""
+        lines = self.log.splitlines()
+        cols: list[str] | None = None
+        data: dict[str, list[float]] = {}
+        for line in lines:
+            parts = line.split()
+            if parts and parts[0] == "Step":
+                cols = parts
+                for c in cols:
+                    data.setdefault(c, [])
+                continue
+            if cols is None:
+                continue
+            if len(parts) == len(cols):
+                try:
+                    vals = [float(v) for v in parts]
+                except ValueError:
+                    cols = None
+                    continue
+                for c, v in zip(cols, vals):
+                    data[c].append(v)
+            else:
+                cols = None
+        return {k: np.array(v) for k, v in data.items()}
+
+
+def run(script: str, workdir: Path, np_: int = 1, timeout: float = 60.0, files: dict | None = None) -> Result:
+    """Run `script` with the plugin on `np_` ranks in `workdir`; never raises on failure."""
+    assert PLUGIN.exists(), f"{PLUGIN} missing: run `make plugin`"
+    workdir.mkdir(parents=True, exist_ok=True)
+    (workdir / "in.lmp").write_text(script)
+    for name, text in (files or {}).items():
+        (workdir / name).write_text(text)
+    env = {**os.environ, "OMPI_ALLOW_RUN_AS_ROOT": "1", "OMPI_ALLOW_RUN_AS_ROOT_CONFIRM": "1",
+           "OMPI_MCA_rmaps_base_oversubscribe": "1"}
+    liggghts = shutil.which("liggghts") or "/usr/bin/liggghts"
+    cmd = ["timeout", "-s", "KILL", str(timeout), "mpirun", "-np", str(np_), "--oversubscribe",
+           "-x", f"LD_PRELOAD={PLUGIN}", liggghts, "-in", "in.lmp", "-echo", "none"]
+    proc = subprocess.run(cmd, cwd=workdir, capture_output=True, text=True, env=env)
+    return Result(proc.returncode, proc.stdout + proc.stderr, workdir)
+
+
+def read_dump_local(path: Path) -> list[tuple[int, np.ndarray]]:
+    """`dump local` file -> [(timestep, rows x columns array)]."""
+    out = []
+    lines = Path(path).read_text().splitlines()
+    k = 0
+    while k < len(lines):
+        if lines[k].startswith("ITEM: TIMESTEP"):
+            step = int(lines[k + 1])
+            n = int(lines[k + 3])
+            while not lines[k].startswith("ITEM: ENTRIES"):
+                k += 1
+            rows = [list(map(float, lines[k + 1 + r].split())) for r in range(n)]
+            out.append((step, np.array(rows).reshape(n, -1) if n else np.zeros((0, 0))))
+            k += 1 + n
+        else:
+            k += 1
+    return out
+
+
+def read_dump_custom(path: Path) -> list[tuple[int, list[str], np.ndarray]]:
+    """`dump custom` file -> [(timestep, column names, rows sorted by the first column)]."""
+    out = []
+    lines = Path(path).read_text().splitlines()
+    k = 0
+    while k < len(lines):
+        if lines[k].startswith("ITEM: TIMESTEP"):
+            step = int(lines[k + 1])
+            n = int(lines[k + 3])
+            while not lines[k].startswith("ITEM: ATOMS"):
+                k += 1
+            cols = lines[k].split()[2:]
+            rows = np.array([list(map(float, lines[k + 1 + r].split())) for r in range(n)]).reshape(n, len(cols))
+            rows = rows[np.argsort(rows[:, 0])] if n else rows
+            out.append((step, cols, rows))
+            k += 1 + n
+        else:
+            k += 1
+    return out
+
+
+def willett(s, vb, reff, gamma, theta_rad):
+    """Willett et al. (2000) simplified capillary force magnitude (MODEL.md 3.2), N."""
+    f0 = 2 * np.pi * reff * gamma * np.cos(theta_rad)
+    sh = np.where(s > 0, s, 0.0) * np.sqrt(reff / vb)
+    return f0 / (1 + 1.05 * sh + 2.5 * sh**2)
+
+
+def rupture_distance(vb, theta_rad):
+    """s_c = (1 + theta/2) V_b^(1/3) (MODEL.md 3.2), m."""
+    return (1 + theta_rad / 2) * np.cbrt(vb)
