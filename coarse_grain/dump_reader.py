@@ -1,0 +1,260 @@
+"""Streaming readers for LIGGGHTS/LAMMPS text dumps (`dump custom` and `dump local`).
+
+A dump file holds one or many snapshots, each::
+
+    ITEM: TIMESTEP
+    <step>
+    ITEM: NUMBER OF ATOMS        (dump custom)   |  ITEM: NUMBER OF ENTRIES  (dump local)
+    <n>
+    ITEM: BOX BOUNDS pp pp ff    (3 lines "lo hi", or "lo hi tilt" for a triclinic box)
+    ITEM: ATOMS id type x ...    |  ITEM: ENTRIES c_pgl[1] c_pgl[2] ...
+    <n rows>
+
+Files may be plain text or gzip (``.gz``).  Snapshots are yielded one at a time, so memory
+does not grow with the length of the run.  A snapshot cut short by the end of its file
+(a dump still being written) is skipped with a warning; any other defect is a
+:class:`DumpFormatError` naming the file, the snapshot's timestep and the line.
+"""
+from __future__ import annotations
+
+import glob
+import gzip
+import io
+import os
+import re
+import warnings
+from collections.abc import Iterator, Sequence
+
+import numpy as np
+
+
+class DumpFormatError(ValueError):
+    """A malformed dump; the message names the file, the timestep and the line number."""
+
+
+class TruncatedSnapshotWarning(UserWarning):
+    """The last snapshot of a file was cut short (skipped)."""
+
+
+class Snapshot:
+    """One snapshot of a dump; its rows are parsed on first access of ``data``.
+
+    step: timestep; box: (3, 2) lo/hi bounds in the dump's length unit; periodic: per axis
+    (x, y, z) whether the boundary flag is "pp"; columns: header names (for `dump local`
+    the names LIGGGHTS printed, e.g. ``c_pgl[1]``); data: (n, ncol) float array;
+    line: 1-based line number of its "ITEM: TIMESTEP" in ``path``.  Lazy parsing lets a
+    reader stream past snapshots another MPI rank handles at the cost of reading lines only.
+    """
+
+    def __init__(self, path: str, step: int, box: np.ndarray, periodic: tuple[bool, bool, bool],
+                 columns: list[str], rows: list[str] | np.ndarray, kind: str, line: int = 0,
+                 first_row_line: int = 0):
+        self.path, self.step, self.box, self.periodic = path, step, box, periodic
+        self.columns, self.kind, self.line = columns, kind, line
+        self._first = first_row_line
+        self._index = {name: k for k, name in enumerate(columns)}
+        if isinstance(rows, np.ndarray):
+            self._data, self._rows = rows, None
+        else:
+            self._data, self._rows = None, rows
+
+    @property
+    def data(self) -> np.ndarray:
+        if self._data is None:
+            self._data = _parse_rows(self._rows, len(self.columns), self.path, self.step, self._first)
+            self._rows = None
+        return self._data
+
+    @property
+    def n(self) -> int:
+        return len(self._rows) if self._data is None else self._data.shape[0]
+
+    def where(self) -> str:
+        return f"{self.path}: snapshot at timestep {self.step} (line {self.line})"
+
+    def has(self, name: str) -> bool:
+        return name in self._index
+
+    def column(self, name: str) -> np.ndarray:
+        """The column called ``name`` (header name); a DumpFormatError if it is missing."""
+        try:
+            k = self._index[name]
+        except KeyError:
+            raise DumpFormatError(f"{self.where()}: missing required column '{name}' "
+                                  f"(columns: {' '.join(self.columns)})") from None
+        return self.data[:, k]
+
+    def require(self, names: Sequence[str]) -> None:
+        for name in names:
+            if name not in self._index:
+                self.column(name)
+
+
+def natural_key(path: str):
+    """Sort key that orders atoms.2000.txt before atoms.10000.txt."""
+    return [int(tok) if tok.isdigit() else tok for tok in re.split(r"(\d+)", os.path.basename(path))]
+
+
+def expand_glob(pattern: str, what: str = "dump") -> list[str]:
+    """Files matching ``pattern`` in natural order; a clear error if there are none."""
+    paths = sorted(glob.glob(pattern), key=natural_key)
+    if not paths:
+        raise FileNotFoundError(f"no {what} files match '{pattern}'")
+    return paths
+
+
+def _open_text(path: str):
+    if path.endswith(".gz"):
+        return io.TextIOWrapper(gzip.open(path, "rb"), encoding="ascii", errors="replace")
+    return open(path, "r", encoding="ascii", errors="replace")
+
+
+class _Lines:
+    """Line iterator that counts line numbers (1-based) and reports end of file as None."""
+
+    def __init__(self, fh):
+        self._fh = fh
+        self.lineno = 0
+
+    def next(self) -> str | None:
+        line = self._fh.readline()
+        if not line:
+            return None
+        self.lineno += 1
+        return line
+
+    def take(self, n: int) -> list[str]:
+        out = []
+        for _ in range(n):
+            line = self._fh.readline()
+            if not line:
+                break
+            self.lineno += 1
+            out.append(line)
+        return out
+
+
+class _Truncated(Exception):
+    pass
+
+
+def _parse_rows(rows: list[str], ncol: int, path: str, step: int, first_line: int) -> np.ndarray:
+    """Rows of numbers -> (n, ncol) array; on any defect find the first bad line and say so."""
+    if not rows:
+        return np.zeros((0, ncol))
+    try:
+        arr = np.array(" ".join(rows).split(), dtype=float)
+    except ValueError:
+        arr = None
+    if arr is not None and arr.size == len(rows) * ncol:
+        arr = arr.reshape(len(rows), ncol)
+        # equal total count can still hide a short row next to a long one: check cheaply
+        counts = np.fromiter((r.count(" ") for r in rows), dtype=np.int64, count=len(rows))
+        if counts.min() == counts.max():
+            return arr
+    for k, row in enumerate(rows):  # slow path: locate the defect
+        toks = row.split()
+        where = f"{path}: snapshot at timestep {step}, line {first_line + k}"
+        if len(toks) != ncol:
+            raise DumpFormatError(f"{where}: expected {ncol} columns, found {len(toks)}")
+        for tok in toks:
+            try:
+                float(tok)
+            except ValueError:
+                raise DumpFormatError(f"{where}: non-numeric value '{tok}'") from None
+    return np.array([row.split() for row in rows], dtype=float)  # only the spacing differed
+
+
+def _expect_item(lines: _Lines, prefix: str, path: str, step, at_start: bool = False) -> str | None:
+    line = lines.next()
+    if line is None:
+        if at_start:
+            return None
+        raise _Truncated()
+    if not line.startswith(prefix):
+        st = f"timestep {step}" if step is not None else "start of snapshot"
+        raise DumpFormatError(f"{path}: snapshot at {st}, line {lines.lineno}: expected '{prefix}', "
+                              f"found '{line.strip()[:60]}'")
+    return line
+
+
+def _int_line(lines: _Lines, path: str, step, what: str) -> int:
+    line = lines.next()
+    if line is None:
+        raise _Truncated()
+    try:
+        return int(line.strip())
+    except ValueError:
+        st = f"timestep {step}" if step is not None else "start of snapshot"
+        raise DumpFormatError(f"{path}: snapshot at {st}, line {lines.lineno}: "
+                              f"{what} is not an integer: '{line.strip()[:40]}'") from None
+
+
+def _read_snapshot(lines: _Lines, path: str) -> Snapshot | None:
+    """Read one snapshot (None at a clean end of file); its rows are parsed lazily."""
+    if _expect_item(lines, "ITEM: TIMESTEP", path, None, at_start=True) is None:
+        return None
+    start = lines.lineno
+    step = _int_line(lines, path, None, "timestep")
+    head = _expect_item(lines, "ITEM: NUMBER OF", path, step)
+    kind = "atoms" if "ATOMS" in head else "entries"
+    n = _int_line(lines, path, step, "number of rows")
+    if n < 0:
+        raise DumpFormatError(f"{path}: snapshot at timestep {step}, line {lines.lineno}: negative count {n}")
+    bounds = _expect_item(lines, "ITEM: BOX BOUNDS", path, step)
+    flags = bounds.split()[3:]
+    flags = [f for f in flags if f not in ("xy", "xz", "yz")]
+    periodic = tuple((flags[k] == "pp") if k < len(flags) else False for k in range(3))
+    box = np.zeros((3, 2))
+    for k in range(3):
+        line = lines.next()
+        if line is None:
+            raise _Truncated()
+        toks = line.split()
+        try:
+            box[k] = [float(toks[0]), float(toks[1])]
+        except (ValueError, IndexError):
+            raise DumpFormatError(f"{path}: snapshot at timestep {step}, line {lines.lineno}: "
+                                  f"bad box bounds '{line.strip()[:60]}'") from None
+    header = _expect_item(lines, "ITEM: ATOMS" if kind == "atoms" else "ITEM: ENTRIES", path, step)
+    columns = header.split()[2:]
+    if not columns:
+        raise DumpFormatError(f"{path}: snapshot at timestep {step}, line {lines.lineno}: no column names")
+    first = lines.lineno + 1
+    rows = lines.take(n)
+    if len(rows) < n:
+        raise _Truncated()
+    return Snapshot(path=path, step=step, box=box, periodic=periodic, columns=columns, rows=rows,
+                    kind=kind, line=start, first_row_line=first)
+
+
+def iter_file(path: str) -> Iterator[Snapshot]:
+    """Snapshots of one file in order (a truncated last one is skipped with a warning)."""
+    with _open_text(path) as fh:
+        lines = _Lines(fh)
+        while True:
+            try:
+                snap = _read_snapshot(lines, path)
+            except _Truncated:
+                warnings.warn(f"{path}: last snapshot (from line {lines.lineno}) is truncated: skipped",
+                              TruncatedSnapshotWarning, stacklevel=2)
+                return
+            except (OSError, EOFError) as exc:  # e.g. a gzip stream cut short
+                warnings.warn(f"{path}: unreadable after line {lines.lineno} ({exc}): rest skipped",
+                              TruncatedSnapshotWarning, stacklevel=2)
+                return
+            if snap is None:
+                return
+            yield snap
+
+
+def iter_snapshots(paths: Sequence[str]) -> Iterator[Snapshot]:
+    """Snapshots of many files (in the given order), one at a time; timesteps must increase."""
+    last = None
+    for path in paths:
+        for snap in iter_file(path):
+            if last is not None and snap.step <= last[0]:
+                raise DumpFormatError(f"{snap.where()}: timestep does not come after "
+                                      f"timestep {last[0]} of {last[1]}")
+            last = (snap.step, path)
+            yield snap

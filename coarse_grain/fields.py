@@ -1,0 +1,224 @@
+"""Continuum fields of one snapshot: liquid Q (film + bridge), solid fraction, density,
+momentum, particle counts (MODEL.md section 4).  Lengths and fields in the dump's units
+(SI for wetshear): Q and solid fraction are volume per volume, rho in kg/m^3, p_y in
+kg/(m^2 s), v_y = p_y / rho in m/s, shear rate dv_y/dx in 1/s.
+"""
+from __future__ import annotations
+
+import warnings
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from coarse_grain.bridges import BridgeColumns, gauss_legendre_points, read_bridges
+from coarse_grain.dump_reader import DumpFormatError, Snapshot
+from coarse_grain.grid import Grid
+from coarse_grain.kernel import DEFAULT_CUT, cell_counts, deposit
+
+SUM_FIELDS = ("Q_film", "Q_bridge", "solid_fraction", "rho", "py")
+COUNT_FIELD = "count"
+SCALARS = ("liquid_total", "liquid_in_domain", "film_total", "share_total", "bridge_total",
+           "wall_bridge_total", "mass_total", "n_atoms", "n_bridges")
+
+
+@dataclass(frozen=True)
+class CGConfig:
+    """Coarse-graining settings.
+
+    width: kernel standard deviation w (dump length unit); None -> one mean particle
+    diameter of the first snapshot.  nx, nz: cells.  half: grid over x >= centre of the cell
+    only, particles of the other half folded onto it by the symmetry x -> -x, v_y -> -v_y.
+    xlim / zlim: domain (default: the box of the first snapshot).  window: snapshots per
+    time window.  n_gl: Gauss-Legendre points per bridge.  film/share: per-atom columns of
+    the film volume and of the liquid-bridge share (absent columns count as zero liquid).
+    """
+
+    width: float | None = None
+    nx: int = 400
+    nz: int = 100
+    half: bool = False
+    xlim: tuple[float, float] | None = None
+    zlim: tuple[float, float] | None = None
+    window: int = 5
+    n_gl: int = 3
+    cut: float = DEFAULT_CUT
+    film_column: str = "f_liquidFilmVolume"
+    share_column: str = "f_liquidBridgeShare"
+    bridge_columns: BridgeColumns = field(default_factory=BridgeColumns)
+    dt: float | None = None  # time per timestep (s); None -> t in timesteps
+    types: tuple[int, ...] | None = None  # atom types to include (None: all)
+
+    def __post_init__(self):
+        if self.width is not None and not self.width > 0:
+            raise ValueError(f"--width must be > 0, got {self.width}")
+        if self.window < 1:
+            raise ValueError(f"--window must be >= 1, got {self.window}")
+        if self.n_gl < 1:
+            raise ValueError(f"Gauss-Legendre points per bridge must be >= 1, got {self.n_gl}")
+        if self.nx < 2 or self.nz < 2:
+            raise ValueError(f"--grid must be at least 2,2, got {self.nx},{self.nz}")
+
+
+@dataclass(frozen=True)
+class Setup:
+    """What the first snapshot fixes for the whole run: grid, kernel width, x symmetry centre."""
+
+    grid: Grid
+    width: float
+    x_mid: float
+
+
+def _coords(snap: Snapshot, axis: int) -> np.ndarray:
+    """Positions along ``axis`` from x/y/z, xu/yu/zu (wrapped here) or xs/ys/zs (scaled)."""
+    name = "xyz"[axis]
+    lo, hi = snap.box[axis]
+    if snap.has(name):
+        return snap.column(name)
+    if snap.has(name + "u"):
+        c = snap.column(name + "u")
+        return lo + np.mod(c - lo, hi - lo) if snap.periodic[axis] else c
+    if snap.has(name + "s"):
+        return lo + snap.column(name + "s") * (hi - lo)
+    return snap.column(name)  # raises: missing column
+
+
+def _radius(snap: Snapshot) -> np.ndarray:
+    if snap.has("radius") or not snap.has("diameter"):
+        return snap.column("radius")
+    return 0.5 * snap.column("diameter")
+
+
+def _mass(snap: Snapshot, radius: np.ndarray) -> np.ndarray:
+    if snap.has("mass") or not snap.has("density"):
+        return snap.column("mass")
+    return snap.column("density") * (4.0 / 3.0) * np.pi * radius ** 3
+
+
+def select_types(snap: Snapshot, types) -> Snapshot:
+    """The snapshot restricted to atoms of the given types."""
+    keep = np.isin(snap.column("type").astype(np.int64), np.asarray(types, dtype=np.int64))
+    return Snapshot(snap.path, snap.step, snap.box, snap.periodic, snap.columns, snap.data[keep],
+                    snap.kind, snap.line)
+
+
+def check_atoms(snap: Snapshot) -> None:
+    """Fail early (naming file, timestep and column) if a needed per-atom column is missing."""
+    for axis in (0, 2):
+        _coords(snap, axis)
+    _radius(snap)
+    _mass(snap, np.ones(snap.n))
+    snap.column("vy")
+
+
+def make_setup(snap: Snapshot, cfg: CGConfig) -> Setup:
+    """Grid and kernel width from the first atoms snapshot and the configuration."""
+    check_atoms(snap)
+    radius = _radius(snap)
+    width = cfg.width
+    if width is None:
+        if radius.size == 0:
+            raise DumpFormatError(f"{snap.where()}: no atoms to take the default kernel width "
+                                  "(one diameter) from: give --width")
+        width = float(2.0 * radius.mean())
+    xlo, xhi = cfg.xlim if cfg.xlim else tuple(snap.box[0])
+    zlo, zhi = cfg.zlim if cfg.zlim else tuple(snap.box[2])
+    x_mid = 0.5 * (xlo + xhi)
+    periodic_x = bool(snap.periodic[0]) and cfg.xlim is None and not cfg.half
+    periodic_z = bool(snap.periodic[2]) and cfg.zlim is None
+    if cfg.half:
+        xlo = x_mid
+    ly = float(snap.box[1, 1] - snap.box[1, 0])
+    grid = Grid(float(xlo), float(xhi), float(zlo), float(zhi), cfg.nx, cfg.nz, ly, periodic_x, periodic_z)
+    return Setup(grid=grid, width=width, x_mid=x_mid)
+
+
+def _inside(grid: Grid, x: np.ndarray, z: np.ndarray) -> np.ndarray:
+    ok = np.ones(x.shape, dtype=bool)
+    if not grid.periodic_x:
+        ok &= (x >= grid.x_lo) & (x <= grid.x_hi)
+    if not grid.periodic_z:
+        ok &= (z >= grid.z_lo) & (z <= grid.z_hi)
+    return ok
+
+
+def _clip_edges(grid: Grid, x: np.ndarray, z: np.ndarray):
+    """Points exactly on the upper edge go to the last cell."""
+    return (np.minimum(x, np.nextafter(grid.x_hi, grid.x_lo)) if not grid.periodic_x else x,
+            np.minimum(z, np.nextafter(grid.z_hi, grid.z_lo)) if not grid.periodic_z else z)
+
+
+def snapshot_sums(atoms: Snapshot, bridges: Snapshot | None, setup: Setup, cfg: CGConfig):
+    """Fields (dict name -> (nz, nx)) and scalar totals (dict) of one snapshot.
+
+    Q = Q_film + Q_bridge.  Q_film: film volumes at the particle centres.  Q_bridge: each
+    pair bridge V_b spread along its branch vector (n_gl Gauss-Legendre points), plus, per
+    particle, the wall-bridge liquid share_i - 0.5 sum_j V_b(ij) at its centre (the share
+    column holds half of each pair bridge + all of each wall bridge); without a bridge dump
+    the share is put at the centre.  Hence sum(Q) * cell volume = sum(film + share) exactly
+    when every particle is inside the domain.
+    """
+    grid = setup.grid
+    if cfg.types is not None:
+        atoms = select_types(atoms, cfg.types)
+    x = _coords(atoms, 0)
+    z = _coords(atoms, 2)
+    radius = _radius(atoms)
+    mass = _mass(atoms, radius)
+    vy = atoms.column("vy")
+    n = atoms.n
+    film = atoms.column(cfg.film_column) if atoms.has(cfg.film_column) else np.zeros(n)
+    share = atoms.column(cfg.share_column) if atoms.has(cfg.share_column) else None
+    centre_bridge = np.zeros(n) if share is None else share.copy()
+    scal = dict.fromkeys(SCALARS, 0.0)
+    scal["n_atoms"] = float(n)
+    scal["film_total"] = float(film.sum())
+    scal["share_total"] = float(share.sum()) if share is not None else 0.0
+    scal["mass_total"] = float(mass.sum())
+    bpts = np.zeros((0, 3))
+    bvol = np.zeros(0)
+    if bridges is not None:
+        br = read_bridges(bridges, cfg.bridge_columns)
+        keep = br.volume != 0.0
+        scal["n_bridges"] = float(np.count_nonzero(keep))
+        scal["bridge_total"] = float(br.volume[keep].sum())
+        if share is not None and keep.any():
+            if not atoms.has("id"):
+                atoms.column("id")  # raises: ids are needed to subtract pair bridges from shares
+            ids = atoms.column("id").astype(np.int64)
+            order = np.argsort(ids)
+            for end in (br.id_i[keep], br.id_j[keep]):
+                pos = np.searchsorted(ids[order], end)
+                pos = np.clip(pos, 0, n - 1)
+                bad = ids[order][pos] != end
+                if np.any(bad):
+                    raise DumpFormatError(f"{bridges.where()}: bridge of atom id {int(end[bad][0])} "
+                                          f"which is not in {atoms.where()}")
+                np.add.at(centre_bridge, order[pos], -0.5 * br.volume[keep])
+            scal["wall_bridge_total"] = float(centre_bridge.sum())
+            if centre_bridge.min(initial=0.0) < -1e-6 * max(np.abs(share).max(), 1e-300):
+                warnings.warn(f"{bridges.where()}: liquid-bridge share smaller than half its pair "
+                              "bridges for some atoms (inconsistent dumps?)", stacklevel=2)
+        bpts, bvol = gauss_legendre_points(
+            type(br)(br.pos_i[keep], br.pos_j[keep], br.id_i[keep], br.id_j[keep], br.volume[keep]), cfg.n_gl)
+    liquid = film + centre_bridge
+    scal["liquid_total"] = float(liquid.sum() + bvol.sum())
+
+    sign = np.ones(n)
+    bx, bz = bpts[:, 0], bpts[:, 2]
+    if cfg.half:  # fold x -> x_mid + |x - x_mid|, v_y antisymmetric
+        sign = np.where(x < setup.x_mid, -1.0, 1.0)
+        x = setup.x_mid + np.abs(x - setup.x_mid)
+        bx = setup.x_mid + np.abs(bx - setup.x_mid)
+    ok = _inside(grid, x, z)
+    bok = _inside(grid, bx, bz)
+    x, z = _clip_edges(grid, x[ok], z[ok])
+    bx, bz = _clip_edges(grid, bx[bok], bz[bok])
+    volume = (4.0 / 3.0) * np.pi * radius ** 3
+    vals = np.stack([film, centre_bridge, volume, mass, mass * vy * sign], axis=1)[ok]
+    F = deposit(x, z, vals, grid, setup.width, cfg.cut)
+    out = {"Q_film": F[0], "Q_bridge": F[1], "solid_fraction": F[2], "rho": F[3], "py": F[4]}
+    if bvol.size:
+        out["Q_bridge"] = out["Q_bridge"] + deposit(bx, bz, bvol[bok], grid, setup.width, cfg.cut)[0]
+    out[COUNT_FIELD] = cell_counts(x, z, grid).astype(float)
+    scal["liquid_in_domain"] = float(vals[:, 0].sum() + vals[:, 1].sum() + bvol[bok].sum())
+    return out, scal

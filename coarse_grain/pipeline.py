@@ -1,0 +1,153 @@
+"""Dumps -> time-windowed fields: stream the snapshots, pair atoms and bridges by timestep,
+average over windows of N snapshots, optionally spread the windows over MPI ranks.
+
+Window k holds snapshots [k N, (k+1) N) (the last one may be shorter: see the
+``n_snapshots`` scalar).  Under MPI window k is computed by rank k % size with the very
+same code as in serial, and rank 0 gathers them, so results are bitwise identical for any
+number of ranks.  Every rank streams all files but parses only the rows of its snapshots.
+"""
+from __future__ import annotations
+
+import warnings
+from collections.abc import Sequence
+
+import numpy as np
+
+from coarse_grain.dump_reader import DumpFormatError, Snapshot, iter_file, iter_snapshots
+from coarse_grain.fields import COUNT_FIELD, SCALARS, SUM_FIELDS, CGConfig, Setup, make_setup, snapshot_sums
+from coarse_grain.progress import Progress
+from coarse_grain.result import FIELD_UNITS, CGFields
+
+VY_RHO_FLOOR = 1e-6  # v_y is NaN where rho < this fraction of the window's max rho
+
+
+def first_snapshot(paths: Sequence[str]) -> Snapshot:
+    for path in paths:
+        for snap in iter_file(path):
+            return snap
+    raise DumpFormatError(f"no complete snapshot in {paths[0]}" + (" ..." if len(paths) > 1 else ""))
+
+
+def finish_window(sums: dict[str, np.ndarray], nsnap: int, dx: float, periodic_x: bool) -> dict[str, np.ndarray]:
+    """Window means -> Q, v_y = <p_y>/<rho>, shear rate dv_y/dx (central differences)."""
+    out = {k: v / nsnap for k, v in sums.items() if k != COUNT_FIELD}
+    out[COUNT_FIELD] = sums[COUNT_FIELD]
+    out["Q"] = out["Q_film"] + out["Q_bridge"]
+    rho = out["rho"]
+    dense = rho > VY_RHO_FLOOR * max(float(rho.max()), 0.0)
+    vy = np.full_like(rho, np.nan)
+    np.divide(out["py"], rho, out=vy, where=dense & (rho > 0))
+    out["vy"] = vy
+    if periodic_x:
+        out["shear_rate"] = (np.roll(vy, -1, axis=-1) - np.roll(vy, 1, axis=-1)) / (2 * dx)
+    else:
+        out["shear_rate"] = np.gradient(vy, dx, axis=-1)
+    return out
+
+
+def _paired(atoms_paths, bridges_paths):
+    """(atoms, bridges or None) snapshot pairs with equal timesteps, plus the atoms path."""
+    bridges_iter = iter_snapshots(bridges_paths) if bridges_paths else None
+    pending = None
+    for snap in iter_snapshots(atoms_paths):
+        partner = None
+        if bridges_iter is not None:
+            while pending is None or pending.step < snap.step:
+                pending = next(bridges_iter, None)
+                if pending is None:
+                    raise DumpFormatError(f"{snap.where()}: no bridges snapshot at timestep {snap.step} "
+                                          f"(bridge dumps end earlier)")
+            if pending.step != snap.step:
+                raise DumpFormatError(f"{snap.where()}: no bridges snapshot at timestep {snap.step} "
+                                      f"(next one is timestep {pending.step} in {pending.path})")
+            partner = pending
+        yield snap, partner
+
+
+def coarse_grain(atoms_paths: Sequence[str], bridges_paths: Sequence[str] | None, cfg: CGConfig,
+                 comm=None, progress: bool | None = None) -> CGFields | None:
+    """Coarse-grain the dumps; returns the fields on rank 0 (None on other ranks)."""
+    rank, size = (comm.Get_rank(), comm.Get_size()) if comm is not None else (0, 1)
+    if rank != 0:
+        warnings.simplefilter("ignore")  # rank 0 reports reader warnings once
+    setup = make_setup(first_snapshot(atoms_paths), cfg)
+    grid = setup.grid
+    mine: dict[int, tuple] = {}
+    error = None
+    bar = Progress(len(atoms_paths), "cg", enabled=progress if rank == 0 else False)
+    files_done = set()
+    try:
+        acc = None
+        for index, (snap, partner) in enumerate(_paired(atoms_paths, bridges_paths)):
+            files_done.add(snap.path)
+            bar.update(len(files_done) - 1, f"timestep {snap.step}")
+            k = index // cfg.window
+            if k % size != rank:
+                continue
+            if acc is None or acc[0] != k:
+                if acc is not None:
+                    mine[acc[0]] = _close(acc, grid)
+                acc = [k, {name: np.zeros((grid.nz, grid.nx)) for name in SUM_FIELDS + (COUNT_FIELD,)},
+                       dict.fromkeys(SCALARS, 0.0), []]
+            fields, scal = snapshot_sums(snap, partner, setup, cfg)
+            for name, arr in fields.items():
+                acc[1][name] += arr
+            for name, val in scal.items():
+                acc[2][name] += val
+            acc[3].append(snap.step)
+        if acc is not None:
+            mine[acc[0]] = _close(acc, grid)
+        bar.update(len(atoms_paths))
+    except (DumpFormatError, ValueError, OSError) as exc:
+        error = f"{exc.args[0] if exc.args else exc}"
+    finally:
+        bar.close()
+    if comm is not None:
+        errors = [e for e in comm.allgather(error) if e]
+        if errors:
+            raise DumpFormatError(errors[0])
+        parts = comm.gather(mine, root=0)
+        if rank != 0:
+            return None
+        mine = {k: v for part in parts for k, v in part.items()}
+    elif error:
+        raise DumpFormatError(error)
+    if not mine:
+        raise DumpFormatError(f"no complete snapshot in {atoms_paths[0]}")
+    return _assemble(mine, setup, cfg, atoms_paths, bridges_paths, size)
+
+
+def _close(acc, grid):
+    k, sums, scal, steps = acc
+    n = len(steps)
+    fields = finish_window(sums, n, grid.dx, grid.periodic_x)
+    scal = {name: val / n for name, val in scal.items()}
+    scal["n_snapshots"] = float(n)
+    return fields, scal, steps
+
+
+def _assemble(windows: dict, setup: Setup, cfg: CGConfig, atoms_paths, bridges_paths, nranks) -> CGFields:
+    order = sorted(windows)
+    names = list(windows[order[0]][0])
+    fields = {name: np.stack([windows[k][0][name] for k in order]) for name in names}
+    scalars = {name: np.array([windows[k][1][name] for k in order]) for name in windows[order[0]][1]}
+    step = np.array([0.5 * (windows[k][2][0] + windows[k][2][-1]) for k in order])
+    t = step * cfg.dt if cfg.dt else step.copy()
+    grid = setup.grid
+    attrs = {
+        "kernel": "gaussian", "kernel_width": setup.width, "kernel_cut": cfg.cut,
+        "window": cfg.window, "n_gl": cfg.n_gl, "half": cfg.half,
+        "nx": grid.nx, "nz": grid.nz, "dx": grid.dx, "dz": grid.dz,
+        "x_lo": grid.x_lo, "x_hi": grid.x_hi, "z_lo": grid.z_lo, "z_hi": grid.z_hi,
+        "x_mid": setup.x_mid, "length_y": grid.length_y,
+        "periodic_x": grid.periodic_x, "periodic_z": grid.periodic_z,
+        "length_unit": "m (the dump's length unit)", "units": "SI (the dump's units)",
+        "t_unit": "s" if cfg.dt else "timestep", "dt": cfg.dt or 0.0,
+        "wall_treatment": "per-point renormalisation of the cut kernel over in-domain cells",
+        "film_column": cfg.film_column, "share_column": cfg.share_column,
+        "bridge_columns": ",".join(f"{k}={getattr(cfg.bridge_columns, k)}" for k in
+                                   ("xi", "yi", "zi", "xj", "yj", "zj", "idi", "idj", "vb")),
+        "atoms_sources": list(atoms_paths), "bridges_sources": list(bridges_paths or []),
+        "field_units": {k: v for k, v in FIELD_UNITS.items()}, "mpi_ranks": nranks,
+    }
+    return CGFields(x=grid.x, z=grid.z, t=t, step=step, fields=fields, scalars=scalars, attrs=attrs)

@@ -1,0 +1,185 @@
+"""`wetshear cg`: coarse-grain LIGGGHTS dumps into an HDF5 field file (+ XDMF).
+
+    wetshear cg --atoms GLOB [--bridges GLOB] --out FILE.h5 [--width W] [--grid NX,NZ]
+                [--window N] [--half] ...
+    wetshear cg RUN_DIR        (a wetshear run: dumps, dt and output path from its layout)
+    mpirun -np N wetshear cg ...   (windows spread over the ranks; identical results)
+"""
+from __future__ import annotations
+
+import json
+import math
+import os
+import sys
+from pathlib import Path
+
+from workflow.errors import UserError
+
+
+def add_arguments(p) -> None:
+    p.add_argument("run", nargs="?", metavar="RUN_DIR",
+                   help="a wetshear run directory or scene name (instead of --atoms/--bridges/--out)")
+    p.add_argument("--atoms", metavar="GLOB", help="per-atom `dump custom` files (plain or .gz)")
+    p.add_argument("--bridges", metavar="GLOB", help="per-bridge `dump local` files (pair/gran/local)")
+    p.add_argument("--out", metavar="FILE.h5", help="output HDF5 file (an XDMF file is written beside it)")
+    p.add_argument("--width", type=float, metavar="W",
+                   help="kernel standard deviation in the dump's length unit (default: one mean diameter)")
+    p.add_argument("--grid", default="400,100", metavar="NX,NZ", help="cells in x and z (default 400,100)")
+    p.add_argument("--window", type=int, default=5, metavar="N", help="snapshots per time window (default 5)")
+    p.add_argument("--half", action="store_true",
+                   help="grid over the half cell x >= x_mid, the other half folded on it (v_y -> -v_y)")
+    p.add_argument("--xlim", metavar="LO,HI", help="x range of the grid (default: the dump's box)")
+    p.add_argument("--zlim", metavar="LO,HI", help="z range of the grid (default: the dump's box)")
+    p.add_argument("--dt", type=float, help="time per timestep, so that t is in seconds (default: t in timesteps)")
+    p.add_argument("--types", metavar="T1,T2", help="atom types to include (default: all)")
+    p.add_argument("--n-gl", type=int, default=3, help="Gauss-Legendre points per bridge (default 3)")
+    p.add_argument("--film-column", default="f_liquidFilmVolume", help="per-atom film volume column")
+    p.add_argument("--share-column", default="f_liquidBridgeShare", help="per-atom liquid-bridge share column")
+    p.add_argument("--bridge-columns", metavar="xi=1,...,vb=10",
+                   help="1-based columns of the bridge dump (keys xi yi zi xj yj zj idi idj vb; "
+                        "defaults xi=1,yi=2,zi=3,xj=4,yj=5,zj=6,idi=7,idj=8,vb=10)")
+    p.add_argument("--no-xdmf", action="store_true", help="do not write the XDMF file")
+    prog = p.add_mutually_exclusive_group()
+    prog.add_argument("--progress", dest="progress", action="store_true", default=None,
+                      help="progress on stderr even when it is not a terminal")
+    prog.add_argument("--no-progress", dest="progress", action="store_false")
+    p.add_argument("--json", action="store_true", help="print a JSON summary on stdout")
+
+
+def _pair(text: str | None, opt: str, kind=float):
+    if text is None:
+        return None
+    parts = text.split(",")
+    try:
+        vals = tuple(kind(v) for v in parts)
+    except ValueError:
+        raise UserError(f"{opt}: expected two comma-separated numbers, got '{text}'") from None
+    if len(vals) != 2:
+        raise UserError(f"{opt}: expected two comma-separated values, got '{text}'")
+    return vals
+
+
+def _mpi_comm():
+    """COMM_WORLD when launched by mpirun with more than one rank, else None (no MPI init)."""
+    size = int(os.environ.get("OMPI_COMM_WORLD_SIZE") or os.environ.get("PMI_SIZE") or
+               os.environ.get("PMIX_SIZE") or 1)
+    if size <= 1:
+        return None
+    try:
+        from mpi4py import MPI
+    except ImportError as exc:
+        raise UserError(f"launched on {size} MPI ranks but mpi4py is not importable ({exc})") from None
+    return MPI.COMM_WORLD
+
+
+def _run_defaults(args):
+    """RUN_DIR shortcut: dumps, output, dt and a z range from the run's layout and run.json."""
+    from workflow import layout
+    from workflow.run_arg import resolve_run
+
+    run = resolve_run(args.run, need=layout.run_json, what="DEM run description")
+    atoms = args.atoms or layout.atoms_glob(run)
+    bridges = args.bridges
+    if bridges is None:
+        import glob as _glob
+        if _glob.glob(layout.bridges_glob(run)):
+            bridges = layout.bridges_glob(run)
+    out = args.out or str(layout.cg_file(run))
+    try:
+        rj = json.loads(layout.run_json(run).read_text())
+    except (OSError, json.JSONDecodeError) as exc:
+        raise UserError(f"{layout.run_json(run)}: unreadable ({exc})") from None
+    dt = args.dt if args.dt is not None else rj.get("dt")
+    heights = [float(rj[k]) for k in ("H_bed", "H") if isinstance(rj.get(k), (int, float))]
+    d_p = rj.get("d_p")
+    ztop = max(heights) + 3.0 * float(d_p) if heights and isinstance(d_p, (int, float)) else None
+    return atoms, bridges, out, dt, ztop
+
+
+def build_config(args, ztop=None, dt=None):
+    from coarse_grain.bridges import BridgeColumns
+    from coarse_grain.fields import CGConfig
+
+    grid = _pair(args.grid, "--grid", int)
+    types = None
+    if args.types:
+        try:
+            types = tuple(int(t) for t in args.types.split(","))
+        except ValueError:
+            raise UserError(f"--types: expected comma-separated integers, got '{args.types}'") from None
+    try:
+        return CGConfig(width=args.width, nx=grid[0], nz=grid[1], half=args.half,
+                        xlim=_pair(args.xlim, "--xlim"), zlim=_pair(args.zlim, "--zlim"),
+                        window=args.window, n_gl=args.n_gl, film_column=args.film_column,
+                        share_column=args.share_column, bridge_columns=BridgeColumns.parse(args.bridge_columns),
+                        dt=dt, types=types), ztop
+    except ValueError as exc:
+        raise UserError(str(exc)) from None
+
+
+def run(args) -> int:
+    comm = _mpi_comm()
+    rank = comm.Get_rank() if comm is not None else 0
+    try:
+        return _run(args, comm, rank)
+    except (UserError, ValueError, FileNotFoundError, KeyError):
+        if rank != 0:
+            return 2  # rank 0 reports
+        raise
+
+
+def _run(args, comm, rank) -> int:
+    import numpy as np
+
+    from coarse_grain.dump_reader import expand_glob, iter_file
+    from coarse_grain.fields import make_setup
+    from coarse_grain.hdf5 import write_fields
+    from coarse_grain.pipeline import coarse_grain, first_snapshot
+
+    ztop = None
+    dt = args.dt
+    if args.run:
+        atoms_glob, bridges_glob, out, dt, ztop = _run_defaults(args)
+    else:
+        atoms_glob, bridges_glob, out = args.atoms, args.bridges, args.out
+        if not atoms_glob or not out:
+            raise UserError("give RUN_DIR, or --atoms GLOB and --out FILE.h5")
+    if dt is not None and not (isinstance(dt, (int, float)) and dt > 0):
+        raise UserError(f"--dt must be > 0, got {dt}")
+    cfg, ztop = build_config(args, ztop, dt)
+    if not str(out).endswith((".h5", ".hdf5")):
+        raise UserError(f"--out: expected a .h5 file name, got '{out}'")
+    atoms = expand_glob(atoms_glob, "atoms dump")
+    bridges = expand_glob(bridges_glob, "bridges dump") if bridges_glob else None
+    # validate before the long work: columns of the first snapshots, the grid
+    first = first_snapshot(atoms)
+    if ztop is not None and cfg.zlim is None:
+        from dataclasses import replace
+        cfg = replace(cfg, zlim=(float(first.box[2, 0]), min(float(first.box[2, 1]), ztop)))
+    make_setup(first, cfg)
+    if bridges:
+        from coarse_grain.bridges import read_bridges
+        for snap in iter_file(bridges[0]):
+            read_bridges(snap, cfg.bridge_columns)
+            break
+    cg = coarse_grain(atoms, bridges, cfg, comm=comm, progress=args.progress)
+    if rank != 0:
+        return 0
+    write_fields(out, cg, xdmf=not args.no_xdmf)
+    integral = cg.integral("Q")
+    liquid = cg.scalars["liquid_in_domain"]
+    rel = float(np.max(np.abs(integral - liquid) / np.where(liquid > 0, liquid, 1.0)))
+    summary = {"out": str(out), "windows": int(cg.t.size), "grid": [int(cg.x.size), int(cg.z.size)],
+               "kernel_width": cg.attrs["kernel_width"], "snapshots": int(cg.scalars["n_snapshots"].sum()),
+               "liquid_total": float(np.mean(cg.scalars["liquid_total"])),
+               "liquid_in_domain": float(np.mean(liquid)), "Q_integral_rel_error": rel,
+               "mpi_ranks": comm.Get_size() if comm is not None else 1}
+    if args.json:
+        print(json.dumps({k: (None if isinstance(v, float) and not math.isfinite(v) else v)
+                          for k, v in summary.items()}))
+    else:
+        print(f"wetshear cg: wrote {out}: {summary['windows']} windows of {cfg.window} snapshots, "
+              f"{cg.x.size} x {cg.z.size} cells, w = {summary['kernel_width']:.4g}, "
+              f"|int Q - liquid| / liquid = {rel:.2e}")
+    sys.stdout.flush()
+    return 0
