@@ -246,6 +246,28 @@ def observation_mask(dem, margin: float = 1.0) -> np.ndarray:
     return rows
 
 
+def fit_unit_solver(dem, setup: ContinuumSetup, unit_solve, *, c_lo: float, c_hi: float, n_s: int = 320,
+                    n_boot: int = 200, margin: float = 1.0):
+    """Fit C of dQ/dt = C M Q given ``unit_solve(s) -> (Q (ns, nz, nx) at C = 1, info)`` on the
+    grid of ``setup``.  Returns (FitResult, forward wall s, info, upper bound used)."""
+    rows = observation_mask(dem, margin)
+    t_data = dem.t[1:]
+    data = (dem.Q[1:][:, rows, :] / dem.Q0).reshape(t_data.size, -1)
+    hi = c_hi
+    for attempt in range(3):                    # extend the range if the optimum sits at the top
+        s = scaled_time_grid(t_data, c_lo, hi, n_s)
+        tf = time.perf_counter()
+        Q, info = unit_solve(s)
+        forward_wall = time.perf_counter() - tf
+        obs = regrid(Q, setup.x, setup.z, dem.x, dem.z[rows]) / dem.Q0
+        model = ScaledSolution(s=s, F=obs.reshape(s.size, -1))
+        fit = fit_c_liq(model, t_data, data, c_lo=c_lo, c_hi=hi, n_boot=n_boot)
+        if not (fit.at_bound and fit.C >= hi / 1.02) or attempt == 2:
+            break
+        hi *= 10
+    return fit, forward_wall, info, hi
+
+
 def calibrate(dem, *, nx: int = 120, nz: int = 48, W_min: float = 1.5, convention: str = "erf",
               initial: str = "dem", c_lo: float = 1e-2, c_hi: float = 1e2, n_s: int = 320,
               n_boot: int = 200, margin: float = 1.0) -> dict:
@@ -254,22 +276,13 @@ def calibrate(dem, *, nx: int = 120, nz: int = 48, W_min: float = 1.5, conventio
         raise UserError(f"C_liq bounds must satisfy 0 < lo < hi, got {c_lo}, {c_hi}")
     t0 = time.perf_counter()
     setup = build_setup(dem, nx=nx, nz=nz, W_min=W_min, convention=convention, initial=initial)
-    rows = observation_mask(dem, margin)
-    t_data = dem.t[1:]
-    data = (dem.Q[1:][:, rows, :] / dem.Q0).reshape(t_data.size, -1)
 
-    hi = c_hi
-    for attempt in range(3):                    # extend the range if the optimum sits at the top
-        s = scaled_time_grid(t_data, c_lo, hi, n_s)
-        tf = time.perf_counter()
+    def unit_solve(s):
         res = solve_setup(setup, s, C_liq=1.0, scheme="fast")
-        forward_wall = time.perf_counter() - tf
-        obs = regrid(np.asarray(res.Q), setup.x, setup.z, dem.x, dem.z[rows]) / dem.Q0
-        model = ScaledSolution(s=s, F=obs.reshape(s.size, -1))
-        fit = fit_c_liq(model, t_data, data, c_lo=c_lo, c_hi=hi, n_boot=n_boot)
-        if not (fit.at_bound and fit.C >= hi / 1.02) or attempt == 2:
-            break
-        hi *= 10
+        return np.asarray(res.Q), dict(getattr(res, "info", {}) or {})
+
+    fit, forward_wall, info, hi = fit_unit_solver(dem, setup, unit_solve, c_lo=c_lo, c_hi=c_hi, n_s=n_s,
+                                                  n_boot=n_boot, margin=margin)
     sc = dem.scales
     return {
         "C_liq": fit.C,
@@ -291,8 +304,7 @@ def calibrate(dem, *, nx: int = 120, nz: int = 48, W_min: float = 1.5, conventio
         "W_top": dem.W_top, "H_fit": dem.H_fit, "alpha": dem.alpha, **dem.fit_err,
         "scales": sc.as_attrs(),
         "forward_solve_wall_s": forward_wall,
-        "forward_solve_info": {k: v for k, v in dict(getattr(res, "info", {}) or {}).items()
-                               if isinstance(v, (int, float, str, bool))},
+        "forward_solve_info": {k: v for k, v in info.items() if isinstance(v, (int, float, str, bool))},
         "wall_s": time.perf_counter() - t0,
         "inputs": dem.paths,
     }

@@ -26,9 +26,8 @@ from pathlib import Path
 import numpy as np
 
 from workflow import layout
-from workflow.calibrate import centres
+from workflow.calibrate import centres, interp_matrix
 from workflow.compare import default_heights, nearest_rows, row_baseline
-from workflow.validation_runs import analytic_V
 
 QUANTITIES = ("x_c", "phi", "profile")
 
@@ -82,10 +81,6 @@ class TierOutput:
 
 
 # ---------------------------------------------------------------------------------------
-def _rows_of(z_cells, heights):
-    return [int(np.argmin(np.abs(z_cells - h))) for h in heights]
-
-
 def tier_full(p: Problem, nx: int, nz: int, scheme: str, dt=None, name=None) -> TierOutput:
     from continuum.solvers import solve_full
 
@@ -96,7 +91,9 @@ def tier_full(p: Problem, nx: int, nz: int, scheme: str, dt=None, name=None) -> 
                      dt=dt, V=p.V, W_top=p.W_top, alpha=p.alpha, W_min=p.W_min, convention=p.convention)
     wall = time.perf_counter() - t0
     Q = np.asarray(res.Q, float)
-    prof = {h: (x, Q[:, r, :]) for h, r in zip(p.heights, _rows_of(z, p.heights))}
+    # linear interpolation in z to each height exactly (nearest rows would differ from grid to grid)
+    Iz = interp_matrix(z, np.asarray(p.heights, float))
+    prof = {h: (x, np.einsum("j,tjx->tx", Iz[i], Q)) for i, h in enumerate(p.heights)}
     info = {k: v for k, v in dict(getattr(res, "info", {}) or {}).items() if isinstance(v, (int, float, str))}
     return TierOutput(name or f"full-2D {scheme} {nx}x{nz}" + (f" dt={dt:g}" if dt else ""), f"full-{scheme}",
                       {"nx": nx, "nz": nz, "scheme": scheme, "dt": dt}, wall, prof, info)
@@ -121,7 +118,6 @@ def tier_analytic(p: Problem, kind: str, nx: int = 400) -> TierOutput:
     from continuum.analytic import diffusion_solution, drift_solution
 
     x = centres(nx, p.Lx)
-    Va = analytic_V(p.V, p.convention)
     prof, wall = {}, 0.0
     for h in p.heights:
         W = float(p.W(np.array([h]))[0])
@@ -129,7 +125,7 @@ def tier_analytic(p: Problem, kind: str, nx: int = 400) -> TierOutput:
         parts = []
         for fn in ((drift_solution,) if kind == "drift" else (diffusion_solution,) if kind == "diffusion"
                    else (drift_solution, diffusion_solution)):
-            parts.append(np.array([np.asarray(fn(x, float(tt), W=W, C_liq=p.C, V=Va, Q0=p.Q0), float)
+            parts.append(np.array([np.asarray(fn(x, float(tt), W=W, C_liq=p.C, V=p.V, Q0=p.Q0, convention=p.convention), float)
                                    for tt in p.t]))
         Q = parts[0] if len(parts) == 1 else parts[0] + parts[1] - p.Q0   # additive split (MODEL.md 2)
         wall += time.perf_counter() - t0

@@ -65,7 +65,6 @@ def run_calibrated(run: Path) -> Path:
 
     heights = [float(dem.z[r]) for r in nearest_rows(dem.z, default_heights(dem.H))]
     simp, drift, diff = {}, {}, {}
-    Va = analytic_V(setup.V, setup.convention)
     for h in heights:
         W = float(np.asarray(band_width(np.array([h]), W_top=setup.W_top, H=setup.H_fit, alpha=setup.alpha,
                                         W_min=setup.W_min))[0])
@@ -76,12 +75,12 @@ def run_calibrated(run: Path) -> Path:
         walls.setdefault("simplified", 0.0)
         walls["simplified"] += time.perf_counter() - t1
         t1 = time.perf_counter()
-        dr = np.array([np.asarray(drift_solution(setup.x, float(tt), W=W, C_liq=C, V=Va, Q0=q0), float)
+        dr = np.array([np.asarray(drift_solution(setup.x, float(tt), W=W, C_liq=C, V=setup.V, Q0=q0, convention=setup.convention), float)
                        for tt in t_fine])
         walls.setdefault("drift", 0.0)
         walls["drift"] += time.perf_counter() - t1
         t1 = time.perf_counter()
-        df = np.array([np.asarray(diffusion_solution(setup.x, float(tt), W=W, C_liq=C, V=Va, Q0=q0), float)
+        df = np.array([np.asarray(diffusion_solution(setup.x, float(tt), W=W, C_liq=C, V=setup.V, Q0=q0, convention=setup.convention), float)
                        for tt in t_fine])
         walls.setdefault("diffusion", 0.0)
         walls["diffusion"] += time.perf_counter() - t1
