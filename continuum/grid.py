@@ -90,7 +90,7 @@ def diffusion_operator_1d(s_centres: np.ndarray, s_faces: np.ndarray, h: float) 
     """
     n = s_centres.size
     sf = np.asarray(s_faces, dtype=float)[1:-1]  # interior faces
-    D = sp.diags([sf, sf], [0, 0], shape=(n - 1, n - 1))
+    D = sp.diags(sf)
     # gradient across interior faces: G[f] = ((sQ)_{f+1} - (sQ)_f)/h
     G = sp.diags([-np.ones(n - 1), np.ones(n - 1)], [0, 1], shape=(n - 1, n)) / h
     return (-(G.T) @ D @ G @ sp.diags(s_centres)).tocsr()

@@ -69,8 +69,12 @@ def positivity_number(diag: np.ndarray, dt: float, f: float) -> float:
 
 @dataclass
 class SplitOperator:
-    """Tridiagonal pieces of M in their own orderings: perm[i] maps the state to that ordering."""
-    parts: list  # list of (lower, diag, upper, perm or None)
+    """Tridiagonal pieces of M, each (lower, diag, upper, layout).
+
+    layout None: tridiagonal in the state's own (row-major) order; layout (nz, nx): tridiagonal
+    in the transposed order (a sweep along z of a row-major (nz, nx) field).
+    """
+    parts: list
 
 
 def theta_integrate(split: SplitOperator, q0: np.ndarray, times, dt: float, f: float = 0.5,
@@ -105,7 +109,6 @@ def theta_integrate(split: SplitOperator, q0: np.ndarray, times, dt: float, f: f
         return steppers[key]
 
     perms = [p for (_, _, _, p) in split.parts]
-    inv = [None if p is None else np.argsort(p) for p in perms]
     q = np.array(q0, dtype=float).ravel().copy()
     out = []
     t = 0.0
@@ -120,7 +123,8 @@ def theta_integrate(split: SplitOperator, q0: np.ndarray, times, dt: float, f: f
                 if perms[i] is None:
                     q = st[i].step(q)
                 else:
-                    q = st[i].step(q[perms[i]])[inv[i]]
+                    nz, nx = perms[i]  # sweep along z: work on the transposed (nx, nz) layout
+                    q = st[i].step(q.reshape(nz, nx).T.ravel()).reshape(nx, nz).T.ravel()
             parity += 1
         return q, parity
 

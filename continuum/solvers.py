@@ -165,8 +165,7 @@ def solve_full(*, times, C_liq=pr.C_LIQ, Q0=pr.Q0_PAPER, nx=400, nz=100, Lx=pr.H
     else:
         Mx = C_liq * sp.kron(sp.identity(nz), fv.neumann_laplacian_1d(nx, gx.h)) @ sp.diags(g.ravel())
         Mz = C_liq * sp.kron(sp.identity(nx), fv.neumann_laplacian_1d(nz, gz.h)) @ sp.diags(g.T.ravel())
-        perm = np.arange(nz * nx).reshape(nz, nx).T.ravel()
-        parts = [(*tridiagonals(Mx), None), (*tridiagonals(Mz), perm)]
+        parts = [(*tridiagonals(Mx), None), (*tridiagonals(Mz), (nz, nx))]
     Q, info = _run(M, parts, q0, t, scheme, dt, f, on_violation, rtol, C_liq, g, gx.h, gz.h)
     wall = time.perf_counter() - t0
     Q = Q.reshape(t.size, nz, nx)
