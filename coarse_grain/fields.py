@@ -47,6 +47,7 @@ class CGConfig:
     bridge_columns: BridgeColumns = field(default_factory=BridgeColumns)
     dt: float | None = None  # time per timestep (s); None -> t in timesteps
     types: tuple[int, ...] | None = None  # atom types to include (None: all)
+    wall: str = "mirror"  # kernel at non-periodic domain edges: "mirror" or "renormalise"
 
     def __post_init__(self):
         if self.width is not None and not self.width > 0:
@@ -55,6 +56,8 @@ class CGConfig:
             raise ValueError(f"--window must be >= 1, got {self.window}")
         if self.n_gl < 1:
             raise ValueError(f"Gauss-Legendre points per bridge must be >= 1, got {self.n_gl}")
+        if self.wall not in ("mirror", "renormalise"):
+            raise ValueError(f"--wall must be mirror or renormalise, got {self.wall!r}")
         if self.nx < 2 or self.nz < 2:
             raise ValueError(f"--grid must be at least 2,2, got {self.nx},{self.nz}")
 
@@ -215,10 +218,10 @@ def snapshot_sums(atoms: Snapshot, bridges: Snapshot | None, setup: Setup, cfg: 
     bx, bz = _clip_edges(grid, bx[bok], bz[bok])
     volume = (4.0 / 3.0) * np.pi * radius ** 3
     vals = np.stack([film, centre_bridge, volume, mass, mass * vy * sign], axis=1)[ok]
-    F = deposit(x, z, vals, grid, setup.width, cfg.cut)
+    F = deposit(x, z, vals, grid, setup.width, cfg.cut, wall=cfg.wall)
     out = {"Q_film": F[0], "Q_bridge": F[1], "solid_fraction": F[2], "rho": F[3], "py": F[4]}
     if bvol.size:
-        out["Q_bridge"] = out["Q_bridge"] + deposit(bx, bz, bvol[bok], grid, setup.width, cfg.cut)[0]
+        out["Q_bridge"] = out["Q_bridge"] + deposit(bx, bz, bvol[bok], grid, setup.width, cfg.cut, wall=cfg.wall)[0]
     out[COUNT_FIELD] = cell_counts(x, z, grid).astype(float)
     scal["liquid_in_domain"] = float(vals[:, 0].sum() + vals[:, 1].sum() + bvol[bok].sum())
     return out, scal

@@ -8,13 +8,17 @@ Gaussians of standard deviation w, averaged over the periodic y length (MODEL.md
 
 sampled at the cell centres and cut at |r| > cut * w (default 3 w).
 
-Wall treatment (exact conservation): per point and per axis the sampled weights are
-renormalised to sum to one over the cells that lie inside the domain and inside the cut,
-so the kernel mass that would fall outside a (non-periodic) wall, or beyond the cut, is
-given back to the point's own in-domain cells.  Hence sum(F) * cell_volume = sum(m) to
-round-off, for every point whose centre is in the domain, also next to a wall.  Near a wall
-(closer than 3 w) the kernel is therefore narrower than elsewhere: fields there are not a
-plain Gaussian average (documented in docs/coarse_graining.md).  Periodic axes wrap.
+Per point and per axis the sampled weights are normalised to sum to one (so the mass cut
+off beyond the cut radius is given back to the kernel).  Wall treatment at the edges of a
+non-periodic axis (exact conservation either way: sum(F) * cell_volume = sum(m) to
+round-off for every point whose centre is in the domain):
+  "mirror" (default): the kernel mass that falls outside is reflected back in about the
+      domain edge (cell i < 0 -> -1 - i).  A medium that is uniform up to the edge stays
+      uniform up to the edge; only cells within cut * w of the edge are touched.
+  "renormalise": the weights of each point are renormalised over its in-domain cells only;
+      the kernel of a point near the edge is narrower, which changes fields up to
+      2 cut w from the edge.
+Periodic axes wrap.
 
 Cost: the per-axis weights are small dense stencils; the 2D sum is a matrix product
 Wz^T diag(m) Wx done in blocks of points sorted by their x stencil, so that each product
@@ -31,12 +35,16 @@ from coarse_grain.grid import Grid
 DEFAULT_CUT = 3.0
 
 
+WALLS = ("mirror", "renormalise")
+
+
 def axis_weights(coord: np.ndarray, lo: float, d: float, n: int, w: float, periodic: bool,
-                 cut: float = DEFAULT_CUT) -> tuple[np.ndarray, np.ndarray]:
+                 cut: float = DEFAULT_CUT, wall: str = "mirror") -> tuple[np.ndarray, np.ndarray]:
     """Normalised 1D Gaussian weights of points on cells [lo + i d, lo + (i+1) d), i in [0, n).
 
     Returns (start, weights): weights[p, k] belongs to the (unwrapped) cell start[p] + k and
-    every row sums to 1 over cells inside the domain (periodic: any cell, to be wrapped).
+    every row sums to 1 (wall "renormalise": over cells inside the domain; otherwise over
+    all its cells, those outside to be wrapped (periodic) or mirrored back in by the caller).
     A point whose cut kernel reaches no cell centre (w much smaller than d) gets weight 1
     on its nearest in-domain cell.
     """
@@ -49,7 +57,7 @@ def axis_weights(coord: np.ndarray, lo: float, d: float, n: int, w: float, perio
     beyond = u2 > cut * cut
     wts = np.exp(np.multiply(u2, -0.5, out=u2), out=u2)
     np.putmask(wts, beyond, 0.0)
-    if not periodic:  # only rows whose stencil sticks out of the domain
+    if not periodic and wall == "renormalise":  # only rows whose stencil sticks out
         edge = np.flatnonzero((start < 0) | (start + S > n))
         if edge.size:
             cells = start[edge, None] + np.arange(S)[None, :]
@@ -70,11 +78,17 @@ def axis_weights(coord: np.ndarray, lo: float, d: float, n: int, w: float, perio
     return start, wts
 
 
-def _fold(field: np.ndarray, pad: int, n: int, periodic: bool, axis: int) -> np.ndarray:
-    """Padded axis (n + 2 pad) -> n: wrap the pads (periodic) or drop them (zero anyway)."""
-    if not periodic:
+def _fold(field: np.ndarray, pad: int, n: int, mode: str, axis: int) -> np.ndarray:
+    """Padded axis (n + 2 pad) -> n: "wrap" the pads (periodic), "mirror" them back in about
+    the domain edges, or "drop" them (zero anyway)."""
+    if mode == "drop":
         return np.take(field, np.arange(pad, pad + n), axis=axis)
-    idx = (np.arange(n + 2 * pad) - pad) % n
+    idx = np.arange(n + 2 * pad) - pad
+    if mode == "wrap":
+        idx = idx % n
+    else:
+        idx = idx % (2 * n)
+        idx = np.where(idx >= n, 2 * n - 1 - idx, idx)
     onehot = np.zeros((n + 2 * pad, n))
     onehot[np.arange(n + 2 * pad), idx] = 1.0
     moved = np.moveaxis(field, axis, -1)
@@ -82,7 +96,7 @@ def _fold(field: np.ndarray, pad: int, n: int, periodic: bool, axis: int) -> np.
 
 
 def deposit(x: np.ndarray, z: np.ndarray, values: np.ndarray, grid: Grid, width: float,
-            cut: float = DEFAULT_CUT, block: int | None = None) -> np.ndarray:
+            cut: float = DEFAULT_CUT, block: int | None = None, wall: str = "mirror") -> np.ndarray:
     """Kernel sum of points (x, z) carrying ``values`` (n, nf) -> fields (nf, nz, nx) per unit volume.
 
     Points must lie inside the domain along non-periodic axes (the caller drops or folds
@@ -97,12 +111,14 @@ def deposit(x: np.ndarray, z: np.ndarray, values: np.ndarray, grid: Grid, width:
     nf = values.shape[1]
     if not width > 0:
         raise ValueError(f"kernel width must be > 0, got {width}")
+    if wall not in WALLS:
+        raise ValueError(f"wall treatment must be one of {', '.join(WALLS)}, got {wall!r}")
     if grid.periodic_x:
         x = grid.x_lo + np.mod(x - grid.x_lo, grid.x_hi - grid.x_lo)
     if grid.periodic_z:
         z = grid.z_lo + np.mod(z - grid.z_lo, grid.z_hi - grid.z_lo)
-    sx, wx = axis_weights(x, grid.x_lo, grid.dx, grid.nx, width, grid.periodic_x, cut)
-    sz, wz = axis_weights(z, grid.z_lo, grid.dz, grid.nz, width, grid.periodic_z, cut)
+    sx, wx = axis_weights(x, grid.x_lo, grid.dx, grid.nx, width, grid.periodic_x, cut, wall)
+    sz, wz = axis_weights(z, grid.z_lo, grid.dz, grid.nz, width, grid.periodic_z, cut, wall)
     Sx, Sz = wx.shape[1], wz.shape[1]
     padx = Sx // 2 + 1  # stencils of points inside the domain stay within these pads
     padz = Sz // 2 + 1
@@ -128,14 +144,15 @@ def deposit(x: np.ndarray, z: np.ndarray, values: np.ndarray, grid: Grid, width:
             Wx[rows, (sx[sel] - col0)[:, None] + np.arange(Sx)] = wx[sel]
             Wz = np.zeros((nb, nzp))
             Wz[rows, (sz[sel] + padz)[:, None] + np.arange(Sz)] = wz[sel]
-            if not grid.periodic_z:  # the pads carry zero weight: skip them in the product
+            if not grid.periodic_z and wall == "renormalise":  # zero pads: skip them
                 Wz = Wz[:, padz:padz + grid.nz]
             M = (values[sel][:, :, None] * Wx[:, None, :]).reshape(nb, nf * ncol)
             R = (Wz.T @ M).reshape(-1, nf, ncol)
-            z0 = 0 if grid.periodic_z else padz
+            z0 = padz if Wz.shape[1] == grid.nz else 0
             out[:, z0:z0 + R.shape[0], col0 + padx: col0 + padx + ncol] += R.transpose(1, 0, 2)
-    out = _fold(out, padx, grid.nx, grid.periodic_x, axis=2)
-    out = _fold(out, padz, grid.nz, grid.periodic_z, axis=1)
+    mode = lambda periodic: "wrap" if periodic else ("drop" if wall == "renormalise" else "mirror")  # noqa: E731
+    out = _fold(out, padx, grid.nx, mode(grid.periodic_x), axis=2)
+    out = _fold(out, padz, grid.nz, mode(grid.periodic_z), axis=1)
     return out / grid.cell_volume
 
 

@@ -143,7 +143,7 @@ def _assemble(windows: dict, setup: Setup, cfg: CGConfig, atoms_paths, bridges_p
         "periodic_x": grid.periodic_x, "periodic_z": grid.periodic_z,
         "length_unit": "m (the dump's length unit)", "units": "SI (the dump's units)",
         "t_unit": "s" if cfg.dt else "timestep", "dt": cfg.dt or 0.0,
-        "wall_treatment": "per-point renormalisation of the cut kernel over in-domain cells",
+        "wall_treatment": cfg.wall,
         "film_column": cfg.film_column, "share_column": cfg.share_column,
         "bridge_columns": ",".join(f"{k}={getattr(cfg.bridge_columns, k)}" for k in
                                    ("xi", "yi", "zi", "xj", "yj", "zj", "idi", "idj", "vb")),
