@@ -16,6 +16,9 @@ def add_arguments(p):
     p.add_argument("run", metavar="RUN", help="run directory (runs/SCENE) or scene name")
     p.add_argument("--continuum", action="store_true",
                    help="run the calibrated continuum tiers (needs calibration.json) instead of calibrating")
+    p.add_argument("--variants", action="store_true",
+                   help="calibrate and score the beyond-the-paper variants (C_liq(depth), gravity flux) "
+                        "-> continuum/variants.json (needs calibration.json)")
     p.add_argument("--nx", type=int, default=120, help="continuum cells in x over L/2 (default 120)")
     p.add_argument("--nz", type=int, default=48, help="continuum cells in z over H (default 48)")
     p.add_argument("--convention", choices=("erf", "paper"), default="erf",
@@ -28,6 +31,15 @@ def add_arguments(p):
 
 
 def run(args) -> int:
+    if args.variants:
+        from workflow.variants import write_variants
+
+        run_dir = resolve_run(args.run, need=layout.calibration_file, what="calibration")
+        out = write_variants(run_dir)
+        import json as _json
+        print(_json.loads(out.read_text())["note"])
+        print(out)
+        return 0
     if args.continuum:
         from workflow.validation_runs import run_calibrated
 
