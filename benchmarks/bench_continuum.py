@@ -1,0 +1,93 @@
+"""Continuum benchmark (make bench-continuum; not a test).  Prints, measured in one run:
+
+* full model 400 x 100 to t = 72: paper theta scheme (dt = 1e-4) vs fast scheme (adaptive
+  TR-BDF2): wall seconds, x_c at z = 3.6 and 5.4, their ratio; the fast scheme against a tight
+  (rtol = 1e-6) reference of the same grid;
+* simplified model (400 cells) to t = 72 (fast and paper scheme);
+* analytical x_c(t) curve of 100 times (drift closed form; x_e estimate; diffusion kernel).
+
+Usage: python benchmarks/bench_continuum.py [--paper-t-end T] [--skip-paper]
+"""
+from __future__ import annotations
+
+import argparse
+import time
+import warnings
+
+import numpy as np
+
+from continuum import analytic as an
+from continuum import profiles as pr
+from continuum.features import peak_location
+from continuum.solvers import solve_full, solve_simplified
+
+Q0 = pr.Q0_PAPER
+ZS = (3.6, 5.4)
+
+
+def xc_full(res, it=-1):
+    k = [int(np.argmin(np.abs(res.z - z))) for z in ZS]
+    return peak_location(res.x, res.Q[it][k], Q0), res.z[k]
+
+
+def best_of(fn, n):
+    best, out = np.inf, None
+    for _ in range(n):
+        t0 = time.perf_counter()
+        out = fn()
+        best = min(best, time.perf_counter() - t0)
+    return best, out
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--paper-t-end", type=float, default=72.0, help="end time of the paper-scheme run")
+    ap.add_argument("--skip-paper", action="store_true", help="skip the (minutes-long) paper-scheme run")
+    args = ap.parse_args()
+    warnings.simplefilter("ignore")
+    T = 72.0
+    print("== full model, 400 x 100, t = 72 ==")
+    fast_wall, fast = best_of(lambda: solve_full(times=[T]), 3)
+    xf, zk = xc_full(fast)
+    print(f"fast (TR-BDF2, rtol 1e-2): best of 3 {fast_wall:.3f} s; steps {fast.info['steps']}, "
+          f"factorisations {fast.info['factorisations']}, rejected {fast.info['rejected']}")
+    print(f"  x_c(z={zk[0]:.2f}) = {xf[0]:.5f}, x_c(z={zk[1]:.2f}) = {xf[1]:.5f}; "
+          f"mass drift {abs(fast.mass[-1] - fast.mass[0]) / fast.mass[0]:.2e}")
+    ref = solve_full(times=[T], rtol=1e-6)
+    xr, _ = xc_full(ref)
+    print(f"reference (TR-BDF2 rtol 1e-6, {ref.info['steps']} steps, {ref.wall_s:.1f} s): "
+          f"x_c = {xr[0]:.5f}, {xr[1]:.5f}; fast vs reference: "
+          f"{np.abs(xf / xr - 1).max() * 100:.4f} % (target < 0.1 %)")
+    if not args.skip_paper:
+        tp = args.paper_t_end
+        paper = solve_full(times=[tp], scheme="paper")
+        xp, _ = xc_full(paper)
+        print(f"paper (theta f=1/2, dt=1e-4, dimension-split tridiagonal) to t = {tp:g}: "
+              f"{paper.wall_s:.1f} s, {paper.info['steps']} steps, CFL_x {paper.info['cfl_x']:.3f}, "
+              f"CFL_z {paper.info['cfl_z']:.3f}, positivity number {paper.info['positivity_number']:.3f}")
+        if tp == T:
+            print(f"  x_c = {xp[0]:.5f}, {xp[1]:.5f}; fast vs paper: {np.abs(xf / xp - 1).max() * 100:.4f} %; "
+                  f"paper vs reference: {np.abs(xp / xr - 1).max() * 100:.4f} %")
+            print(f"  wall ratio paper/fast = {paper.wall_s / fast_wall:.0f}")
+        else:
+            est = paper.wall_s * T / tp
+            print(f"  (extrapolated to t = 72: {est:.0f} s; ratio paper/fast ~ {est / fast_wall:.0f})")
+    print("== simplified model, 400 cells, W = W(3.6), t = 72 ==")
+    W = float(pr.band_width(3.6))
+    sw, s = best_of(lambda: solve_simplified(times=[T], W=W), 20)
+    print(f"fast: best of 20 {sw * 1e3:.2f} ms; x_c = {peak_location(s.x, s.Q[-1], Q0):.5f}")
+    sp_wall, sp = best_of(lambda: solve_simplified(times=[T], W=W, scheme="paper"), 1)
+    print(f"paper (dt=1e-4, 720000 steps): {sp_wall:.2f} s; x_c = {peak_location(sp.x, sp.Q[-1], Q0):.5f}")
+    print("== analytical, W = 3, 100 times in [0.72, 72], 400 cells ==")
+    t = np.linspace(0.72, 72.0, 100)
+    x = (np.arange(400) + 0.5) * 30.0 / 400
+    dw, xc = best_of(lambda: peak_location(x, an.drift_solution(x, t, W=3.0), Q0), 5)
+    print(f"drift x_c(t) curve: best of 5 {dw * 1e3:.1f} ms; x_c(72) = {xc[-1]:.4f}")
+    ew, xe = best_of(lambda: an.drift_peak_estimate(t, W=3.0), 5)
+    print(f"drift estimate x_e(t) curve: best of 5 {ew * 1e3:.2f} ms; x_e(72) = {xe[-1]:.4f}")
+    fw, xd = best_of(lambda: peak_location(x, np.array([an.diffusion_solution(x, tt, W=3.0) for tt in t]), Q0), 1)
+    print(f"diffusion x_c(t) curve: {fw * 1e3:.0f} ms; x_c(72) = {xd[-1]:.4f}")
+
+
+if __name__ == "__main__":
+    main()
