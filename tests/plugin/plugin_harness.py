@@ -113,9 +113,13 @@ def run(script: str, workdir: Path, np_: int = 1, timeout: float = 60.0, files: 
     env = {**os.environ, "OMPI_ALLOW_RUN_AS_ROOT": "1", "OMPI_ALLOW_RUN_AS_ROOT_CONFIRM": "1",
            "OMPI_MCA_rmaps_base_oversubscribe": "1"}
     liggghts = shutil.which("liggghts") or "/usr/bin/liggghts"
-    cmd = ["timeout", "-s", "KILL", str(timeout), "mpirun", "-np", str(np_), "--oversubscribe",
-           "-x", f"LD_PRELOAD={PLUGIN}", liggghts, "-in", "in.lmp", "-echo", "none"]
-    proc = subprocess.run(cmd, cwd=workdir, capture_output=True, text=True, env=env)
+    if np_ == 1:  # MPI singleton: same code path, no mpirun start-up/tear-down cost
+        env["LD_PRELOAD"] = str(PLUGIN)
+        cmd = ["timeout", "-s", "KILL", str(timeout), liggghts, "-in", "in.lmp", "-echo", "none"]
+    else:
+        cmd = ["timeout", "-s", "KILL", str(timeout), "mpirun", "-np", str(np_), "--oversubscribe",
+               "-x", f"LD_PRELOAD={PLUGIN}", liggghts, "-in", "in.lmp", "-echo", "none"]
+    proc = subprocess.run(cmd, cwd=workdir, capture_output=True, text=True, errors="replace", env=env)
     return Result(proc.returncode, proc.stdout + proc.stderr, workdir)
 
 

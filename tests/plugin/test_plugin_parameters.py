@@ -1,0 +1,65 @@
+"""Missing or invalid liquid/migration parameters stop LIGGGHTS with a message naming them."""
+from __future__ import annotations
+
+import pytest
+
+import plugin_harness as H
+
+pytestmark = pytest.mark.dem
+
+GOOD = {
+    "surfaceTension": "scalar 0.072",
+    "contactAngle": "peratomtype 20",
+    "maxBridgeVolume": "scalar 8e-11",
+}
+
+
+def script(props):
+    fixes = "\n".join(f"fix p{k} all property/global {name} {val}" for k, (name, val) in enumerate(props.items()))
+    return H.header() + H.materials() + fixes + """
+pair_style gran model hooke/stiffness tangential history cohesion liquid/migration
+fix k1 all property/global kn peratomtypepair 1 1000
+fix k2 all property/global kt peratomtypepair 1 1000
+fix k3 all property/global gamman peratomtypepair 1 1
+fix k4 all property/global gammat peratomtypepair 1 1
+pair_coeff * *
+timestep 1e-6
+create_atoms 1 single 0 0 0
+set atom * diameter 0.002 density 2500
+run 1
+"""
+
+
+CASES = [
+    ({"surfaceTension": "scalar -0.1"}, "invalid surfaceTension = -0.1"),
+    ({"contactAngle": "peratomtype 90"}, "invalid contactAngle = 90"),
+    ({"contactAngle": "peratomtype -5"}, "invalid contactAngle = -5"),
+    ({"maxBridgeVolume": "scalar 0"}, "invalid maxBridgeVolume = 0"),
+    ({"minBridgeVolume": "scalar -1e-12"}, "invalid minBridgeVolume = -1e-12"),
+    ({"minBridgeVolume": "scalar 1e-10"}, "invalid minBridgeVolume = 1e-10"),
+    ({"distributionCoefficient": "scalar 1.5"}, "invalid distributionCoefficient = 1.5"),
+    ({"distributionCoefficient": "scalar -0.1"}, "invalid distributionCoefficient = -0.1"),
+    ({"stopOnLostLiquid": "scalar 2"}, "invalid stopOnLostLiquid = 2"),
+    ({"surfaceTension": None}, "missing fix property/global surfaceTension"),
+    ({"contactAngle": None}, "missing fix property/global contactAngle"),
+    ({"maxBridgeVolume": None}, "missing fix property/global maxBridgeVolume"),
+]
+
+
+@pytest.mark.parametrize("change,message", CASES, ids=[c[1].split(" = ")[0] for c in CASES])
+def test_bad_parameter_stops_with_its_name(tmp_path, change, message):
+    props = dict(GOOD)
+    for k, v in change.items():
+        if v is None:
+            props.pop(k)
+        else:
+            props[k] = v
+    res = H.run(script(props), tmp_path, timeout=30)
+    assert res.returncode != 0
+    assert message in res.output, res.output[-2000:]
+
+
+def test_good_parameters_run(tmp_path):
+    props = dict(GOOD, minBridgeVolume="scalar 0", distributionCoefficient="scalar 0.5")
+    res = H.run(script(props), tmp_path, timeout=30)
+    assert res.returncode == 0, res.output[-2000:]
