@@ -1,0 +1,155 @@
+"""The validation workflow end to end: synthetic run (seconds) and the real tiny scene
+(real LIGGGHTS run of the session fixture), resume after a killed stage, clear errors."""
+from __future__ import annotations
+
+import json
+import math
+import os
+import shutil
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from wf_synthetic import make_run
+
+ROOT = Path(__file__).resolve().parents[2]
+WS = [sys.executable, "-m", "workflow.cli"]
+REQUIRED = ("C_liq", "C_liq_err", "x_c_rel_error", "profile_l2_error", "liquid_drift", "stage_wall_s", "study")
+
+
+def ws(args, root, check=True):
+    r = subprocess.run(WS + list(map(str, args)), cwd=ROOT, capture_output=True, text=True, timeout=600,
+                       env={**os.environ, "WETSHEAR_RUNS": str(root)})
+    if check:
+        assert r.returncode == 0, r.stdout[-2000:] + r.stderr[-2000:]
+    return r
+
+
+def make(args, root, **kw):
+    return subprocess.run(["make", "--no-print-directory", *args], cwd=ROOT, capture_output=True, text=True,
+                          env={**os.environ, "WETSHEAR_RUNS": str(root)}, **kw)
+
+
+def numbers(obj):
+    if isinstance(obj, dict):
+        for v in obj.values():
+            yield from numbers(v)
+    elif isinstance(obj, list):
+        for v in obj:
+            yield from numbers(v)
+    elif isinstance(obj, (int, float)) and not isinstance(obj, bool):
+        yield obj
+
+
+def check_metrics(run: Path):
+    rep = run / "report"
+    m = json.loads((rep / "metrics.json").read_text())
+    for k in REQUIRED:
+        assert k in m and m[k] is not None, k
+    assert m["C_liq"] > 0 and 0 < m["C_liq_err"] < math.inf
+    assert len(m["x_c_rel_error"]) >= 2 and len(m["profile_l2_error"]) >= 2
+    for group in ("x_c_rel_error", "profile_l2_error", "stage_wall_s"):
+        assert all(isinstance(v, float) and math.isfinite(v) for v in m[group].values()), (group, m[group])
+    assert {"calibrate", "continuum", "report"} <= set(m["stage_wall_s"])
+    assert all(math.isfinite(v) for v in numbers(m))            # NaN/inf never reach the file
+    assert m["study"] and all({"tier", "wall_s", "x_c_rel_error"} <= set(t) for t in m["study"])
+    page = (rep / "index.html").read_text()
+    assert "data:image/png;base64," in page and "http://" not in page and "https://" not in page
+    assert "<script" not in page                               # renders offline, nothing to fetch
+    for png in ("velocity_W.png", "Q_fields.png", "profiles.png", "trajectories.png", "split.png",
+                "peak_locus.png", "speed_accuracy.png"):
+        assert (rep / png).stat().st_size > 1000, png
+    return m
+
+
+def test_synthetic_chain(tmp_path):
+    root = tmp_path / "runs"
+    run = make_run(root / "syn", C_true=1.5, noise=0.003)
+    ws(["calibrate", "syn"], root)
+    ws(["calibrate", "syn", "--continuum"], root)
+    ws(["study", "syn", "--quick"], root)
+    ws(["calibrate", "syn", "--variants"], root)
+    ws(["report", "syn"], root)
+    m = check_metrics(run)
+    assert abs(m["C_liq"] - 1.5) / 1.5 < 0.01
+    # the continuum truth is reproduced by the calibrated full model at both heights
+    assert max(m["x_c_rel_error"].values()) < 0.02
+    st = json.loads((run / "continuum" / "study.json").read_text())
+    by = {t["tier"]: t for t in st["tiers"]}
+    assert by[st["reference"]]["error_ref"]["x_c"] == 0
+    # grid convergence of the fast full model towards the reference, and 2D beats 1D
+    fast = [t for t in st["tiers"] if t["family"] == "full-fast" and not t["is_reference"]]
+    errs = [t["error_ref"]["profile"] for t in fast]
+    assert errs == sorted(errs, reverse=True)
+    assert min(errs) < by["simplified-1D 400"]["error_ref"]["profile"]
+    # no gravity in the truth: the gravity variant must not win
+    v = json.loads((run / "continuum" / "variants.json").read_text())
+    assert v["variants"]["gravity flux"]["relative_error_reduction"] < 0.01
+    r = ws(["predict", "syn", "--tolerance", "0.05", "--quantity", "x_c", "--json"], root)
+    pick = json.loads(r.stdout)
+    assert pick["tier"] and pick["error"] <= 0.05
+
+
+def test_missing_stages_and_bad_names(tmp_path):
+    root = tmp_path / "runs"
+    run = make_run(root / "syn")
+    r = ws(["report", "syn"], root, check=False)
+    assert r.returncode == 2 and "calibrated.h5: missing" in r.stderr
+    r = ws(["study", "syn"], root, check=False)
+    assert r.returncode == 2 and "calibration.json: missing" in r.stderr
+    (run / "cg" / "fit.json").unlink()
+    r = ws(["calibrate", "syn"], root, check=False)
+    assert r.returncode == 2 and "fit.json: missing" in r.stderr and len(r.stderr.splitlines()) == 1
+    r = ws(["calibrate", "no_such_scene"], root, check=False)
+    assert r.returncode == 2 and "no run of scene 'no_such_scene'" in r.stderr
+    r = ws(["calibrate", "syn", "--c-range", "5,1"], root, check=False)
+    assert r.returncode == 2
+    r = make(["validate", "SCENE=no_such_scene"], root, timeout=60)
+    assert r.returncode != 0 and "unknown scene 'no_such_scene'" in r.stdout + r.stderr
+
+
+def test_bad_cg_file(tmp_path):
+    import h5py
+
+    root = tmp_path / "runs"
+    run = make_run(root / "syn")
+    with h5py.File(run / "cg" / "fields.h5", "a") as f:
+        del f["Q"]
+    r = ws(["calibrate", "syn"], root, check=False)
+    assert r.returncode == 2 and "fields.h5: missing dataset(s) Q" in r.stderr
+
+
+@pytest.mark.dem
+@pytest.mark.slow
+def test_tiny_pipeline_resumes_after_kill(tiny_run, tmp_path):
+    """Real tiny DEM run -> CG -> fit -> calibration -> continuum -> study -> report via
+    `make validate`; the pipeline is SIGKILLed right after calibration and resumed."""
+    root = tmp_path / "runs"
+    shutil.copytree(tiny_run / "dem", root / "tiny" / "dem")   # private copy: other tests use tiny_run
+    run = root / "tiny"
+    args = ["validate", "SCENE=tiny", "NP=1", "STUDY_FLAGS=--quick"]
+    env = {**os.environ, "WETSHEAR_RUNS": str(root)}
+    p = subprocess.Popen(["make", "--no-print-directory", *args], cwd=ROOT, env=env, start_new_session=True,
+                         stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    marker = run / "timings" / "calibrate.json"
+    t0 = time.time()
+    while not marker.exists() and p.poll() is None and time.time() - t0 < 400:
+        time.sleep(0.05)
+    os.killpg(p.pid, signal.SIGKILL)
+    log = p.communicate()[0]
+    assert marker.exists(), log[-3000:]
+    assert not (run / "report" / "index.html").exists(), "killed too late to test resuming"
+    done = {f: (run / f).stat().st_mtime_ns for f in ("cg/fields.h5", "cg/fit.json", "calibrate/calibration.json")}
+    r = make(args, root, timeout=900)
+    assert r.returncode == 0, r.stdout[-3000:] + r.stderr[-3000:]
+    # resumed: the finished stages were not redone
+    assert {f: (run / f).stat().st_mtime_ns for f in done} == done
+    m = check_metrics(run)
+    assert m["liquid_drift"] < 1e-6
+    # a second make is a no-op
+    r = make(args, root, timeout=120)
+    assert r.returncode == 0 and "wetshear" not in r.stdout.replace("validate tiny", "")
