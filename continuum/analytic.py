@@ -196,8 +196,9 @@ def diffusion_solution(x, t, *, W, C_liq=pr.C_LIQ, V=pr.V_PAPER, Q0=pr.Q0_PAPER,
     The start Q_init (array on the centres, default uniform Q0) is taken piecewise constant
     on the cells (faces x_faces, default midway, 0 and 2 x[-1] - x_faces[-2] at the ends);
     Q'(xi) = sum_j Q_j s̄_j int_cell [l(xi - xi') + l(xi + xi')] dxi' with the heat kernel
-    l = (4 pi t)^-1/2 exp(-xi^2/4t) (reflection at xi = 0), s̄_j = dx_j / dxi_j.  At the
-    outer end the mass that the kernel carries past the last face is reflected as well.
+    l = (4 pi t)^-1/2 exp(-xi^2/4t) (reflection at xi = 0), s̄_j = dx_j / dxi_j, and
+    Q_i = Q'(xi_i)/s̄_i (the cell value of s, so t -> 0 returns Q_init exactly).  At the outer
+    end the mass that the kernel carries past the last face is reflected as well.
     """
     x = np.asarray(x, dtype=float)
     if x_faces is None:
@@ -224,7 +225,7 @@ def diffusion_solution(x, t, *, W, C_liq=pr.C_LIQ, V=pr.V_PAPER, Q0=pr.Q0_PAPER,
     # initial density in xi of cell j: q_j sbar_j on [a_j, b_j] (keeps the cell's mass q_j dx_j)
     with np.errstate(invalid="ignore", over="ignore", divide="ignore"):
         Qp = np.nansum(w * (q * sbar)[None, :], axis=1)
-        out = Qp / sqrt_cg(x, W, C_liq, V, convention)
+        out = Qp / sbar  # back-transform with the same cell value of s (exact at t -> 0)
     # where xi overflows or s underflows the diffusion rate (~ s^2) is nil: Q stays Q_init
-    frozen = ~np.isfinite(out) | ~np.isfinite(xf[1:]) | (sbar < 1e-300)
+    frozen = ~np.isfinite(out) | ~np.isfinite(xf[1:]) | ~(sbar > 1e-300)
     return np.where(frozen, q, out)
