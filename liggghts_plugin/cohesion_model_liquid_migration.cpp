@@ -17,6 +17,7 @@
 #include "error.h"
 #include "fix_property_atom.h"
 #include "fix_property_global.h"
+#include "fix_wall_gran.h"
 #include "force.h"
 #include "modify.h"
 #include "neighbor.h"
@@ -176,7 +177,30 @@ void CohesionModel<COHESION_LIQUID_MIGRATION>::connectToProperties(PropertyRegis
   for (size_t t = 1; t < contactAngle.size(); t++) thetamax = std::max(thetamax, contactAngle[t]);
   const double scmax = (1. + 0.5 * thetamax) * std::cbrt(maxBridgeVolume);
   const double reach = is_wall_model ? rmin : 2. * rmin;
-  neighbor->register_contact_dist_factor(1. + 1.1 * scmax / reach);
+  const double cdf = 1. + 1.1 * scmax / reach;
+  if (is_wall_model) {
+    // a primitive wall keeps its own particle list with the neighbour skin as threshold
+    // (fix_wall_gran.cpp: buildNeighList(skin)), ignoring contact_distance_factor
+    for (int k = 0; k < modify->nfix; k++) {
+      if (strncmp(modify->fix[k]->style, "wall/gran", 9) != 0) continue;
+      FixWallGran *fw = dynamic_cast<FixWallGran *>(modify->fix[k]);
+      if (fw && !fw->is_mesh_wall() && neighbor->skin < 1.1 * scmax) {
+        char msg[512];
+        snprintf(msg, sizeof msg, "liquid/migration: primitive fix wall/gran %s only sees particles within the neighbor skin "
+                 "(%g m); wall bridges rupture up to s_c(V_max) = %g m: use a neighbor skin >= %g m",
+                 modify->fix[k]->id, neighbor->skin, scmax, 1.1 * scmax);
+        error->all(FLERR, msg);
+      }
+    }
+  }
+  neighbor->register_contact_dist_factor(cdf);
+  if (comm->me == 0) {
+    char msg[256];
+    snprintf(msg, sizeof msg, "liquid/migration (%s): s_c(V_max) = %g m, r_min = %g m -> contact_distance_factor >= %.6g (now %.6g)\n",
+             is_wall_model ? "wall" : "pair", scmax, rmin, cdf, neighbor->contactDistanceFactor);
+    if (screen) fputs(msg, screen);
+    if (logfile) fputs(msg, logfile);
+  }
 }
 
 // ---------------------------------------------------------------- forces

@@ -48,7 +48,7 @@ def liquid(gamma=0.072, theta=20.0, vmax=8e-11, vmin=None, chi=None, stop_on_los
     return s
 
 
-def header(box=0.01, boundary="f f f", processors=None):
+def header(box=0.01, boundary="f f f", processors=None, skin=0.0002):
     """Common start of an input: granular atoms, SI units, a cubic box of half width `box`."""
     procs = f"processors {processors}\n" if processors else ""
     return f"""\
@@ -60,7 +60,7 @@ communicate single vel yes
 units si
 {procs}region domain block -{box} {box} -{box} {box} -{box} {box} units box
 create_box 1 domain
-neighbor 0.0002 bin
+neighbor {skin} bin
 neigh_modify delay 0
 """
 

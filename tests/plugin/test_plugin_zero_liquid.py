@@ -13,7 +13,7 @@ pytestmark = pytest.mark.dem
 
 def script(cohesion: bool, np_: int):
     coh = " cohesion liquid/migration" if cohesion else ""
-    return (H.header(box=0.006, boundary="p p f", processors="2 1 1" if np_ == 2 else None) +
+    return (H.header(box=0.006, boundary="p p f", processors="2 1 1" if np_ == 2 else None, skin=0.0006) +
             H.materials() + H.liquid() + f"""
 neigh_modify contact_distance_factor 1.4
 pair_style gran model hertz tangential history{coh}

@@ -1,0 +1,101 @@
+"""Particle-wall bridges (MODEL.md 3.1-3.2) with a primitive plane and a small STL mesh.
+
+One particle is pushed onto the plane z = 0 and pulled back (`fix move linear`): the wall
+bridge takes the film up to V_max on contact, the force on the particle follows Willett's
+formula with r = 2R while separated, the bridge ruptures at s_c and (the wall holding no
+liquid) returns to the particle's film.  liquidBridgeShare holds the whole wall bridge.
+"""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import plugin_harness as H
+
+pytestmark = pytest.mark.dem
+
+R, V, DT = 1e-3, 0.25, 1e-6
+GAMMA, THETA_DEG = 0.072, 20.0
+THETA = np.deg2rad(THETA_DEG)
+
+STL = """solid plane
+facet normal 0 0 1
+outer loop
+vertex -0.005 -0.005 0
+vertex 0.005 -0.005 0
+vertex 0.005 0.005 0
+endloop
+endfacet
+facet normal 0 0 1
+outer loop
+vertex -0.005 -0.005 0
+vertex 0.005 0.005 0
+vertex -0.005 0.005 0
+endloop
+endfacet
+endsolid plane
+"""
+
+
+def script(kind, film, vmax):
+    if kind == "primitive":
+        wall = "fix wall all wall/gran model hertz tangential history cohesion liquid/migration primitive type 1 zplane 0.0"
+    else:
+        wall = ("fix plane all mesh/surface file plane.stl type 1\n"
+                "fix wall all wall/gran model hertz tangential history cohesion liquid/migration mesh n_meshes 1 meshes plane")
+    return (H.header(box=0.006, boundary="f f f", skin=0.0006) + H.materials() + H.liquid(gamma=GAMMA, theta=THETA_DEG, vmax=vmax) + f"""
+pair_style gran model hertz tangential history cohesion liquid/migration
+pair_coeff * *
+{wall}
+timestep {DT}
+create_atoms 1 single 0.002 -0.001 {R + 1e-5}
+set atom * diameter {2 * R} density 2500
+run 0
+set atom 1 property/atom liquidFilmVolume {film}
+dump da all custom 1 atoms.dump id x y z fx fy fz f_liquidFilmVolume f_liquidBridgeShare
+dump_modify da format "%d %.17g %.17g %.17g %.17g %.17g %.17g %.17g %.17g"
+fix mv all move linear 0 0 -{V}
+run 100
+unfix mv
+fix mv all move linear 0 0 {V}
+run 2000
+""")
+
+
+@pytest.mark.parametrize("kind", ["primitive", "mesh"])
+@pytest.mark.parametrize("film,vmax", [(3e-11, 8e-11), (1e-10, 4e-11)], ids=["all", "capped"])
+def test_wall_bridge_forms_pulls_and_ruptures(tmp_path, kind, film, vmax):
+    res = H.run(script(kind, film, vmax), tmp_path, files={"plane.stl": STL})
+    assert res.returncode == 0, res.output[-3000:]
+    atoms = {s: rows[0] for s, _, rows in H.read_dump_custom(tmp_path / "atoms.dump")}
+    steps = sorted(atoms)
+    z = np.array([atoms[s][3] for s in steps])
+    fz = np.array([atoms[s][6] for s in steps])
+    vf = np.array([atoms[s][7] for s in steps])
+    share = np.array([atoms[s][8] for s in steps])
+    gap = z - R
+    vb = min(film, vmax)
+    wet = np.flatnonzero(share > 0)
+    assert len(wet), "no wall bridge formed"
+    first, last = wet[0], wet[-1]
+    assert gap[first] <= 0 and (gap[:first] > 0).all()           # forms on contact
+    assert share[first] == pytest.approx(vb, rel=1e-15)           # whole bridge in the share
+    assert vf[first] == pytest.approx(film - vb, rel=1e-14, abs=1e-30)
+    np.testing.assert_allclose(vf + share, film, rtol=1e-15)      # conservation every step
+    # Willett with r = 2R while separated (force from the wall only: a single particle)
+    sep = (np.arange(len(steps)) > first) & (np.arange(len(steps)) <= last) & (gap > 0)
+    assert sep.sum() > 100
+    np.testing.assert_allclose(fz[sep], -H.willett(gap[sep], vb, 2 * R, GAMMA, THETA), rtol=1e-10)
+    # rupture exactly at s_c, then the film holds everything and the force is gone
+    sc = H.rupture_distance(vb, THETA)
+    assert gap[last] <= sc < gap[last + 1]
+    assert vf[-1] == pytest.approx(film, rel=1e-15) and share[-1] == 0.0
+    assert (fz[last + 1:] == 0.0).all()
+
+
+def test_primitive_wall_needs_skin_beyond_rupture_distance(tmp_path):
+    """LIGGGHTS' primitive wall lists particles within the neighbour skin only: refused."""
+    text = script("primitive", 3e-11, 8e-11).replace("neighbor 0.0006 bin", "neighbor 0.0002 bin")
+    res = H.run(text, tmp_path)
+    assert res.returncode != 0
+    assert "use a neighbor skin >=" in res.output
