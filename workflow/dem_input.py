@@ -155,7 +155,7 @@ def render_template(name: str, values: dict[str, object]) -> str:
         if key not in values:
             raise KeyError(f"template {name}.liggghts: no value for @{key}@")
         v = values[key]
-        return f"{v:.17g}" if isinstance(v, float) else str(v)
+        return repr(v) if isinstance(v, float) else str(v)
 
     return _PLACEHOLDER.sub(sub, text)
 

@@ -287,6 +287,11 @@ def scene_from_dict(raw: dict, name: str = "scene", source: str = "<dict>") -> S
             return None
         return float(entry)
 
+    def given(sec, key):
+        """The key as spelled in the file (e.g. width_dp), for messages."""
+        entry = v[sec][key]
+        return f"{sec}.{entry[0] if isinstance(entry, tuple) else key}"
+
     def raw_value(sec, key):
         entry = v[sec][key]
         return entry[1] if isinstance(entry, tuple) else entry
@@ -340,11 +345,14 @@ def scene_from_dict(raw: dict, name: str = "scene", source: str = "<dict>") -> S
     if not phi < 0.74:
         raise UserError(f"{src}: cell.packing_fraction = {phi!r} must be < 0.74 (densest packing)")
     if Ly < 3.0 * d_p:
-        raise UserError(f"{src}: cell.periodic_length = {Ly!r} m is below 3 d_p = {3 * d_p!r} m")
+        raise UserError(f"{src}: {given('cell', 'periodic_length_m')} gives L_y = {Ly:.6g} m, "
+                        f"below 3 d_p = {3 * d_p:.6g} m")
     if L < 6.0 * d_p:
-        raise UserError(f"{src}: cell.width = {L!r} m is below 6 d_p = {6 * d_p!r} m")
+        raise UserError(f"{src}: {given('cell', 'width_m')} gives L = {L:.6g} m, "
+                        f"below 6 d_p = {6 * d_p:.6g} m")
     if H < 2.0 * d_p:
-        raise UserError(f"{src}: cell.fill_height = {H!r} m is below 2 d_p = {2 * d_p!r} m")
+        raise UserError(f"{src}: {given('cell', 'fill_height_m')} gives H = {H:.6g} m, "
+                        f"below 2 d_p = {2 * d_p:.6g} m")
     if q0 is not None and q0 >= 1.0 - phi:
         raise UserError(f"{src}: liquid.liquid_content_m3_m3 = {q0!r} exceeds what the pores hold "
                         f"(1 - packing_fraction = {1.0 - phi:.3g})")
