@@ -71,6 +71,8 @@ def read_bridges(snap: Snapshot, cols: BridgeColumns) -> Bridges:
     """Bridges of a `dump local` snapshot, branch vectors taken the short way across
     every periodic boundary of the snapshot's box."""
     ncol = len(snap.columns)
+    if snap.kind != "entries":
+        raise DumpFormatError(f"{snap.where()}: a per-atom dump (ITEM: ATOMS), not a `dump local` of bridges")
     if cols.max_column() > ncol:
         raise DumpFormatError(f"{snap.where()}: bridge column map needs column {cols.max_column()} "
                               f"but the dump has {ncol} columns ({' '.join(snap.columns)})")

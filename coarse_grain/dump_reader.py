@@ -222,7 +222,7 @@ def _read_snapshot(lines: _Lines, path: str) -> Snapshot | None:
         raise DumpFormatError(f"{path}: snapshot at timestep {step}, line {lines.lineno}: no column names")
     first = lines.lineno + 1
     rows = lines.take(n)
-    if len(rows) < n:
+    if len(rows) < n or (rows and not rows[-1].endswith("\n")):  # cut short by end of file
         raise _Truncated()
     return Snapshot(path=path, step=step, box=box, periodic=periodic, columns=columns, rows=rows,
                     kind=kind, line=start, first_row_line=first)

@@ -106,6 +106,8 @@ def select_types(snap: Snapshot, types) -> Snapshot:
 
 def check_atoms(snap: Snapshot) -> None:
     """Fail early (naming file, timestep and column) if a needed per-atom column is missing."""
+    if snap.kind != "atoms":
+        raise DumpFormatError(f"{snap.where()}: a `dump local` (ITEM: ENTRIES), not a per-atom dump")
     for axis in (0, 2):
         _coords(snap, axis)
     _radius(snap)

@@ -6,8 +6,9 @@ Profile at one height:  v_y(x) = v0 + (U/2) erf((x - x_c)/W),
 so dv_y/dx = U / (sqrt(pi) W) exp(-((x - x_c)/W)^2)   (the "erf-consistent" gdot of
 MODEL.md eq. 2.2; the "paper" form has prefactor sqrt(2/pi) instead of 1/sqrt(pi)).
 
-Uncertainties are the least-squares covariance s^2 (J^T J)^-1 with s^2 the robust residual
-variance.  Coarse-grained profiles are smooth on the kernel scale, so neighbouring grid
+Robust least squares: a soft-L1 fit (scale: the MAD of the residuals of a first plain fit)
+flags outliers (|r| > 4 robust sigma); the final plain least-squares fit on the inliers
+gives the parameters and the covariance s^2 (J^T J)^-1, s^2 = sum r^2 / (n - p).  Coarse-grained profiles are smooth on the kernel scale, so neighbouring grid
 values are not independent: the covariance is multiplied by corr_length / dx (number of
 grid points per independent value; 2 sqrt(pi) w for a Gaussian kernel of std w acting
 on white noise), when corr_length > dx.
@@ -51,6 +52,7 @@ def _robust_sigma(r: np.ndarray) -> float:
 
 
 def _covariance(res, n_par: int, corr: float) -> np.ndarray:
+    """s^2 (J^T J)^-1, s^2 = sum(r^2) / (n - p), times the correlation factor corr (>= 1)."""
     J = res.jac
     dof = max(J.shape[0] - n_par, 1)
     s2 = float(np.sum(res.fun ** 2) / dof)
@@ -88,7 +90,14 @@ def fit_erf_profile(x: np.ndarray, v: np.ndarray, corr_length: float = 0.0, W_gu
     try:
         first = least_squares(fun, p0, bounds=(lo, hi), x_scale="jac")
         scale = _robust_sigma(first.fun) or float(np.std(first.fun)) or 1e-300
-        res = least_squares(fun, first.x, bounds=(lo, hi), loss="soft_l1", f_scale=scale, x_scale="jac")
+        robust = least_squares(fun, first.x, bounds=(lo, hi), loss="soft_l1", f_scale=scale, x_scale="jac")
+        # final plain least squares on the inliers (|r| < 4 robust sigma): honest covariance
+        sigma = _robust_sigma(robust.fun) or scale
+        inl = np.abs(robust.fun - np.median(robust.fun)) < 4.0 * sigma
+        if inl.sum() < min_points:
+            inl = np.ones_like(inl)
+        xi, vi = x[inl], v[inl]
+        res = least_squares(lambda p: erf_profile(xi, *p) - vi, robust.x, bounds=(lo, hi), x_scale="jac")
     except ValueError as exc:
         return ErfFit(False, n=int(x.size), reason=str(exc))
     cov = _covariance(res, 4, corr_length / dx if dx > 0 else 1.0)
@@ -96,7 +105,7 @@ def fit_erf_profile(x: np.ndarray, v: np.ndarray, corr_length: float = 0.0, W_gu
     p = res.x
     good = bool(res.success and np.all(np.isfinite(err)))
     return ErfFit(good, *map(float, p), *map(float, err), rms=float(np.sqrt(np.mean(res.fun ** 2))),
-                  n=int(x.size), reason="" if good else (res.message or "no convergence"))
+                  n=int(inl.sum()), reason="" if good else (res.message or "no convergence"))
 
 
 def band_width_model(z, W_top, H, alpha):

@@ -3,8 +3,8 @@ average over windows of N snapshots, optionally spread the windows over MPI rank
 
 Window k holds snapshots [k N, (k+1) N) (the last one may be shorter: see the
 ``n_snapshots`` scalar).  Under MPI window k is computed by rank k % size with the very
-same code as in serial, and rank 0 gathers them, so results are bitwise identical for any
-number of ranks.  Every rank streams all files but parses only the rows of its snapshots.
+same code as in serial (with one BLAS thread: coarse_grain.blas), and rank 0 gathers them,
+so results are bitwise identical for any number of ranks.  Every rank streams all files but parses only the rows of its snapshots.
 """
 from __future__ import annotations
 
@@ -13,6 +13,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
+from coarse_grain.blas import single_thread
 from coarse_grain.dump_reader import DumpFormatError, Snapshot, iter_file, iter_snapshots
 from coarse_grain.fields import COUNT_FIELD, SCALARS, SUM_FIELDS, CGConfig, Setup, make_setup, snapshot_sums
 from coarse_grain.progress import Progress
@@ -89,7 +90,8 @@ def coarse_grain(atoms_paths: Sequence[str], bridges_paths: Sequence[str] | None
                     mine[acc[0]] = _close(acc, grid)
                 acc = [k, {name: np.zeros((grid.nz, grid.nx)) for name in SUM_FIELDS + (COUNT_FIELD,)},
                        dict.fromkeys(SCALARS, 0.0), []]
-            fields, scal = snapshot_sums(snap, partner, setup, cfg)
+            with single_thread():  # bitwise identical for any number of ranks/threads
+                fields, scal = snapshot_sums(snap, partner, setup, cfg)
             for name, arr in fields.items():
                 acc[1][name] += arr
             for name, val in scal.items():
