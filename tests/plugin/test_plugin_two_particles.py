@@ -135,3 +135,30 @@ def test_dry_particles_feel_no_capillary_force(tmp_path):
         if len(rows):
             assert rows[0, 12] == 0.0
             assert separation(atoms[s]) <= 0.0  # rows only while touching (contact force)
+
+
+EXTRA = {
+    "hooke": "fix cv all property/global characteristicVelocity scalar 0.5",
+    "hooke/stiffness": "fix k1 all property/global kn peratomtypepair 1 1000\n"
+                       "fix k2 all property/global kt peratomtypepair 1 1000\n"
+                       "fix k3 all property/global gamman peratomtypepair 1 1\n"
+                       "fix k4 all property/global gammat peratomtypepair 1 1",
+    "hertz/stiffness": "fix k1 all property/global kn peratomtypepair 1 1e5\n"
+                       "fix k2 all property/global kt peratomtypepair 1 1e5\n"
+                       "fix k3 all property/global gamman peratomtypepair 1 1\n"
+                       "fix k4 all property/global gammat peratomtypepair 1 1",
+}
+
+
+@pytest.mark.parametrize("model", sorted(EXTRA))
+def test_other_normal_models_form_and_rupture(tmp_path, model):
+    """Every registered combination loads; V_b is the first history column for each."""
+    text = script(1e-11, 2e-11, 8e-11, 1).replace("model hertz", f"model {model}")
+    text = text.replace("pair_style gran", EXTRA[model] + "\npair_style gran", 1)
+    res = H.run(text, tmp_path)
+    assert res.returncode == 0, res.output[-3000:]
+    pairs = dict(H.read_dump_local(tmp_path / "pairs.dump"))
+    atoms = {step: rows for step, _, rows in H.read_dump_custom(tmp_path / "atoms.dump")}
+    vbs = [rows[0, 12] for rows in pairs.values() if len(rows)]
+    assert max(vbs) == pytest.approx(3e-11, rel=1e-14)
+    np.testing.assert_allclose(atoms[max(atoms)][:, 4], [1.5e-11, 1.5e-11], rtol=1e-14)
