@@ -7,10 +7,11 @@
   violated the step is sub-divided (and the result says so) or refused.
 * ``trbdf2_integrate``: the fast scheme.  TR-BDF2 (gamma = 2 - sqrt 2; L-stable, second
   order; both stages use the same matrix I - (gamma/2) h M), an embedded third-order error
-  estimate filtered through the same factorisation, and step sizes restricted to a dyadic
-  ladder h0 2^k (h0 = t_end / 2^m) so there is one sparse LU per distinct step size and the
-  final time is hit exactly.  Off-ladder output times use the cubic Hermite interpolant of
-  the step that brackets them (mass-conserving as well).
+  estimate filtered through the same factorisation, and step sizes restricted to a ladder
+  h0 r^k (r = 4, h0 = t_end / r^m, positions counted in integers) so there is one sparse LU
+  per distinct step size and the final time is hit exactly.  Other output times use the
+  cubic Hermite interpolant of the step that brackets them (mass-conserving as well).
+  Steps whose error estimate exceeds 1 or that produce a negative value are rejected.
 """
 from __future__ import annotations
 
@@ -256,6 +257,7 @@ def trbdf2_integrate(M: sp.spmatrix, q0: np.ndarray, times, *, rtol: float = 1e-
         q, fq = y3, f3
         pos += ratio ** kk
         info.steps += 1
+        info.extra["h_max"] = max(info.extra.get("h_max", 0.0), h)
         # controller (order-3 estimate): grow by at most max_growth levels, shrink on large error
         fac = 0.9 * (max(err, 1e-12) ** (-1.0 / 3.0))
         k = kk + min(max_growth, int(math.floor(math.log(fac, ratio)))) if fac >= 1.0 else max(0, kk - 1)

@@ -120,6 +120,8 @@ def _run(M, split_parts, q0, t, scheme, dt, f, on_violation, rtol, C_liq, g, dx,
     if dz is not None:
         info["cfl_z"] = pr.cfl_number(C_liq, gmax, dt, dz)
     info["cfl"] = max(info["cfl_x"], info.get("cfl_z", 0.0))
+    if "h_max" in info:  # fast scheme: CFL of its largest step as well
+        info["cfl_largest_step"] = pr.cfl_number(C_liq, gmax, info["h_max"], min(dx, dz or dx))
     return Q, info
 
 
