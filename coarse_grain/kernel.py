@@ -54,9 +54,10 @@ def axis_weights(coord: np.ndarray, lo: float, d: float, n: int, w: float, perio
     base = (lo + (start + 0.5) * d - coord) / w  # u of the first stencil cell
     u2 = base[:, None] + (np.arange(S) * (d / w))[None, :]
     np.square(u2, out=u2)
-    beyond = u2 > cut * cut
-    wts = np.exp(np.multiply(u2, -0.5, out=u2), out=u2)
-    np.putmask(wts, beyond, 0.0)
+    inside = u2 <= cut * cut
+    np.multiply(u2, -0.5, out=u2)
+    wts = np.zeros_like(u2)
+    np.exp(u2, out=wts, where=inside)
     if not periodic and wall == "renormalise":  # only rows whose stencil sticks out
         edge = np.flatnonzero((start < 0) | (start + S > n))
         if edge.size:
@@ -95,6 +96,17 @@ def _fold(field: np.ndarray, pad: int, n: int, mode: str, axis: int) -> np.ndarr
     return np.moveaxis(moved @ onehot, -1, axis)
 
 
+def _map_cells(cells: np.ndarray, n: int, mode: str) -> np.ndarray:
+    """Unwrapped cell indices -> [0, n): "wrap" (periodic) or "mirror" about the edges."""
+    if mode == "wrap":
+        return cells % n
+    if cells.size and cells.min() >= -n and cells.max() < 2 * n:  # one reflection at most
+        m = np.where(cells < 0, -1 - cells, cells)
+        return np.where(m >= n, 2 * n - 1 - m, m)
+    m = cells % (2 * n)
+    return np.where(m >= n, 2 * n - 1 - m, m)
+
+
 def deposit(x: np.ndarray, z: np.ndarray, values: np.ndarray, grid: Grid, width: float,
             cut: float = DEFAULT_CUT, block: int | None = None, wall: str = "mirror") -> np.ndarray:
     """Kernel sum of points (x, z) carrying ``values`` (n, nf) -> fields (nf, nz, nx) per unit volume.
@@ -117,43 +129,58 @@ def deposit(x: np.ndarray, z: np.ndarray, values: np.ndarray, grid: Grid, width:
         x = grid.x_lo + np.mod(x - grid.x_lo, grid.x_hi - grid.x_lo)
     if grid.periodic_z:
         z = grid.z_lo + np.mod(z - grid.z_lo, grid.z_hi - grid.z_lo)
-    sx, wx = axis_weights(x, grid.x_lo, grid.dx, grid.nx, width, grid.periodic_x, cut, wall)
-    sz, wz = axis_weights(z, grid.z_lo, grid.dz, grid.nz, width, grid.periodic_z, cut, wall)
+    nx, nz = grid.nx, grid.nz
+    sx, wx = axis_weights(x, grid.x_lo, grid.dx, nx, width, grid.periodic_x, cut, wall)
+    sz, wz = axis_weights(z, grid.z_lo, grid.dz, nz, width, grid.periodic_z, cut, wall)
     Sx, Sz = wx.shape[1], wz.shape[1]
+    # z: each point's stencil is mapped onto the nz rows at once (wrap / mirror / drop);
+    # x: stencils go to padded columns, folded once at the end
+    zmode = "wrap" if grid.periodic_z else ("drop" if wall == "renormalise" else "mirror")
+    xmode = "wrap" if grid.periodic_x else ("drop" if wall == "renormalise" else "mirror")
+    # only stencils that stick out of [0, nz) need mapping (and may then hit a cell twice)
+    zedge = (sz < 0) | (sz + Sz > nz)
+    ecells = sz[zedge, None] + np.arange(Sz)[None, :]
+    ew = wz[zedge]
+    if zmode == "drop":
+        keep = (ecells >= 0) & (ecells < nz)
+        ecells = np.where(keep, ecells, 0)
+        ew = np.where(keep, ew, 0.0)
+    else:
+        ecells = _map_cells(ecells, nz, zmode)
+    eindex = np.full(x.size, -1, dtype=np.int64)
+    eindex[zedge] = np.arange(int(zedge.sum()))
     padx = Sx // 2 + 1  # stencils of points inside the domain stay within these pads
-    padz = Sz // 2 + 1
-    sx = np.clip(sx, -padx, grid.nx + padx - Sx)
-    sz = np.clip(sz, -padz, grid.nz + padz - Sz)
-    nxp, nzp = grid.nx + 2 * padx, grid.nz + 2 * padz
-    out = np.zeros((nf, nzp, nxp))
+    sx = np.clip(sx, -padx, nx + padx - Sx)
+    nxp = nx + 2 * padx
+    out = np.zeros((nz, nf, nxp))
     if x.size:
-        B = block or max(Sx, 16)
+        B = block or max(Sx // 2, 8)
         order = np.argsort(sx, kind="stable")
         sxs = sx[order]
-        first = sxs[0]
-        bounds = np.searchsorted(sxs, np.arange(first, sxs[-1] + B + 1, B))
+        bounds = np.searchsorted(sxs, np.arange(sxs[0], sxs[-1] + B + 1, B))
         for a, b in zip(bounds[:-1], bounds[1:]):
             if a == b:
                 continue
             sel = order[a:b]
-            col0 = sxs[a]
-            ncol = int(sxs[b - 1] - col0) + Sx
+            col0 = int(sxs[a])
+            ncol = int(sxs[b - 1]) - col0 + Sx
             nb = b - a
-            rows = np.arange(nb)[:, None]
-            Wx = np.zeros((nb, ncol))
-            Wx[rows, (sx[sel] - col0)[:, None] + np.arange(Sx)] = wx[sel]
-            Wz = np.zeros((nb, nzp))
-            Wz[rows, (sz[sel] + padz)[:, None] + np.arange(Sz)] = wz[sel]
-            if not grid.periodic_z and wall == "renormalise":  # zero pads: skip them
-                Wz = Wz[:, padz:padz + grid.nz]
-            M = (values[sel][:, :, None] * Wx[:, None, :]).reshape(nb, nf * ncol)
-            R = (Wz.T @ M).reshape(-1, nf, ncol)
-            z0 = padz if Wz.shape[1] == grid.nz else 0
-            out[:, z0:z0 + R.shape[0], col0 + padx: col0 + padx + ncol] += R.transpose(1, 0, 2)
-    mode = lambda periodic: "wrap" if periodic else ("drop" if wall == "renormalise" else "mirror")  # noqa: E731
-    out = _fold(out, padx, grid.nx, mode(grid.periodic_x), axis=2)
-    out = _fold(out, padz, grid.nz, mode(grid.periodic_z), axis=1)
-    return out / grid.cell_volume
+            base = np.arange(nb) * ncol + (sx[sel] - col0)
+            Wx = np.zeros(nb * ncol)
+            Wx[(base[:, None] + np.arange(Sx)).ravel()] = wx[sel].ravel()
+            Wz = np.zeros(nb * nz)
+            inner = ~zedge[sel]
+            zbase = np.flatnonzero(inner) * nz + sz[sel][inner]
+            Wz[(zbase[:, None] + np.arange(Sz)).ravel()] = wz[sel][inner].ravel()
+            if not inner.all():
+                rows = np.flatnonzero(~inner)
+                k = eindex[sel[rows]]
+                np.add.at(Wz, (rows[:, None] * nz + ecells[k]).ravel(), ew[k].ravel())
+            Wz = Wz.reshape(nb, nz)
+            M = (values[sel][:, :, None] * Wx.reshape(nb, 1, ncol)).reshape(nb, nf * ncol)
+            out[:, :, col0 + padx: col0 + padx + ncol] += (Wz.T @ M).reshape(nz, nf, ncol)
+    out = _fold(out, padx, nx, xmode, axis=2)
+    return np.ascontiguousarray(out.transpose(1, 0, 2)) / grid.cell_volume
 
 
 def cell_counts(x: np.ndarray, z: np.ndarray, grid: Grid) -> np.ndarray:
