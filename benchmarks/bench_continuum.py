@@ -49,7 +49,7 @@ def main():
     print("== full model, 400 x 100, t = 72 ==")
     fast_wall, fast = best_of(lambda: solve_full(times=[T]), 3)
     xf, zk = xc_full(fast)
-    print(f"fast (TR-BDF2, rtol 1e-2): best of 3 {fast_wall:.3f} s; steps {fast.info['steps']}, "
+    print(f"fast (TR-BDF2, rtol 3e-2): best of 3 {fast_wall:.3f} s; steps {fast.info['steps']}, "
           f"factorisations {fast.info['factorisations']}, rejected {fast.info['rejected']}")
     print(f"  x_c(z={zk[0]:.2f}) = {xf[0]:.5f}, x_c(z={zk[1]:.2f}) = {xf[1]:.5f}; "
           f"mass drift {abs(fast.mass[-1] - fast.mass[0]) / fast.mass[0]:.2e}")

@@ -8,7 +8,7 @@
 * ``trbdf2_integrate``: the fast scheme.  TR-BDF2 (gamma = 2 - sqrt 2; L-stable, second
   order; both stages use the same matrix I - (gamma/2) h M), an embedded third-order error
   estimate filtered through the same factorisation, and step sizes restricted to a ladder
-  h0 r^k (r = 4, h0 = t_end / r^m, positions counted in integers) so there is one sparse LU
+  h0 r^k (r = 8, h0 = t_end / r^m, positions counted in integers) so there is one sparse LU
   per distinct step size and the final time is hit exactly.  Other output times use the
   cubic Hermite interpolant of the step that brackets them (mass-conserving as well).
   Steps whose error estimate exceeds 1 or that produce a negative value are rejected.
@@ -156,6 +156,26 @@ _BHAT = np.linalg.solve(np.vstack([np.ones(3), _C, _A @ _C]), np.array([1.0, 0.5
 _ERRW = np.array([W_COEF, W_COEF, D_COEF]) - _BHAT
 
 
+def _trbdf2_step(M, F, q, h):
+    fq = M @ q
+    y2 = F.solve(q + (D_COEF * h) * fq)
+    return F.solve(q + (W_COEF * h) * (fq + M @ y2))
+
+
+def _exact_substeps(M, I, q, span, info, depth=0):
+    """TR-BDF2 from q over ``span`` in 2^depth equal steps until the result is non-negative."""
+    n = 2 ** depth
+    h = span / n
+    F = _factor(I - (D_COEF * h) * M)
+    info.factorisations += 1
+    y = q
+    for _ in range(n):
+        y = _trbdf2_step(M, F, y, h)
+    if y.min() < 0.0 and depth < 12:
+        return _exact_substeps(M, I, q, span, info, depth + 1)
+    return y
+
+
 def _factor(A):
     return spla.splu(sp.csc_matrix(A), permc_spec="MMD_AT_PLUS_A", diag_pivot_thresh=0.0,
                      options=dict(SymmetricMode=True))
@@ -163,7 +183,7 @@ def _factor(A):
 
 def trbdf2_integrate(M: sp.spmatrix, q0: np.ndarray, times, *, rtol: float = 1e-4,
                      atol: float | None = None, h_init: float | None = None,
-                     max_steps: int = 100000, max_growth: int = 3, ratio: int = 4):
+                     max_steps: int = 100000, max_growth: int = 2, ratio: int = 8):
     """Adaptive TR-BDF2 for dQ/dt = M Q; returns (Q at times, info).
 
     rtol/atol: tolerances of the RMS error norm of the filtered local error estimate.
@@ -250,7 +270,11 @@ def trbdf2_integrate(M: sp.spmatrix, q0: np.ndarray, times, *, rtol: float = 1e-
                 h10 = th ** 3 - 2 * th ** 2 + th
                 h01 = -2 * th ** 3 + 3 * th ** 2
                 h11 = th ** 3 - th ** 2
-                out[i] = h00 * q + (h10 * h) * fq + h01 * y3 + (h11 * h) * f3
+                yi = h00 * q + (h10 * h) * fq + h01 * y3 + (h11 * h) * f3
+                if yi.size and yi.min() < 0.0 <= q.min():
+                    # the interpolant undershoots: take exact TR-BDF2 step(s) from t0 instead
+                    yi = _exact_substeps(M, I, q, tt - t0, info)
+                out[i] = yi
             else:
                 still.append(i)
         pending = still

@@ -134,7 +134,7 @@ def _emit(info, extra_msgs):
 def solve_full(*, times, C_liq=pr.C_LIQ, Q0=pr.Q0_PAPER, nx=400, nz=100, Lx=pr.HALF_WIDTH,
                H=pr.H_FILL, gdot=None, scheme="fast", dt=None, V=pr.V_PAPER, W_top=pr.W_TOP,
                alpha=pr.ALPHA, W_min=pr.W_MIN, convention="paper", Q_init=None,
-               f=0.5, on_violation="substep", rtol=1e-2) -> ContinuumResult:
+               f=0.5, on_violation="substep", rtol=3e-2) -> ContinuumResult:
     """Full model dQ/dt = C_liq lap(gdot Q) (3.1) on [0, Lx] x [0, H], no flux everywhere.
 
     scheme "fast" (adaptive TR-BDF2, dt = first step) or "paper" (theta scheme, weight f,
@@ -181,7 +181,7 @@ def solve_full(*, times, C_liq=pr.C_LIQ, Q0=pr.Q0_PAPER, nx=400, nz=100, Lx=pr.H
 
 def solve_simplified(*, times, W=None, gdot=None, C_liq=pr.C_LIQ, Q0=pr.Q0_PAPER, nx=400,
                      Lx=pr.HALF_WIDTH, scheme="fast", dt=None, V=pr.V_PAPER, convention="paper",
-                     Q_init=None, f=0.5, on_violation="substep", rtol=1e-2) -> ContinuumResult:
+                     Q_init=None, f=0.5, on_violation="substep", rtol=3e-2) -> ContinuumResult:
     """Simplified model dQ/dt = C_liq d2(gdot Q)/dx2 (5.1) at one height (band width W).
 
     Give W (then gdot is (2.2)) or gdot as an (nx,) array on the cell centres.

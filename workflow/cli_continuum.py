@@ -50,7 +50,7 @@ def add_arguments(p) -> None:
     p.add_argument("--Lx", type=float, default=30.0, help="half width L/2 (default 30)")
     p.add_argument("--convention", default="paper", help="shear-rate prefactor: paper (default) or erf")
     p.add_argument("--theta", type=float, default=0.5, help="theta weight f of the paper scheme (default 0.5)")
-    p.add_argument("--rtol", type=float, default=1e-2, help="tolerance of the fast scheme (default 1e-2)")
+    p.add_argument("--rtol", type=float, default=3e-2, help="tolerance of the fast scheme (default 3e-2)")
     p.add_argument("--out", default=None, help="write Q at the requested times to FILE.h5")
     p.add_argument("--json", action="store_true", help="print the features as JSON on stdout")
 
