@@ -72,6 +72,18 @@ def main():
         else:
             est = paper.wall_s * T / tp
             print(f"  (extrapolated to t = 72: {est:.0f} s; ratio paper/fast ~ {est / fast_wall:.0f})")
+    print("== full vs simplified (paper grid, fast scheme), t = 18, 36, 72 ==")
+    tt = [18.0, 36.0, 72.0]
+    full = solve_full(times=tt)
+    for z in ZS:
+        k = int(np.argmin(np.abs(full.z - z)))
+        simp = solve_simplified(times=tt, W=float(full.W[k]))
+        xf, xs = peak_location(full.x, full.Q[:, k, :], Q0), peak_location(simp.x, simp.Q, Q0)
+        from continuum.features import accumulated_liquid as acc
+        pf, ps = acc(full.x, full.Q[:, k, :], Q0), acc(simp.x, simp.Q, Q0)
+        print(f"z = {full.z[k]:.2f} (W = {full.W[k]:.3f}): x_c full/simplified - 1 = "
+              + ", ".join(f"{v * 100:+.2f} %" for v in xf / xs - 1)
+              + "; phi full/simplified - 1 = " + ", ".join(f"{v * 100:+.1f} %" for v in pf / ps - 1))
     print("== simplified model, 400 cells, W = W(3.6), t = 72 ==")
     W = float(pr.band_width(3.6))
     sw, s = best_of(lambda: solve_simplified(times=[T], W=W), 20)

@@ -17,6 +17,7 @@ import argparse
 import json
 import os
 import re
+import resource
 import shutil
 import subprocess
 import sys
@@ -125,15 +126,31 @@ run {steps}
 LOOP = re.compile(r"Loop time of ([0-9.eE+-]+) on (\d+) procs for (\d+) steps with (\d+) atoms")
 
 
-def liggghts(script: str, wd: Path, np_: int, timeout: float, log: str) -> list[tuple[float, int, int, int]]:
+def liggghts(script: str, wd: Path, np_: int, timeout: float, log: str):
+    """Run LIGGGHTS with the plugin preloaded; returns ([(loop time, procs, steps, atoms)], CPU s).
+
+    One rank runs as an MPI singleton (no mpirun), so the CPU time of the child is the
+    CPU time of LIGGGHTS itself: a measure that other jobs on a shared machine disturb less
+    than the wall-clock loop time.
+    """
     (wd / "in.lmp").write_text(script)
     exe = shutil.which("liggghts") or "/usr/bin/liggghts"
-    cmd = ["timeout", "-s", "KILL", str(timeout), "mpirun", "-np", str(np_), "--oversubscribe",
-           "-x", f"LD_PRELOAD={PLUGIN}", exe, "-in", "in.lmp", "-echo", "none", "-log", log]
-    proc = subprocess.run(cmd, cwd=wd, capture_output=True, text=True, errors="replace", env=ENV)
+    base = [exe, "-in", "in.lmp", "-echo", "none", "-log", log]
+    if np_ == 1:
+        env = {**ENV, "LD_PRELOAD": str(PLUGIN)}
+        cmd = ["timeout", "-s", "KILL", str(timeout)] + base
+    else:
+        env = ENV
+        cmd = ["timeout", "-s", "KILL", str(timeout), "mpirun", "-np", str(np_), "--oversubscribe",
+               "-x", f"LD_PRELOAD={PLUGIN}"] + base
+    r0 = resource.getrusage(resource.RUSAGE_CHILDREN)
+    proc = subprocess.run(cmd, cwd=wd, capture_output=True, text=True, errors="replace", env=env)
+    r1 = resource.getrusage(resource.RUSAGE_CHILDREN)
     if proc.returncode != 0:
         sys.exit(f"bench_plugin: liggghts failed ({log}):\n{proc.stdout[-2000:]}{proc.stderr[-2000:]}")
-    return [(float(t), int(p), int(s), int(a)) for t, p, s, a in LOOP.findall((wd / log).read_text())]
+    cpu = (r1.ru_utime - r0.ru_utime) + (r1.ru_stime - r0.ru_stime)
+    loops = [(float(t), int(p), int(s), int(a)) for t, p, s, a in LOOP.findall((wd / log).read_text())]
+    return loops, cpu
 
 
 def main(argv=None) -> int:
@@ -156,28 +173,34 @@ def main(argv=None) -> int:
     if (wd / "bed.data").exists() and stamp.exists() and stamp.read_text() == str(args.particles):
         print(f"reusing the settled bed in {wd}", flush=True)
     else:
-        liggghts(bed_script(args.particles), wd, 2, 3600, "log.bed")
+        liggghts(bed_script(args.particles), wd, 1, 7200, "log.bed")
         stamp.write_text(str(args.particles))
-        print(f"settled bed of {args.particles} particles in {time.time() - t0:.0f} s (2 ranks)", flush=True)
+        print(f"settled bed of {args.particles} particles in {time.time() - t0:.0f} s (1 rank)", flush=True)
 
     rows = []
     for cohesion in COHESION:
         for np_ in (1, 2):
-            loops = liggghts(run_script(cohesion, args.steps, args.film), wd, np_, 3600,
-                             f"log.{cohesion.replace('/', '_')}.{np_}")
+            loops, cpu = liggghts(run_script(cohesion, args.steps, args.film), wd, np_, 3600,
+                                  f"log.{cohesion.replace('/', '_')}.{np_}")
             t, p, s, a = loops[-1]
-            rows.append(dict(model=cohesion, ranks=p, steps=s, atoms=a, seconds=t, rate=a * s / t))
-            print(f"  {cohesion:18s} {p} rank(s): {a * s / t / 1e6:6.2f} M particle-steps/s", flush=True)
+            rows.append(dict(model=cohesion, ranks=p, steps=s, atoms=a, seconds=t, rate=a * s / t,
+                             cpu_seconds=cpu, cpu_rate=a * s / cpu))
+            print(f"  {cohesion:18s} {p} rank(s): {a * s / t / 1e6:6.2f} M particle-steps/s (loop time), "
+                  f"{a * s / cpu / 1e6:6.2f} M per CPU-second", flush=True)
 
     rate = {(r["model"], r["ranks"]): r["rate"] for r in rows}
+    cpu1 = {r["model"]: r["cpu_rate"] for r in rows if r["ranks"] == 1}
     print(f"\n{args.particles} particles, {args.steps} steps, settled bed (machine shared: noisy)")
-    print(f"{'model':18s} {'1 rank':>10s} {'2 ranks':>10s} {'speed-up':>9s}   [M particle-steps/s]")
+    print(f"{'model':18s} {'1 rank':>10s} {'2 ranks':>10s} {'speed-up':>9s} {'1 rank/CPU-s':>13s}   [M particle-steps/s]")
     for m in COHESION:
-        print(f"{m:18s} {rate[(m, 1)] / 1e6:10.2f} {rate[(m, 2)] / 1e6:10.2f} {rate[(m, 2)] / rate[(m, 1)]:9.2f}")
+        print(f"{m:18s} {rate[(m, 1)] / 1e6:10.2f} {rate[(m, 2)] / 1e6:10.2f} "
+              f"{rate[(m, 2)] / rate[(m, 1)]:9.2f} {cpu1[m] / 1e6:13.2f}")
     for np_ in (1, 2):
-        print(f"{np_} rank(s): cost liquid/migration / dry = {rate[('dry', np_)] / rate[('liquid/migration', np_)]:.2f}"
-              f" (target <= 1.3);  liquid/migration / washino speed = "
-              f"{rate[('liquid/migration', np_)] / rate[('washino', np_)]:.2f} (target > 1)")
+        print(f"{np_} rank(s), loop time: cost liquid/migration / dry = "
+              f"{rate[('dry', np_)] / rate[('liquid/migration', np_)]:.2f} (target <= 1.3); "
+              f"liquid/migration speed / washino = {rate[('liquid/migration', np_)] / rate[('washino', np_)]:.2f} (target > 1)")
+    print(f"1 rank, CPU time: cost liquid/migration / dry = {cpu1['dry'] / cpu1['liquid/migration']:.2f}; "
+          f"liquid/migration speed / washino = {cpu1['liquid/migration'] / cpu1['washino']:.2f}")
     if args.json:
         tmp = args.json.with_suffix(args.json.suffix + ".tmp")
         tmp.write_text(json.dumps(dict(particles=args.particles, steps=args.steps, results=rows), indent=1))

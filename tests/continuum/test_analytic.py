@@ -117,18 +117,14 @@ def test_diffusion_kernel_from_a_given_state():
 
 def test_additivity_of_peak_velocity_and_accumulated_liquid():
     """From the same simplified state, v_c and Delta phi of drift + diffusion add up (short Delta t)."""
-    n, t, dt = 1600, 5.0, 0.02
-    base = solve_simplified(times=[t, t + dt], W=W, nx=n, rtol=1e-8)
-    x, q = base.x, base.Q[0]
-    drift = an.drift_solution(x, dt, W=W, Q_init=lambda x0: np.interp(x0, x, q))
-    diff = an.diffusion_solution(x, dt, W=W, Q_init=q)
-    xc = lambda Q: peak_location(x, Q, Q0)
-    ph = lambda Q: accumulated_liquid(x, Q, Q0)
-    v_simp, v_dr, v_di = [(xc(Q) - xc(q)) / dt for Q in (base.Q[1], drift, diff)]
-    assert v_dr + v_di == pytest.approx(v_simp, rel=0.05)
-    dphi = [ph(Q) - ph(q) for Q in (base.Q[1], drift, diff)]
-    assert dphi[1] + dphi[2] == pytest.approx(dphi[0], rel=0.05)
-    from continuum.features import eta
+    from continuum.split import additivity
+    n, t = 1600, 5.0
+    base = solve_simplified(times=[t], W=W, nx=n, rtol=1e-8)
+    c = additivity(base.x, base.Q[0], W=W, dt=0.02)
+    assert c.v_c["sum"] == pytest.approx(c.v_c["simplified"], rel=0.05)
+    assert c.dphi["sum"] == pytest.approx(c.dphi["simplified"], rel=0.05)
     # drift always dries the band (eta > 0); here diffusion wets it (eta < 0)
-    assert eta(ph(drift), ph(q)) > 0
-    assert eta(ph(diff), ph(q)) < 0
+    assert c.eta["drift"] > 0 and c.eta["diffusion"] < 0
+    # over the paper's Delta t = 0.72 the split over-predicts Delta phi
+    c72 = additivity(base.x, base.Q[0], W=W, dt=0.72)
+    assert c72.dphi["sum"] > c72.dphi["simplified"]
