@@ -50,7 +50,7 @@ def regrid(F: np.ndarray, x_src, z_src, x_dst, z_dst) -> np.ndarray:
     """Bilinear regridding of F(..., z, x) (separable: Iz F Ix^T)."""
     Ix = interp_matrix(x_src, x_dst)
     Iz = interp_matrix(z_src, z_dst)
-    return np.einsum("ij,...jk,lk->...il", Iz, F, Ix)
+    return np.matmul(np.matmul(Iz, F), Ix.T)          # two GEMMs (a 3-operand einsum is O(n^5))
 
 
 # ---------------------------------------------------------------------------------------
@@ -73,6 +73,12 @@ class ContinuumSetup:
     W_min: float
     convention: str
     initial: str
+    profile: str = "fit21"
+    W_rows: np.ndarray | None = None
+
+    def W_at(self, z) -> np.ndarray:
+        """Band width at heights z (linear in the rows)."""
+        return np.interp(np.asarray(z, float), self.z, self.W_rows)
 
     @property
     def nx(self) -> int:
@@ -85,15 +91,33 @@ class ContinuumSetup:
     def describe(self) -> dict:
         return {"nx": self.nx, "nz": self.nz, "Lx": self.Lx, "H": self.H, "V": self.V, "Q0": self.Q0,
                 "W_top": self.W_top, "H_fit": self.H_fit, "alpha": self.alpha, "W_min": self.W_min,
-                "convention": self.convention, "initial": self.initial}
+                "convention": self.convention, "initial": self.initial, "profile": self.profile}
 
 
 def centres(n: int, length: float) -> np.ndarray:
     return (np.arange(n) + 0.5) * (length / n)
 
 
+def band_rows(dem, z, W_min: float, profile: str = "auto") -> tuple[np.ndarray, str]:
+    """W on the rows z: (2.1) with the fitted parameters ("fit21"), the erf fits W(z) of the CG
+    interpolated ("measured"), or "auto" (fit21 when the (2.1) fit is sane, else measured)."""
+    from continuum.profiles import band_width
+
+    if profile not in ("auto", "fit21", "measured"):
+        raise UserError(f"profile must be auto, fit21 or measured, got {profile!r}")
+    if profile == "auto":
+        profile = "fit21" if dem.band_fit_ok else "measured"
+    if profile == "fit21":
+        W = np.asarray(band_width(z, W_top=dem.W_top, H=dem.H_fit, alpha=dem.alpha, W_min=W_min), float)
+    else:
+        if dem.W_z.size < 2:
+            raise UserError("profile 'measured' needs the W(z) list of fit.json")
+        W = np.maximum(np.interp(z, dem.W_zz, dem.W_z), W_min)
+    return W, profile
+
+
 def build_setup(dem, *, nx: int = 120, nz: int = 48, W_min: float = 1.5, convention: str = "erf",
-                initial: str = "dem") -> ContinuumSetup:
+                initial: str = "dem", profile: str = "auto") -> ContinuumSetup:
     """Continuum problem for ``dem`` (a run_inputs.DemData).
 
     gdot(x, z): (2.2) with W(z) of the fitted (2.1) (W_top, H_fit, alpha), floored at W_min.
@@ -102,7 +126,7 @@ def build_setup(dem, *, nx: int = 120, nz: int = 48, W_min: float = 1.5, convent
     initial "dem": Q_init is the DEM initial state regridded (its wall and surface structure
     is then carried by both models alike); "uniform": Q0 everywhere (the paper's choice).
     """
-    from continuum.profiles import band_width, shear_rate
+    from continuum.profiles import shear_rate
 
     if nx < 4 or nz < 2:
         raise UserError(f"continuum grid {nx} x {nz} too small (need nx >= 4, nz >= 2)")
@@ -110,7 +134,7 @@ def build_setup(dem, *, nx: int = 120, nz: int = 48, W_min: float = 1.5, convent
         raise UserError(f"initial must be 'dem' or 'uniform', got {initial!r}")
     x = centres(nx, dem.Lx)
     z = centres(nz, dem.H)
-    W = np.asarray(band_width(z, W_top=dem.W_top, H=dem.H_fit, alpha=dem.alpha, W_min=W_min), float)
+    W, profile = band_rows(dem, z, W_min, profile)
     gdot = np.asarray(shear_rate(x[None, :], W[:, None], V=dem.V, convention=convention), float)
     if initial == "dem":
         Q_init = regrid(dem.Q[0], dem.x, dem.z, x, z)
@@ -118,7 +142,7 @@ def build_setup(dem, *, nx: int = 120, nz: int = 48, W_min: float = 1.5, convent
         Q_init = np.full((nz, nx), dem.Q0)
     return ContinuumSetup(x=x, z=z, gdot=gdot, Q_init=Q_init, Q0=dem.Q0, V=dem.V, Lx=dem.Lx, H=dem.H,
                           W_top=dem.W_top, H_fit=dem.H_fit, alpha=dem.alpha, W_min=W_min,
-                          convention=convention, initial=initial)
+                          convention=convention, initial=initial, profile=profile, W_rows=W)
 
 
 def solve_setup(setup: ContinuumSetup, times, *, C_liq: float = 1.0, scheme: str = "fast", dt=None):
@@ -269,13 +293,14 @@ def fit_unit_solver(dem, setup: ContinuumSetup, unit_solve, *, c_lo: float, c_hi
 
 
 def calibrate(dem, *, nx: int = 120, nz: int = 48, W_min: float = 1.5, convention: str = "erf",
-              initial: str = "dem", c_lo: float = 1e-2, c_hi: float = 1e2, n_s: int = 320,
+              initial: str = "dem", profile: str = "auto", c_lo: float = 1e-2, c_hi: float = 1e2, n_s: int = 320,
               n_boot: int = 200, margin: float = 1.0) -> dict:
     """Calibrate C_liq of ``dem`` (run_inputs.DemData); returns the calibration.json content."""
     if not (0 < c_lo < c_hi):
         raise UserError(f"C_liq bounds must satisfy 0 < lo < hi, got {c_lo}, {c_hi}")
     t0 = time.perf_counter()
-    setup = build_setup(dem, nx=nx, nz=nz, W_min=W_min, convention=convention, initial=initial)
+    setup = build_setup(dem, nx=nx, nz=nz, W_min=W_min, convention=convention, initial=initial,
+                        profile=profile)
 
     def unit_solve(s):
         res = solve_setup(setup, s, C_liq=1.0, scheme="fast")
@@ -302,6 +327,8 @@ def calibrate(dem, *, nx: int = 120, nz: int = 48, W_min: float = 1.5, conventio
         "Q0": dem.Q0,
         "V": dem.V,
         "W_top": dem.W_top, "H_fit": dem.H_fit, "alpha": dem.alpha, **dem.fit_err,
+        "band_fit_ok": dem.band_fit_ok, "band_fit_note": dem.band_fit_note, "profile": setup.profile,
+        "W_rows": setup.W_rows.tolist(), "z_rows": setup.z.tolist(),
         "scales": sc.as_attrs(),
         "forward_solve_wall_s": forward_wall,
         "forward_solve_info": {k: v for k, v in info.items() if isinstance(v, (int, float, str, bool))},

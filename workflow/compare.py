@@ -5,11 +5,12 @@ Definitions (the keys of metrics.json, docs/workflow.md):
   each snapped to the nearest CG row;
 - x_c(t), phi(t) at a height: (4.1), (4.2) with the threshold Q0_z (1 + eps_z), where Q0_z is
   the mean initial liquid content of that row and eps_z its relative standard deviation over
-  x (MODEL.md 4.1; the same threshold for DEM and continuum, which starts from the DEM
-  initial state);
+  x <= L/2 - 3 d_p (away from the side wall; MODEL.md 4.1); the same threshold for the DEM
+  and the calibrated continuum run, which starts from the DEM initial state;
 - x_c_rel_error: mean over the snapshots t > 0 of |x_c^cont - x_c^DEM| / x_c^DEM;
 - phi_rel_error: the same for phi;
-- profile_l2_error: RMS over x of Q^cont - Q^DEM at the last snapshot, divided by Q0_z
+- profile_l2_error: RMS over the bulk x <= L/2 - 3 d_p of Q^cont - Q^DEM at the last snapshot,
+  divided by Q0_z
   (the profile misfit as a fraction of the initial liquid content);
 - peak locus x_c(z) at the last snapshot for every row, and the Q(x, z) difference map.
 """
@@ -35,9 +36,12 @@ def height_key(z: float) -> str:
     return f"z={z:.2f}"
 
 
+WALL_MARGIN = 3.0   # d_p: the glued wall layer plus the kernel's reach (3 w, w = 1 d_p)
+
+
 def row_baseline(x: np.ndarray, Q_init_row: np.ndarray, Lx: float) -> tuple[float, float]:
-    """Q0_z, eps_z of one row of the initial state, over the bulk x <= Lx - 1."""
-    bulk = x <= Lx - 1.0
+    """Q0_z, eps_z of one row of the initial state, over the bulk x <= Lx - WALL_MARGIN."""
+    bulk = x <= Lx - WALL_MARGIN
     if bulk.sum() < 2:
         bulk = np.ones_like(x, bool)
     q = Q_init_row[bulk]
@@ -73,7 +77,8 @@ def compare_fields(x, z, t, Q_dem, Q_con, Lx, heights=None, H=None) -> dict:
         q0, eps = row_baseline(x, Q_dem[0, r], Lx)
         xd, pd = features(x, Q_dem[:, r], q0, eps)
         xc, pc = features(x, Q_con[:, r], q0, eps)
-        l2 = float(np.sqrt(np.mean((Q_con[-1, r] - Q_dem[-1, r]) ** 2)) / q0)
+        b = x <= Lx - WALL_MARGIN if (x <= Lx - WALL_MARGIN).sum() >= 2 else np.ones_like(x, bool)
+        l2 = float(np.sqrt(np.mean((Q_con[-1, r, b] - Q_dem[-1, r, b]) ** 2)) / q0)
         out["heights"].append(float(z[r]))
         out["x_c_rel_error"][key] = _rel(xc[1:], xd[1:])
         out["phi_rel_error"][key] = _rel(pc[1:], pd[1:])

@@ -96,7 +96,7 @@ def _save(fig, path: Path) -> Path:
     return path
 
 
-def fig_velocity(dem, out: Path):
+def fig_velocity(dem, out: Path, W_used=None):
     import matplotlib.pyplot as plt
     from continuum.profiles import band_width
 
@@ -120,8 +120,12 @@ def fig_velocity(dem, out: Path):
     if dem.W_z.size:
         b.plot(dem.W_zz, dem.W_z, "o", ms=3, label="erf fits W(z)")
     zz = np.linspace(0, dem.H, 100)
+    lab = f"(2.1): W_top={dem.W_top:.3g}, H={dem.H_fit:.3g}, alpha={dem.alpha:.3g}"
     b.plot(zz, band_width(zz, dem.W_top, dem.H_fit, dem.alpha, 0.0), "-",
-           label=f"(2.1): W_top={dem.W_top:.2f}, H={dem.H_fit:.2f}, alpha={dem.alpha:.2f}")
+           label=lab if dem.band_fit_ok else lab + " - rejected: " + dem.band_fit_note)
+    if W_used is not None:
+        b.plot(W_used[0], W_used[1], "k--", lw=1, label="W(z) used by the continuum model")
+    b.set_ylim(0, 1.5 * max(float(np.max(dem.W_z)) if dem.W_z.size else dem.W_top, 1.0))
     b.set_xlabel("z / d_p"); b.set_ylabel("W / d_p"); b.legend(fontsize=7); b.set_title("band width W(z)")
     return _save(fig, out)
 
@@ -305,7 +309,7 @@ def build_report(run: Path) -> Path:
     cmp["_Qc"] = Qc_dem
     rdir = layout.report_dir(run)
     rdir.mkdir(parents=True, exist_ok=True)
-    figs = [(fig_velocity(dem, rdir / "velocity_W.png"), "v_y(x) erf fits and W(z) with the (2.1) fit")]
+    figs = [(fig_velocity(dem, rdir / "velocity_W.png", (cal["z_rows"], cal["W_rows"])), "v_y(x) erf fits and W(z) with the (2.1) fit")]
     figs.append((fig_fields(dem, Qc_dem, rdir / "Q_fields.png"), "DEM and continuum Q(x, z) and their difference"))
     figs.append((fig_profiles(dem, cmp, cont, rdir / "profiles.png"), "profiles Q(x) at two heights, last time"))
     figs.append((fig_trajectories(dem, cmp, cont, rdir / "trajectories.png"), "x_c(t) and v_c(x_c)"))
@@ -332,7 +336,9 @@ def build_report(run: Path) -> Path:
         "C_liq": cal["C_liq"], "C_liq_err": cal["C_liq_err"],
         "C_liq_m2": cal["C_liq_m2"], "C_liq_err_m2": cal["C_liq_err_m2"],
         "calibration_rms_residual": cal["fit"]["rms_residual"],
-        "fit": {"W_top": dem.W_top, "H": dem.H_fit, "alpha": dem.alpha, **dem.fit_err},
+        "fit": {"W_top": dem.W_top, "H": dem.H_fit, "alpha": dem.alpha, **dem.fit_err,
+                "band_fit_ok": dem.band_fit_ok, "band_fit_note": dem.band_fit_note,
+                "profile_used": cal.get("profile", "fit21")},
         "Q0": dem.Q0, "V": dem.V,
         "heights": cmp["heights"],
         "x_c_rel_error": cmp["x_c_rel_error"], "phi_rel_error": cmp["phi_rel_error"],
@@ -368,6 +374,8 @@ def render_html(run, m, cal, cmp, study, variants, figs) -> str:
                      ["W_top", fitp["W_top"], fitp.get("W_top_err")], ["H (2.1)", fitp["H"], fitp.get("H_err")],
                      ["alpha", fitp["alpha"], fitp.get("alpha_err")], ["Q0", m["Q0"], None], ["V*", m["V"], None]],
                     ["parameter", "value", "uncertainty"]),
+             f"<p>Shear-rate profile used by the continuum model: {esc(str(fitp['profile_used']))} "
+             f"((2.1) fit: {esc(fitp['band_fit_note'])}).</p>"
              f"<p>Calibration: {esc(cal['objective'])}; {cal['fit']['n_snapshots']} snapshots, "
              f"{cal['fit']['n_points']} points, rms residual {cal['fit']['rms_residual']:.3g} Q0; uncertainty = "
              f"max(Jacobian {cal['C_liq_err_jacobian']:.3g}, bootstrap {cal['C_liq_err_bootstrap']:.3g}).</p>",

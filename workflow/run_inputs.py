@@ -81,6 +81,8 @@ class DemData:
     Lx: float                # half-cell width L/2
     H: float                 # bed (filling) height
     W_top: float             # fit of (2.1), non-dimensional
+    band_fit_ok: bool        # the (2.1) fit is physically sensible (band_fit_sane)
+    band_fit_note: str
     H_fit: float
     alpha: float
     fit_err: dict            # W_top_err, H_err, alpha_err
@@ -104,6 +106,18 @@ def fold_half(x_full: np.ndarray, F: np.ndarray):
     return xh, out.reshape(F.shape[:-1] + (xh.size,))
 
 
+def band_fit_sane(W_top, H_fit, alpha, H_bed, W_meas, z_meas) -> tuple[bool, str]:
+    """Whether the (2.1) parameters describe the measured band: 0 < alpha <= 1.5, H_fit within
+    [0.5, 3] H_bed, W_top within [0.5, 2] x the largest measured W (all SI)."""
+    if not (0 < alpha <= 1.5):
+        return False, f"alpha = {alpha:.3g} outside (0, 1.5]"
+    if not (0.5 * H_bed <= H_fit <= 3 * H_bed):
+        return False, f"H = {H_fit:.3g} m outside [0.5, 3] x the bed height {H_bed:.3g} m"
+    if W_meas.size and not (0.5 <= W_top / W_meas.max() <= 2):
+        return False, f"W_top = {W_top:.3g} m vs measured max W = {W_meas.max():.3g} m"
+    return True, "ok"
+
+
 def load(run: Path) -> DemData:
     """Read run.json, cg/fields.h5 and cg/fit.json of ``run`` and convert them (MODEL.md 2)."""
     import h5py
@@ -124,9 +138,16 @@ def load(run: Path) -> DemData:
         if k not in fit or fit[k] is None or not np.isfinite(float(fit[k])):
             raise UserError(f"{fit_path}: missing or non-finite field {k!r}")
     W_top = float(fit["W_top"])
-    if W_top <= 0:
-        raise UserError(f"{fit_path}: field 'W_top' must be positive, got {W_top}")
-    scales = Scales(d_p=d_p, V=V, W_top=W_top)
+    W_list = np.asarray(fit.get("W", []), float)
+    Wz = np.asarray(fit.get("z", []), float)
+    ok = np.isfinite(W_list) & np.isfinite(Wz) & (W_list > 0) if W_list.size == Wz.size else np.zeros(0, bool)
+    W_list, Wz = W_list[ok], Wz[ok]
+    sane, why = band_fit_sane(W_top, float(fit["H"]), float(fit["alpha"]), H, W_list, Wz)
+    if not sane and W_list.size < 3:
+        raise UserError(f"{fit_path}: the (2.1) fit is unusable ({why}) and fewer than 3 measured W(z) values")
+    # the time scale uses W_top (MODEL.md 2): the (2.1) value, or the measured W near the surface
+    W_scale = W_top if sane else float(np.interp(0.9 * H, Wz, W_list))
+    scales = Scales(d_p=d_p, V=V, W_top=W_scale)
 
     try:
         with h5py.File(cg_path, "r") as f:
@@ -163,6 +184,10 @@ def load(run: Path) -> DemData:
     if rows.sum() < 3:
         raise UserError(f"{cg_path}: fewer than 3 CG rows inside the bed 0 <= z <= H = {H} m")
     xh, Qh = fold_half(x_full, Q_all[keep][:, rows, :])
+    inside = xh <= L / 2 * (1 + 1e-9)         # the free cell only (the CG grid may cover the walls)
+    if inside.sum() < 4:
+        raise UserError(f"{cg_path}: fewer than 4 CG columns inside the cell |x| <= L/2 = {L / 2} m")
+    xh, Qh = xh[inside], Qh[..., inside]
     x_nd = scales.length_to_nd(xh)
     z_nd = scales.length_to_nd(z_all[rows])
 
@@ -177,12 +202,10 @@ def load(run: Path) -> DemData:
         raise UserError(f"{cg_path}: the initial state holds no liquid (mean Q = {Q0}); a dry run "
                         "cannot calibrate C_liq")
 
-    W_list = np.asarray(fit.get("W", []), float)
-    Wz = np.asarray(fit.get("z", []), float)
     errs = {k: float(fit.get(f"{k}_err", float("nan")) or float("nan")) for k in ("W_top", "H", "alpha")}
     return DemData(
         scales=scales, x=x_nd, z=z_nd, t=t_nd, Q=Qh, Q0=Q0, V=scales.V_nd, Lx=Lxn, H=Hn,
-        W_top=scales.length_to_nd(W_top), H_fit=scales.length_to_nd(float(fit["H"])),
+        W_top=scales.length_to_nd(W_top), band_fit_ok=sane, band_fit_note=why, H_fit=scales.length_to_nd(float(fit["H"])),
         alpha=float(fit["alpha"]),
         fit_err={"W_top_err": errs["W_top"] / d_p, "H_err": errs["H"] / d_p, "alpha_err": errs["alpha"]},
         W_z=W_list / d_p, W_zz=Wz / d_p, t_si=t_all[keep],

@@ -27,7 +27,7 @@ import numpy as np
 
 from workflow import layout
 from workflow.calibrate import centres, interp_matrix
-from workflow.compare import default_heights, nearest_rows, row_baseline
+from workflow.compare import WALL_MARGIN, default_heights, nearest_rows, row_baseline
 
 QUANTITIES = ("x_c", "phi", "profile")
 
@@ -52,12 +52,12 @@ class Problem:
     convention: str
     heights: list
     t: np.ndarray                   # evaluation times (> 0)
+    z_rows: np.ndarray = None       # band width W on rows (calibration's profile), interpolated
+    W_rows: np.ndarray = None
     dem: dict = field(default_factory=dict)   # per height: x, Q (nt, nx) DEM, Q0_z, eps_z
 
     def W(self, z):
-        from continuum.profiles import band_width
-        return np.asarray(band_width(np.asarray(z, float), W_top=self.W_top, H=self.H_fit,
-                                     alpha=self.alpha, W_min=self.W_min), float)
+        return np.interp(np.asarray(z, float), self.z_rows, self.W_rows)
 
     def gdot(self, x, z):
         from continuum.profiles import shear_rate
@@ -144,19 +144,22 @@ def _mean_rel(a, b):
     return float(np.mean(np.abs(a[ok] - b[ok]) / np.abs(b[ok]))) if ok.any() else float("nan")
 
 
-def errors_against(tier_prof: dict, ref_prof: dict, heights, ref_baseline: dict) -> dict:
+def errors_against(tier_prof: dict, ref_prof: dict, heights, ref_baseline: dict, tier_baseline: dict,
+                   x_bulk: float = np.inf) -> dict:
     """Max over heights of the x_c, phi and profile errors of a tier vs a reference.
 
-    ref_baseline: height -> (Q0_z, eps_z) used for both (eps > 0 for DEM data)."""
+    *_baseline: height -> (Q0_z, eps_z) of the features (4.1, 4.2) of each side (eps > 0 for
+    DEM data, MODEL.md 4.1); the profile error is divided by the reference's Q0_z."""
     errs = {q: [] for q in QUANTITIES}
     for h in heights:
         (xt, Qt), (xr, Qr) = tier_prof[h], ref_prof[h]
         q0, eps = ref_baseline[h]
-        xc_t, ph_t = _feat(xt, Qt, q0, eps)
+        xc_t, ph_t = _feat(xt, Qt, *tier_baseline[h])
         xc_r, ph_r = _feat(xr, Qr, q0, eps)
         errs["x_c"].append(_mean_rel(xc_t, xc_r))
         errs["phi"].append(_mean_rel(ph_t, ph_r))
-        errs["profile"].append(float(np.sqrt(np.mean((np.interp(xr, xt, Qt[-1]) - Qr[-1]) ** 2)) / q0))
+        b = xr <= x_bulk if (xr <= x_bulk).sum() >= 2 else np.ones_like(xr, bool)
+        errs["profile"].append(float(np.sqrt(np.mean((np.interp(xr[b], xt, Qt[-1]) - Qr[-1][b]) ** 2)) / q0))
     return {q: (float(np.max(v)) if np.all(np.isfinite(v)) else float("nan")) for q, v in errs.items()}
 
 
@@ -175,7 +178,8 @@ def problem_from_run(run: Path, dem=None, cal=None) -> Problem:
         demd[h] = {"x": dem.x, "Q": dem.Q[1:, r, :], "Q0": q0, "eps": eps}
     return Problem(C=float(cal["C_liq"]), V=dem.V, Q0=dem.Q0, Lx=dem.Lx, H=dem.H, W_top=dem.W_top,
                    H_fit=dem.H_fit, alpha=dem.alpha, W_min=float(st["W_min"]), convention=st["convention"],
-                   heights=heights, t=dem.t[1:], dem=demd)
+                   heights=heights, t=dem.t[1:], dem=demd, z_rows=np.asarray(cal["z_rows"], float),
+                   W_rows=np.asarray(cal["W_rows"], float))
 
 
 def default_tiers(p: Problem, quick: bool, max_paper_steps: int):
@@ -225,16 +229,17 @@ def run_study(run: Path, *, quick: bool = False, max_paper_steps: int = 40000, d
     dem_prof = {h: (d["x"], d["Q"]) for h, d in p.dem.items()}
     base_ref = {h: (p.Q0, 0.0) for h in p.heights}
     base_dem = {h: (d["Q0"], d["eps"]) for h, d in p.dem.items()}
+    xb = p.Lx - WALL_MARGIN                             # profile errors over the bulk, away from the wall
     rows = []
     for o in outputs:
-        e_ref = errors_against(o.profiles, ref.profiles, p.heights, base_ref)
-        e_dem = errors_against(o.profiles, dem_prof, p.heights, base_dem)
+        e_ref = errors_against(o.profiles, ref.profiles, p.heights, base_ref, base_ref, xb)
+        e_dem = errors_against(o.profiles, dem_prof, p.heights, base_dem, base_ref, xb)
         rows.append({"tier": o.name, "family": o.family, "params": o.params, "wall_s": o.wall_s,
                      "error_ref": e_ref, "error_dem": e_dem, "info": o.info,
                      "is_reference": o is ref})
     d = dem_tier(run, p)
     if d is not None:
-        e_ref = errors_against(dem_prof, ref.profiles, p.heights, base_dem)
+        e_ref = errors_against(dem_prof, ref.profiles, p.heights, base_ref, base_dem, xb)
         rows.append({"tier": "DEM (this run)", "family": "dem", "params": {"particles": d["particles"]},
                      "wall_s": d["wall_s"], "error_ref": e_ref,
                      "error_dem": {q: 0.0 for q in QUANTITIES}, "info": {}, "is_reference": False})

@@ -46,7 +46,7 @@ def run_calibrated(run: Path) -> Path:
     """Solve every calibrated continuum tier for ``run`` and write continuum/calibrated.h5."""
     import h5py
     from continuum.analytic import diffusion_solution, drift_solution
-    from continuum.profiles import band_width, shear_rate
+    from continuum.profiles import shear_rate
     from continuum.solvers import solve_simplified
 
     run = Path(run)
@@ -54,7 +54,8 @@ def run_calibrated(run: Path) -> Path:
     cal = load_calibration(run)
     st = cal["setup"]
     setup = build_setup(dem, nx=int(st["nx"]), nz=int(st["nz"]), W_min=float(st["W_min"]),
-                        convention=st["convention"], initial=st["initial"])
+                        convention=st["convention"], initial=st["initial"],
+                        profile=st.get("profile", "auto"))
     C = float(cal["C_liq"])
     t_fine = np.linspace(0.0, float(dem.t[-1]), N_FINE)
     walls = {}
@@ -66,8 +67,7 @@ def run_calibrated(run: Path) -> Path:
     heights = [float(dem.z[r]) for r in nearest_rows(dem.z, default_heights(dem.H))]
     simp, drift, diff = {}, {}, {}
     for h in heights:
-        W = float(np.asarray(band_width(np.array([h]), W_top=setup.W_top, H=setup.H_fit, alpha=setup.alpha,
-                                        W_min=setup.W_min))[0])
+        W = float(setup.W_at(h))
         q0, _ = row_baseline(dem.x, dem.Q[0, nearest_rows(dem.z, [h])[0]], dem.Lx)
         gd = np.asarray(shear_rate(setup.x, W, V=setup.V, convention=setup.convention), float)
         t1 = time.perf_counter()

@@ -28,7 +28,7 @@ from workflow.calibrate import build_setup, fit_unit_solver, regrid
 from workflow.compare import compare_fields
 from workflow.errors import UserError
 
-KAPPAS = (0.0, 0.001, 0.005, 0.025)
+KAPPAS = (0.0, 0.001, 0.005, 0.025, 0.125)
 
 
 def variants_file(run: Path) -> Path:
@@ -138,7 +138,8 @@ def run_variants(run: Path, *, n_boot: int = 50) -> dict:
     cal = load_calibration(run)
     st = cal["setup"]
     setup = build_setup(dem, nx=int(st["nx"]), nz=int(st["nz"]), W_min=float(st["W_min"]),
-                        convention=st["convention"], initial=st["initial"])
+                        convention=st["convention"], initial=st["initial"],
+                        profile=st.get("profile", "auto"))
     dz, dx = setup.H / setup.nz, setup.Lx / setup.nx
     lo, hi = float(cal["C_liq"]) / 10, float(cal["C_liq"]) * 10     # around the baseline calibration
     out = {}
