@@ -144,6 +144,56 @@ def theta_integrate(split: SplitOperator, q0: np.ndarray, times, dt: float, f: f
     return np.array(out), info
 
 
+def theta_integrate_sparse(M: sp.spmatrix, q0: np.ndarray, times, dt: float, f: float = 0.5,
+                           on_violation: str = "substep"):
+    """Unsplit theta scheme on any conservative sparse M (one sparse LU per step size)."""
+    if not 0.0 <= f <= 1.0:
+        raise ValueError(f"theta weight f must be in [0, 1], got {f}")
+    if not dt > 0:
+        raise ValueError(f"time step dt must be positive, got {dt}")
+    M = sp.csr_matrix(M)
+    I = sp.identity(M.shape[0], format="csr")
+    info = IntegrationInfo()
+    pos = positivity_number(M.diagonal(), dt, f)
+    info.extra["positivity_number"] = pos
+    nsub = 1
+    if pos > 1.0 + 1e-12:
+        if on_violation == "refuse":
+            raise ValueError(
+                f"theta scheme (f={f}, unsplit) at dt={dt:g} violates positivity: (1-f) dt |M_PP| = "
+                f"{pos:.3g} > 1; reduce dt below {dt / pos:.3g} or use on_violation='substep'")
+        nsub = int(math.ceil(pos - 1e-12))
+        info.warnings.append(f"theta scheme (f={f}, unsplit) at dt={dt:g}: positivity number {pos:.3g} > 1, "
+                             f"sub-stepping with {nsub} steps of {dt / nsub:.3g}")
+    info.substeps = nsub
+    h = dt / nsub
+    cache: dict = {}
+
+    def stepper(hh):
+        if hh not in cache:
+            cache[hh] = (_factor(I - (f * hh) * M), (I + ((1.0 - f) * hh) * M).tocsr())
+            info.factorisations += 1
+        return cache[hh]
+
+    q = np.array(q0, dtype=float).ravel().copy()
+    out, t = [], 0.0
+    for t_out in times:
+        span = t_out - t
+        n_full = int(math.floor(span / h + 1e-9))
+        F, B = stepper(h)
+        for _ in range(n_full):
+            q = F.solve(B @ q)
+        rem = span - n_full * h
+        if rem > 1e-9 * h:
+            F2, B2 = stepper(rem)
+            q = F2.solve(B2 @ q)
+            n_full += 1
+        info.steps += n_full
+        t = t_out
+        out.append(q.copy())
+    return np.array(out), info
+
+
 # ----------------------------------------------------------------------------------------
 # TR-BDF2 with dyadic step ladder
 GAMMA = 2.0 - math.sqrt(2.0)

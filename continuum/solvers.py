@@ -15,7 +15,8 @@ import scipy.sparse as sp
 
 from continuum import grid as fv
 from continuum import profiles as pr
-from continuum.schemes import SplitOperator, theta_integrate, trbdf2_integrate, tridiagonals
+from continuum.schemes import (SplitOperator, theta_integrate, theta_integrate_sparse, trbdf2_integrate,
+                               tridiagonals)
 
 SCHEMES = ("fast", "paper")
 PAPER_DT = 1e-4
@@ -103,8 +104,12 @@ def _run(M, split_parts, q0, t, scheme, dt, f, on_violation, rtol, C_liq, g, dx,
     if scheme == "paper":
         dt = PAPER_DT if dt is None else dt
         _check_positive("dt", dt)
-        Q, it = theta_integrate(SplitOperator(split_parts), q0, t, dt, f=f, on_violation=on_violation)
-        info.update(theta_f=f, dt=dt, dimension_split=len(split_parts) > 1)
+        if split_parts is None:  # unsplit theta scheme on the whole operator
+            Q, it = theta_integrate_sparse(M, q0, t, dt, f=f, on_violation=on_violation)
+            info.update(theta_f=f, dt=dt, dimension_split=False)
+        else:
+            Q, it = theta_integrate(SplitOperator(split_parts), q0, t, dt, f=f, on_violation=on_violation)
+            info.update(theta_f=f, dt=dt, dimension_split=len(split_parts) > 1)
     elif scheme == "fast":
         if dt is not None:
             _check_positive("dt", dt)
@@ -134,11 +139,13 @@ def _emit(info, extra_msgs):
 def solve_full(*, times, C_liq=pr.C_LIQ, Q0=pr.Q0_PAPER, nx=400, nz=100, Lx=pr.HALF_WIDTH,
                H=pr.H_FILL, gdot=None, scheme="fast", dt=None, V=pr.V_PAPER, W_top=pr.W_TOP,
                alpha=pr.ALPHA, W_min=pr.W_MIN, convention="paper", Q_init=None,
-               f=0.5, on_violation="substep", rtol=3e-2) -> ContinuumResult:
+               f=0.5, on_violation="substep", rtol=3e-2, split=True) -> ContinuumResult:
     """Full model dQ/dt = C_liq lap(gdot Q) (3.1) on [0, Lx] x [0, H], no flux everywhere.
 
     scheme "fast" (adaptive TR-BDF2, dt = first step) or "paper" (theta scheme, weight f,
-    dimension-split tridiagonal sweeps, dt default 1e-4).  gdot: optional (nz, nx) array on
+    dt default 1e-4; split=True: dimension-split tridiagonal sweeps x then z, order
+    alternated every step; split=False: unsplit, one sparse LU).  on_violation: "substep" or
+    "refuse" when the theta scheme's positivity condition fails.  gdot: optional (nz, nx) array on
     the cell centres (else (2.2) with W(z) of (2.1)).  Q_init: optional (nz, nx), default Q0.
     """
     t = _check_times(times)
@@ -162,7 +169,7 @@ def solve_full(*, times, C_liq=pr.C_LIQ, Q0=pr.Q0_PAPER, nx=400, nz=100, Lx=pr.H
     q0 = _initial(Q_init, Q0, (nz, nx))
     t0 = time.perf_counter()
     M, parts = None, None
-    if scheme == "fast":
+    if scheme == "fast" or not split:
         M = fv.operator_2d(g, C_liq, gz.h, gx.h)
     else:
         Mx = C_liq * sp.kron(sp.identity(nz), fv.neumann_laplacian_1d(nx, gx.h)) @ sp.diags(g.ravel())

@@ -99,3 +99,18 @@ def test_fast_scheme_hits_intermediate_times_consistently():
     b = solve_simplified(times=[7.3], W=3.0, rtol=1e-6)
     assert np.allclose(a.Q[0], b.Q[0], rtol=1e-4)
     assert abs(a.mass[0] / a.mass[1] - 1) < 1e-12
+
+
+def test_unsplit_theta_scheme_agrees_with_split_and_substeps_on_the_paper_grid():
+    kw = dict(times=[0.5], nx=60, nz=16, scheme="paper", dt=1e-3)
+    split = solve_full(**kw)
+    unsplit = solve_full(split=False, **kw)
+    assert rel_mass_drift(unsplit) < 1e-12 and unsplit.Q.min() > 0
+    assert np.abs(unsplit.Q - split.Q).max() < 1e-3 * Q0       # splitting error is small
+    # on the paper grid at dt = 1e-4 the unsplit Crank-Nicolson step is not positive:
+    # (1-f) dt C gdot (2/dx^2 + 2/dz^2) = 1.24 > 1, so it sub-steps (or refuses); the split sweeps are fine
+    with pytest.warns(UserWarning, match="sub-stepping with 2 steps"):
+        r = solve_full(times=[2e-4], scheme="paper", split=False)
+    assert r.info["positivity_number"] == pytest.approx(1.2445, abs=1e-3) and r.info["substeps"] == 2
+    with pytest.raises(ValueError, match="violates positivity"):
+        solve_full(times=[1e-4], scheme="paper", split=False, on_violation="refuse")
