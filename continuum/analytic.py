@@ -104,51 +104,35 @@ def peclet(x, W):
 
 
 def ei_inverse(target, upper=None, iters=100):
-    """y > 0 with Ei(y) = target (vectorised safeguarded Newton in u = ln y).
+    """y > 0 with Ei(y) = target, vectorised Newton in u = ln y.
 
-    Ei is increasing on (0, inf) from -inf to inf.  Bounds: Ei(y) >= gamma + ln y gives
-    ln y <= target - gamma; ``upper`` (ln-space) can tighten it.  Newton step in u:
-    dEi/du = e^y.
+    F(u) = Ei(e^u) - target is increasing and convex (F' = exp(e^u)), so Newton started to
+    the right of the root decreases monotonically onto it.  Starting points on the right:
+    u = target - gamma for target < -1 (Ei(y) >= gamma + ln y), ln(ln T + ln ln T + 2) for
+    T > 2, ln 4 otherwise, and ``upper`` (a known u >= the root) when it is smaller.
     """
     T = np.asarray(target, dtype=float)
-    hi = T - EULER_GAMMA
-    big = T > 2.0
-    Tb = np.where(big, T, 3.0)
-    hi = np.where(big, np.log(np.log(Tb) + np.log(np.log(Tb)) + 2.0), hi)
+    Tb = np.maximum(T, 3.0)
+    u = np.where(T < -1.0, T - EULER_GAMMA,
+                 np.where(T > 2.0, np.log(np.log(Tb) + np.log(np.log(Tb)) + 2.0), np.log(4.0)))
     if upper is not None:
-        hi = np.minimum(hi, upper)
-    for _ in range(200):  # make sure Ei(e^hi) >= T
-        bad = special.expi(np.exp(hi)) < T
-        if not bad.any():
-            break
-        hi = np.where(bad, hi + 0.5, hi)
-    lo = hi - 1.0
-    for _ in range(200):  # and Ei(e^lo) <= T
-        bad = special.expi(np.exp(lo)) > T
-        if not bad.any():
-            break
-        lo = np.where(bad, lo - 2.0 * (hi - lo), lo)
-    u = np.where(T < -1.0, T - EULER_GAMMA, 0.5 * (lo + hi))
-    u = np.clip(u, lo, hi)
+        u = np.minimum(u, upper)
     shape = u.shape
-    u, lo, hi, Tf = u.ravel().copy(), lo.ravel().copy(), hi.ravel().copy(), T.ravel()
-    act = np.arange(u.size)
-    for _ in range(iters):  # Newton in u, bisection fallback, on the unconverged entries only
-        uu, ll, hh, TT = u[act], lo[act], hi[act], Tf[act]
+    u, Tf = u.ravel().copy(), np.broadcast_to(T, shape).ravel()
+    act = np.flatnonzero(Tf > -700.0)          # below: y = e^(T - gamma) to double precision
+    u[Tf <= -700.0] = Tf[Tf <= -700.0] - EULER_GAMMA
+    for _ in range(iters):
+        uu, TT = u[act], Tf[act]
         y = np.exp(uu)
         F = special.expi(y) - TT
-        ll = np.where(F < 0, uu, ll)
-        hh = np.where(F >= 0, uu, hh)
-        un = uu - F / np.exp(y)
-        un = np.where((un > ll) & (un < hh), un, 0.5 * (ll + hh))
-        done = (np.abs(F) <= 1e-13 * np.maximum(1.0, np.abs(TT))) | \
-               (np.abs(un - uu) <= 1e-15 * np.maximum(1.0, np.abs(uu))) | (hh - ll <= 1e-14 * np.maximum(1.0, np.abs(uu)))
-        u[act], lo[act], hi[act] = np.where(done, uu, un), ll, hh
+        du = F / np.exp(y)
+        un = uu - du
+        u[act] = un
+        done = (np.abs(du) <= 4e-16 * np.maximum(1.0, np.abs(uu))) | (F <= 0.0)
         act = act[~done]
         if act.size == 0:
             break
-    u = u.reshape(shape)
-    return np.exp(u)
+    return np.exp(u.reshape(shape))
 
 
 def characteristic_foot(x, t, W, C_liq=pr.C_LIQ, V=pr.V_PAPER, convention="paper"):
@@ -156,7 +140,18 @@ def characteristic_foot(x, t, W, C_liq=pr.C_LIQ, V=pr.V_PAPER, convention="paper
     x = np.asarray(x, dtype=float)
     C = drift_constant(W, C_liq, V, convention)
     y = (x / W) ** 2
-    return W * np.sqrt(ei_inverse(special.expi(y) - C * t, upper=np.log(y) + 0 * t))
+    shift = C * np.asarray(t, dtype=float)
+    y, shift = np.broadcast_arrays(y, shift)
+    # far from the band the foot moves by d = C t y e^-y << y: one Newton step from y is exact
+    with np.errstate(over="ignore"):
+        d = shift * y * np.exp(-y)
+    far = d < 1e-9 * y
+    y0 = np.where(far, y - d, 0.0)
+    near = ~far
+    if near.any():
+        yn = y[near]
+        y0[near] = ei_inverse(special.expi(yn) - shift[near], upper=np.log(yn))
+    return W * np.sqrt(y0)
 
 
 def drift_solution(x, t, *, W, C_liq=pr.C_LIQ, V=pr.V_PAPER, Q0=pr.Q0_PAPER, convention="paper",
