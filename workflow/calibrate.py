@@ -145,14 +145,17 @@ def build_setup(dem, *, nx: int = 120, nz: int = 48, W_min: float = 1.5, convent
                           convention=convention, initial=initial, profile=profile, W_rows=W)
 
 
-def solve_setup(setup: ContinuumSetup, times, *, C_liq: float = 1.0, scheme: str = "fast", dt=None):
-    """The full model (3.1) of ``setup`` at ``times`` -> continuum.solvers.ContinuumResult."""
+def solve_setup(setup: ContinuumSetup, times, *, C_liq: float = 1.0, scheme: str = "fast", dt=None,
+                rtol: float = 1e-3):
+    """The full model (3.1) of ``setup`` at ``times`` -> continuum.solvers.ContinuumResult
+    (fast scheme at relative tolerance ``rtol``: tighter than the package default, since the
+    calibration differentiates the solution with respect to C_liq)."""
     from continuum.solvers import solve_full
 
     return solve_full(times=np.asarray(times, float), C_liq=C_liq, Q0=setup.Q0, nx=setup.nx, nz=setup.nz,
                       Lx=setup.Lx, H=setup.H, gdot=setup.gdot, scheme=scheme, dt=dt, V=setup.V,
                       W_top=setup.W_top, alpha=setup.alpha, W_min=setup.W_min,
-                      convention=setup.convention, Q_init=setup.Q_init)
+                      convention=setup.convention, Q_init=setup.Q_init, **({"rtol": rtol} if scheme == "fast" else {}))
 
 
 # ---------------------------------------------------------------------------------------

@@ -16,7 +16,7 @@ from pathlib import Path
 import numpy as np
 
 from workflow import layout
-from workflow.atomic import atomic_path, write_json
+from workflow.atomic import atomic_path
 from workflow.calibrate import regrid
 from workflow.compare import compare_fields, height_key, row_baseline
 from workflow.errors import UserError
@@ -88,9 +88,14 @@ def _clean(obj):
 
 # ---------------------------------------------------------------------------------------
 # figures
+def _readable(tmp: Path) -> None:
+    tmp.chmod(0o644)          # mkstemp makes 0600 files; a report is meant to be read
+
+
 def _save(fig, path: Path) -> Path:
     with atomic_path(path) as tmp:
         fig.savefig(tmp, format="png", dpi=90, bbox_inches="tight")
+        _readable(tmp)
     import matplotlib.pyplot as plt
     plt.close(fig)
     return path
@@ -122,11 +127,12 @@ def fig_velocity(dem, out: Path, W_used=None):
     zz = np.linspace(0, dem.H, 100)
     lab = f"(2.1): W_top={dem.W_top:.3g}, H={dem.H_fit:.3g}, alpha={dem.alpha:.3g}"
     b.plot(zz, band_width(zz, dem.W_top, dem.H_fit, dem.alpha, 0.0), "-",
-           label=lab if dem.band_fit_ok else lab + " - rejected: " + dem.band_fit_note)
+           label=lab if dem.band_fit_ok else lab + " (rejected, see text)")
     if W_used is not None:
         b.plot(W_used[0], W_used[1], "k--", lw=1, label="W(z) used by the continuum model")
     b.set_ylim(0, 1.5 * max(float(np.max(dem.W_z)) if dem.W_z.size else dem.W_top, 1.0))
-    b.set_xlabel("z / d_p"); b.set_ylabel("W / d_p"); b.legend(fontsize=7); b.set_title("band width W(z)")
+    b.set_xlabel("z / d_p"); b.set_ylabel("W / d_p"); b.legend(fontsize=7, loc="lower right")
+    b.set_title("band width W(z)")
     return _save(fig, out)
 
 
@@ -354,10 +360,13 @@ def build_report(run: Path) -> Path:
         "units": "non-dimensional (MODEL.md 2) unless the key ends in _m2/_s",
     }
     metrics = _clean(metrics)
-    write_json(rdir / "metrics.json", metrics)
+    with atomic_path(rdir / "metrics.json") as tmp:
+        tmp.write_text(json.dumps(metrics, indent=2) + "\n")
+        _readable(tmp)
     page = render_html(run, metrics, cal, cmp, study, variants, figs)
     with atomic_path(rdir / "index.html") as tmp:
         tmp.write_text(page)
+        _readable(tmp)
     return rdir / "index.html"
 
 

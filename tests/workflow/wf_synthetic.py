@@ -37,7 +37,7 @@ def make_run(run: Path, *, C_true: float = 2.0, noise: float = 0.002, nx: int = 
                         alpha=ALPHA, W_min=1.5, convention="erf", initial="dem")
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
-        Q = np.asarray(solve_setup(st, t, C_liq=C_true).Q)
+        Q = np.asarray(solve_setup(st, t, C_liq=C_true, rtol=1e-6).Q)   # a truth tighter than the fit
     Q[1:] += noise * Q0 * rng.standard_normal(Q[1:].shape)
     t_shear = 0.5
     t_si = t_shear + sc.time_to_si(t)
