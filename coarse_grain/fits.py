@@ -129,10 +129,12 @@ class BandFit:
     reason: str = ""
 
 
-def fit_band_width(z: np.ndarray, W: np.ndarray, W_err: np.ndarray, H_guess: float | None = None) -> BandFit:
+def fit_band_width(z: np.ndarray, W: np.ndarray, W_err: np.ndarray, H_guess: float | None = None,
+                   corr_length: float = 0.0) -> BandFit:
     """Weighted least-squares fit of (2.1) to W(z) (alpha bounded to (0, 2)).
 
-    Errors: the covariance, scaled by the reduced chi^2 when it exceeds 1.
+    Errors: the covariance, scaled by the reduced chi^2 when it exceeds 1 and by
+    corr_length / dz when the heights are closer than their correlation length.
     """
     z = np.asarray(z, dtype=float)
     W = np.asarray(W, dtype=float)
@@ -152,7 +154,9 @@ def fit_band_width(z: np.ndarray, W: np.ndarray, W_err: np.ndarray, H_guess: flo
     dof = max(z.size - 3, 1)
     chi2 = float(np.sum(res.fun ** 2) / dof)
     try:
-        cov = np.linalg.inv(res.jac.T @ res.jac) * max(chi2, 1.0)
+        dz = float(np.median(np.diff(np.sort(z)))) if z.size > 1 else 0.0
+        corr = corr_length / dz if dz > 0 else 1.0
+        cov = np.linalg.inv(res.jac.T @ res.jac) * max(chi2, 1.0) * max(corr, 1.0)
         err = np.sqrt(np.abs(np.diag(cov)))
     except np.linalg.LinAlgError:
         err = np.full(3, np.nan)
@@ -207,9 +211,12 @@ def mean_velocity(cg, t_min: float | None = None, t_max: float | None = None) ->
 
 
 def fit_shear_band(cg, t_min: float | None = None, t_max: float | None = None, z0: float | None = None,
-                   bed_fraction: float = 0.5, deconvolve: bool = False) -> ShearBandFit:
+                   bed_fraction: float = 0.5, deconvolve: bool = False,
+                   z_min: float | None = None) -> ShearBandFit:
     """erf fit of the time-mean v_y(x) at every height inside the bed (max solid fraction of
-    the row >= bed_fraction x the overall max), then the (2.1) fit of W(z).
+    the row >= bed_fraction x the overall max), then the (2.1) fit of W(z) over the heights
+    z - z0 > z_min (default: one kernel width; below it the measured W is the kernel's
+    own width sqrt(2) w, not the band's, and (2.1) cannot follow it).
 
     deconvolve: report sqrt(W^2 - 2 w^2), the width before smoothing by the kernel of std w
     (exact for a uniform density; rows with W^2 <= 2 w^2 are dropped).
@@ -252,8 +259,12 @@ def fit_shear_band(cg, t_min: float | None = None, t_max: float | None = None, z
         rows.append(int(iz))
     if not zs:
         warnings.warn("no height with a successful erf fit", stacklevel=2)
-    band = fit_band_width(np.array(zs), np.array(Ws), np.array(Werr))
-    return ShearBandFit(zs, Ws, Werr, Us, xcs, rows, band, z0, w, deconvolve)
+    z_min = w if z_min is None else z_min
+    za = np.array(zs)
+    use = za > z_min
+    band = fit_band_width(za[use], np.array(Ws)[use], np.array(Werr)[use], corr_length=corr)
+    return ShearBandFit(zs, Ws, Werr, Us, xcs, rows, band, z0, w, deconvolve,
+                        extra={"band_fit_z_min": z_min, "band_fit_heights": int(use.sum())})
 
 
 def fitted_shear_rate(x: np.ndarray, z: np.ndarray, fit: ShearBandFit, V: float | None = None,

@@ -33,6 +33,8 @@ def add_arguments(p) -> None:
     p.add_argument("--dt", type=float, help="time per timestep, so that t is in seconds (default: t in timesteps)")
     p.add_argument("--types", metavar="T1,T2", help="atom types to include (default: all)")
     p.add_argument("--n-gl", type=int, default=3, help="Gauss-Legendre points per bridge (default 3)")
+    p.add_argument("--wall", default="mirror", help="kernel at non-periodic grid edges: mirror (default: "
+                   "reflected back in) or renormalise (per point over its in-domain cells)")
     p.add_argument("--film-column", default="f_liquidFilmVolume", help="per-atom film volume column")
     p.add_argument("--share-column", default="f_liquidBridgeShare", help="per-atom liquid-bridge share column")
     p.add_argument("--bridge-columns", metavar="xi=1,...,vb=10",
@@ -112,7 +114,7 @@ def build_config(args, ztop=None, dt=None):
                         xlim=_pair(args.xlim, "--xlim"), zlim=_pair(args.zlim, "--zlim"),
                         window=args.window, n_gl=args.n_gl, film_column=args.film_column,
                         share_column=args.share_column, bridge_columns=BridgeColumns.parse(args.bridge_columns),
-                        dt=dt, types=types), ztop
+                        dt=dt, types=types, wall=args.wall), ztop
     except ValueError as exc:
         raise UserError(str(exc)) from None
 

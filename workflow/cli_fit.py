@@ -24,6 +24,8 @@ def add_arguments(p) -> None:
                                             "RUN_DIR: 0, the plate top)")
     p.add_argument("--bed-fraction", type=float, default=0.5,
                    help="fit rows whose max solid fraction >= this x the overall max (default 0.5)")
+    p.add_argument("--z-min", type=float, help="fit (2.1) on heights z - z0 > Z_MIN only (default: one kernel "
+                                               "width, below which W is the kernel's own width)")
     p.add_argument("--deconvolve", action="store_true",
                    help="report sqrt(W^2 - 2 w^2), W before the smoothing by the kernel of std w")
 
@@ -48,7 +50,7 @@ def run(args) -> int:
         raise UserError(f"--bed-fraction must be in (0, 1], got {args.bed_fraction}")
     cg = read_fields(src)
     fit = fit_shear_band(cg, t_min=args.t_min, t_max=args.t_max, z0=z0,
-                         bed_fraction=args.bed_fraction, deconvolve=args.deconvolve)
+                         bed_fraction=args.bed_fraction, deconvolve=args.deconvolve, z_min=args.z_min)
     data = fit.to_json()
     data["source"] = str(src)
     if out is not None:

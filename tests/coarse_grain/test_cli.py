@@ -127,6 +127,8 @@ def test_mpirun_two_ranks_gives_identical_results(dumps, serial_h5, tmp_path):
     (["--atoms", "{d}/bridges.*.gz", "--out", "{t}/o.h5"], "not a per-atom dump"),
     (["--atoms", "{d}/atoms.*.txt", "--bridges", "{d}/atoms.*.txt", "--out", "{t}/o.h5"], "not a `dump local`"),
     (["--out", "{t}/o.h5"], "give RUN_DIR, or --atoms"),
+    (["--atoms", "{d}/atoms.*.txt", "--out", "{t}/o.h5", "--wall", "soft"], "--wall must be mirror or renormalise"),
+    (["--atoms", "{d}/atoms.*.txt", "--out", "{t}/o.h5", "--window", "0"], "--window must be >= 1"),
 ])
 def test_cg_bad_input_is_one_clear_line(dumps, tmp_path, args, message):
     p = cli("cg", *[a.format(d=dumps, t=tmp_path) for a in args])
