@@ -2,7 +2,7 @@
 LIGGGHTS_INC ?= /usr/include/liggghts
 CXX          ?= mpicxx
 CXX          := mpicxx
-CXXFLAGS     ?= -O2 -g0
+CXXFLAGS     ?= -O3 -g0
 BUILD        := build
 GEN          := $(BUILD)/include
 LIB          := $(BUILD)/libliquidmigration.so
@@ -17,7 +17,7 @@ $(GEN)/style_cohesion_model.h: gen_style_headers.sh
 
 $(BUILD)/%.o: %.cpp cohesion_model_liquid_migration.h $(GEN)/style_cohesion_model.h
 	$(CXX) $(CXXFLAGS) -std=c++11 -fPIC -Wall -Wno-unused-variable -Wno-unused-but-set-variable \
-	  -I$(GEN) -I$(LIGGGHTS_INC) -c $< -o $@
+	  -isystem $(GEN) -isystem $(LIGGGHTS_INC) -c $< -o $@
 
 $(LIB): $(OBJS)
 	$(CXX) -shared -o $@ $(OBJS) -lliggghts

@@ -45,7 +45,7 @@ CohesionModel<COHESION_LIQUID_MIGRATION>::CohesionModel(LAMMPS *lmp, IContactHis
                                                         ContactModelBase *cmb)
     : CohesionModelBase(lmp, hsetup, cmb),
       history_offset(0), is_wall_model(cmb ? cmb->is_wall() : false),
-      surfaceTension(0.), maxBridgeVolume(0.), minBridgeVolume(0.), chi(1.), stopOnLost(false),
+      surfaceTension(0.), maxBridgeVolume(0.), minBridgeVolume(0.), chi(1.), ntab(0), stopOnLost(false),
       fix_film(0), fix_share(0), fix_pairshare(0), fix_wallshare(0), fix_lost(0), fix_events(0), fix_exch(0),
       pass_active(false)
 {
@@ -157,9 +157,25 @@ double CohesionModel<COHESION_LIQUID_MIGRATION>::pairAngle(int itype, int jtype)
   return 0.5 * (ti + tj);
 }
 
+void CohesionModel<COHESION_LIQUID_MIGRATION>::tabulateAngles()
+{
+  // theta_ij = (theta_i + theta_j)/2 (radians); rupture factor 1 + theta/2; 2 pi gamma cos(theta)
+  const int n = (int)contactAngle.size();
+  ntab = n;
+  ruptureFactor.assign(n * n, 1.);
+  forceFactor.assign(n * n, 0.);
+  for (int a = 1; a < n; a++)
+    for (int b = 1; b < n; b++) {
+      const double th = pairAngle(a, b);
+      ruptureFactor[a * n + b] = 1. + 0.5 * th;
+      forceFactor[a * n + b] = 2. * M_PI * surfaceTension * std::cos(th);
+    }
+}
+
 void CohesionModel<COHESION_LIQUID_MIGRATION>::connectToProperties(PropertyRegistry &registry)
 {
   readParameters();
+  tabulateAngles();
   createPerAtomProperties();
   findPerAtomProperties();
 
@@ -265,7 +281,7 @@ void CohesionModel<COHESION_LIQUID_MIGRATION>::surfacesIntersect(SurfacesInterse
   if (Vb > 0.) {
     // touching and wet: constant force 2 pi r gamma cos(theta), r = 2 R1 R2/(R1+R2) (3.2)
     const double reff = 2. * sidata.radi * sidata.radj / (sidata.radi + sidata.radj);
-    const double F0 = 2. * M_PI * reff * surfaceTension * std::cos(pairAngle(sidata.itype, sidata.jtype));
+    const double F0 = reff * forceFactor[sidata.itype * ntab + sidata.jtype];
     applyForce(F0, sidata.en, 1., false, i_forces, j_forces);
     if (sidata.contact_flags) *sidata.contact_flags |= CONTACT_COHESION_MODEL;
     if (pass_active) {
@@ -287,20 +303,20 @@ void CohesionModel<COHESION_LIQUID_MIGRATION>::surfacesIntersect(SurfacesInterse
 void CohesionModel<COHESION_LIQUID_MIGRATION>::surfacesClose(SurfacesCloseData &scdata, ForceData &i_forces,
                                                               ForceData &j_forces)
 {
+  if (!scdata.contact_history) return;
+  double *h = &scdata.contact_history[history_offset];
+  const double Vb = h[0];
+  if (!(Vb > 0.)) return;  // dry and separated: nothing (the common case: return early)
   const double r = std::sqrt(scdata.rsq);
   const double dn = std::sqrt(scdata.delta[0] * scdata.delta[0] + scdata.delta[1] * scdata.delta[1] +
                               scdata.delta[2] * scdata.delta[2]);
   const double en[3] = {scdata.delta[0] / dn, scdata.delta[1] / dn, scdata.delta[2] / dn};
   if (scdata.is_wall) { wallContact(scdata, false, en, i_forces, j_forces); return; }
-
-  double *h = &scdata.contact_history[history_offset];
-  const double Vb = h[0];
-  if (!(Vb > 0.)) return;  // dry and separated: nothing
   const int i = scdata.i, j = scdata.j;
   const bool own_j = j < atom->nlocal;
-  const double theta = pairAngle(scdata.itype, scdata.jtype);
+  const int tt = scdata.itype * ntab + scdata.jtype;
   const double s = r - scdata.radsum;
-  const double sc = (1. + 0.5 * theta) * std::cbrt(Vb);  // rupture distance (3.2, Lian et al.)
+  const double sc = ruptureFactor[tt] * std::cbrt(Vb);  // rupture distance (3.2, Lian et al.)
   if (s > sc) {
     // rupture: half to each side, shared out in endPass (3.3)
     if (pass_active) {
@@ -315,7 +331,7 @@ void CohesionModel<COHESION_LIQUID_MIGRATION>::surfacesClose(SurfacesCloseData &
     return;
   }
   const double reff = 2. * scdata.radi * scdata.radj / scdata.radsum;
-  const double F0 = 2. * M_PI * reff * surfaceTension * std::cos(theta);
+  const double F0 = reff * forceFactor[tt];
   applyForce(willett(F0, s, reff, Vb), en, 1., false, i_forces, j_forces);
   scdata.has_force_update = true;
   if (scdata.contact_flags) *scdata.contact_flags |= CONTACT_COHESION_MODEL;
@@ -431,9 +447,10 @@ void CohesionModel<COHESION_LIQUID_MIGRATION>::wallContact(SurfacesCloseData &sc
   const double Vb = h[0];
   const int i = scdata.i;
   const bool mutate = scdata.computeflag && scdata.shearupdate;
-  const double theta = pairAngle(scdata.itype, scdata.jtype);
+  const int ntype = (int)contactAngle.size() - 1;
+  const int tt = std::min(std::max(scdata.itype, 1), ntype) * ntab + std::min(std::max(scdata.jtype, 1), ntype);
   const double reff = 2. * scdata.radi;
-  const double F0 = 2. * M_PI * reff * surfaceTension * std::cos(theta);
+  const double F0 = reff * forceFactor[tt];
   if (touching) {
     if (Vb > 0.) {
       applyForce(F0, en, scdata.area_ratio, true, i_forces, j_forces);
@@ -453,7 +470,7 @@ void CohesionModel<COHESION_LIQUID_MIGRATION>::wallContact(SurfacesCloseData &sc
   }
   if (!(Vb > 0.)) return;
   const double s = std::sqrt(scdata.rsq) - scdata.radi;
-  const double sc = (1. + 0.5 * theta) * std::cbrt(Vb);
+  const double sc = ruptureFactor[tt] * std::cbrt(Vb);
   if (s > sc) {
     if (mutate) {
       h[0] = 0.;

@@ -46,6 +46,7 @@ private:
   void readParameters();
   void ensurePassBuffers();
   double pairAngle(int itype, int jtype) const;
+  void tabulateAngles();
   void applyForce(double F, const double en[3], double area_ratio, bool is_wall,
                   ForceData &i_forces, ForceData &j_forces) const;
   void wallContact(SurfacesCloseData &scdata, bool touching, const double en[3],
@@ -57,6 +58,9 @@ private:
   // parameters (SI; angles in radians)
   double surfaceTension, maxBridgeVolume, minBridgeVolume, chi;
   std::vector<double> contactAngle;   // per atom type, index 1..ntypes
+  int ntab;                           // ntypes + 1
+  std::vector<double> ruptureFactor;  // [a*ntab+b]: 1 + theta_ab/2
+  std::vector<double> forceFactor;    // [a*ntab+b]: 2 pi gamma cos(theta_ab)
   bool stopOnLost;
 
   // per-atom properties (fix ID = property name)
