@@ -172,12 +172,18 @@ def run_variants(run: Path, *, n_boot: int = 50) -> dict:
         best = None
         t0 = time.perf_counter()
         A = depth_operator(setup.gdot, ones, dz, dx)
-        for kappa in KAPPAS[1:]:
+        kappas = list(KAPPAS[1:])
+        tried = []
+        while kappas:
+            kappa = kappas.pop(0)
             v = fit_and_score("gravity", A + gravity_operator(setup.nz, setup.nx, dz, kappa), f"kappa={kappa:g}")
+            tried.append(kappa)
             if best is None or v["field_l2_error"] < best["field_l2_error"]:
                 best = v
+                if not kappas and len(tried) < len(KAPPAS) + 2:   # best at the top: go on, x5, twice at most
+                    kappas.append(kappa * 5)
         best["wall_s"] = time.perf_counter() - t0
-        best["extra"] += f" (best of kappa = u_g/C in {list(KAPPAS[1:])})"
+        best["extra"] += f" (best of kappa = u_g/C in {tried})"
         out["gravity flux"] = best
     base = out["baseline"]["field_l2_error"]
     verdict = []
