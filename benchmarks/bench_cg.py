@@ -102,6 +102,14 @@ def main(argv=None) -> int:
     args = ap.parse_args(argv)
     print(f"machine: {os.cpu_count()} cores (shared; numbers are noisy); CPU time of one process with one BLAS "
           "thread (= per core), best of 3")
+    A = np.random.default_rng(0).random((600, 600))
+    with single_thread():
+        A @ A
+        t0 = time.process_time()
+        for _ in range(5):
+            A @ A
+        gf = 5 * 2 * 600 ** 3 / (time.process_time() - t0) / 1e9
+    print(f"reference (machine state now): one-thread dgemm {gf:.1f} GFlop/s")
     atoms, bridges = scene(10_000, 20_000)
     t, rel = time_snapshot(atoms, bridges, 400, 100)
     verdict = "OK" if t <= 0.2 else "SLOWER than"

@@ -30,12 +30,20 @@ def xc_full(res, it=-1):
     return peak_location(res.x, res.Q[it][k], Q0), res.z[k]
 
 
-def best_of(fn, n):
+CPU = {}
+
+
+def best_of(fn, n, key=None):
+    """Best wall time of n runs (the CPU time of that run is kept in CPU[key]: the machine is shared)."""
     best, out = np.inf, None
     for _ in range(n):
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         out = fn()
-        best = min(best, time.perf_counter() - t0)
+        w = time.perf_counter() - t0
+        if w < best:
+            best = w
+            if key:
+                CPU[key] = time.process_time() - c0
     return best, out
 
 
@@ -47,9 +55,10 @@ def main():
     warnings.simplefilter("ignore")
     T = 72.0
     print("== full model, 400 x 100, t = 72 ==")
-    fast_wall, fast = best_of(lambda: solve_full(times=[T]), 3)
+    fast_wall, fast = best_of(lambda: solve_full(times=[T]), 3, "fast")
     xf, zk = xc_full(fast)
-    print(f"fast (TR-BDF2, rtol 3e-2): best of 3 {fast_wall:.3f} s; steps {fast.info['steps']}, "
+    print(f"fast (TR-BDF2, rtol 3e-2): best of 3 {fast_wall:.3f} s wall ({CPU['fast']:.3f} s CPU); "
+          f"steps {fast.info['steps']}, "
           f"factorisations {fast.info['factorisations']}, rejected {fast.info['rejected']}")
     print(f"  x_c(z={zk[0]:.2f}) = {xf[0]:.5f}, x_c(z={zk[1]:.2f}) = {xf[1]:.5f}; "
           f"mass drift {abs(fast.mass[-1] - fast.mass[0]) / fast.mass[0]:.2e}")
@@ -60,15 +69,17 @@ def main():
           f"{np.abs(xf / xr - 1).max() * 100:.4f} % (target < 0.1 %)")
     if not args.skip_paper:
         tp = args.paper_t_end
+        c0 = time.process_time()
         paper = solve_full(times=[tp], scheme="paper")
+        CPU["paper"] = time.process_time() - c0
         xp, _ = xc_full(paper)
         print(f"paper (theta f=1/2, dt=1e-4, dimension-split tridiagonal) to t = {tp:g}: "
-              f"{paper.wall_s:.1f} s, {paper.info['steps']} steps, CFL_x {paper.info['cfl_x']:.3f}, "
+              f"{paper.wall_s:.1f} s wall ({CPU['paper']:.1f} s CPU), {paper.info['steps']} steps, CFL_x {paper.info['cfl_x']:.3f}, "
               f"CFL_z {paper.info['cfl_z']:.3f}, positivity number {paper.info['positivity_number']:.3f}")
         if tp == T:
             print(f"  x_c = {xp[0]:.5f}, {xp[1]:.5f}; fast vs paper: {np.abs(xf / xp - 1).max() * 100:.4f} %; "
                   f"paper vs reference: {np.abs(xp / xr - 1).max() * 100:.4f} %")
-            print(f"  wall ratio paper/fast = {paper.wall_s / fast_wall:.0f}")
+            print(f"  wall ratio paper/fast = {paper.wall_s / fast_wall:.0f}; CPU ratio = {CPU['paper'] / CPU['fast']:.0f}")
         else:
             est = paper.wall_s * T / tp
             print(f"  (extrapolated to t = 72: {est:.0f} s; ratio paper/fast ~ {est / fast_wall:.0f})")
@@ -86,15 +97,15 @@ def main():
               + "; phi full/simplified - 1 = " + ", ".join(f"{v * 100:+.1f} %" for v in pf / ps - 1))
     print("== simplified model, 400 cells, W = W(3.6), t = 72 ==")
     W = float(pr.band_width(3.6))
-    sw, s = best_of(lambda: solve_simplified(times=[T], W=W), 20)
-    print(f"fast: best of 20 {sw * 1e3:.2f} ms; x_c = {peak_location(s.x, s.Q[-1], Q0):.5f}")
+    sw, s = best_of(lambda: solve_simplified(times=[T], W=W), 20, "simp")
+    print(f"fast: best of 20 {sw * 1e3:.2f} ms wall ({CPU['simp'] * 1e3:.2f} ms CPU); x_c = {peak_location(s.x, s.Q[-1], Q0):.5f}")
     sp_wall, sp = best_of(lambda: solve_simplified(times=[T], W=W, scheme="paper"), 1)
     print(f"paper (dt=1e-4, 720000 steps): {sp_wall:.2f} s; x_c = {peak_location(sp.x, sp.Q[-1], Q0):.5f}")
     print("== analytical, W = 3, 100 times in [0.72, 72], 400 cells ==")
     t = np.linspace(0.72, 72.0, 100)
     x = (np.arange(400) + 0.5) * 30.0 / 400
-    dw, xc = best_of(lambda: peak_location(x, an.drift_solution(x, t, W=3.0), Q0), 5)
-    print(f"drift x_c(t) curve: best of 5 {dw * 1e3:.1f} ms; x_c(72) = {xc[-1]:.4f}")
+    dw, xc = best_of(lambda: peak_location(x, an.drift_solution(x, t, W=3.0), Q0), 5, "drift")
+    print(f"drift x_c(t) curve: best of 5 {dw * 1e3:.1f} ms wall ({CPU['drift'] * 1e3:.1f} ms CPU); x_c(72) = {xc[-1]:.4f}")
     ew, xe = best_of(lambda: an.drift_peak_estimate(t, W=3.0), 5)
     print(f"drift estimate x_e(t) curve: best of 5 {ew * 1e3:.2f} ms; x_e(72) = {xe[-1]:.4f}")
     fw, xd = best_of(lambda: peak_location(x, np.array([an.diffusion_solution(x, tt, W=3.0) for tt in t]), Q0), 1)

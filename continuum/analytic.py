@@ -212,11 +212,17 @@ def diffusion_solution(x, t, *, W, C_liq=pr.C_LIQ, V=pr.V_PAPER, Q0=pr.Q0_PAPER,
         return 0.5 * special.erfc(-u / r)
 
     xe = xf[-1]
-    # image sources: reflection at 0 (xi -> -xi) and at the wall xi_L (xi -> 2 xi_L - xi)
     XI = xc[:, None]
-    a, b = xf[None, :-1], xf[None, 1:]
-    w = (cdf(XI - a) - cdf(XI - b)) + (cdf(XI + b) - cdf(XI + a)) \
-        + (cdf(XI - (2 * xe - b)) - cdf(XI - (2 * xe - a)))
+    # cell integrals of the kernel from one cdf evaluation per face: direct, image at xi = 0,
+    # and (only where it can matter) the image at the wall xi_L
+    with np.errstate(invalid="ignore"):
+        direct = cdf(XI - xf[None, :])
+        w = direct[:, :-1] - direct[:, 1:]
+        image = cdf(XI + xf[None, :])
+        w += image[:, 1:] - image[:, :-1]
+        if np.isfinite(xe) and np.any((2 * xe - xc[np.isfinite(xc)] - xe) < 40.0 * r):
+            wall = cdf(XI - (2 * xe - xf[None, :]))
+            w += wall[:, :-1] - wall[:, 1:]
     # initial density in xi of cell j: q_j sbar_j on [a_j, b_j] (keeps the cell's mass q_j dx_j)
     with np.errstate(invalid="ignore", over="ignore", divide="ignore"):
         Qp = np.nansum(w * (q * sbar)[None, :], axis=1)
