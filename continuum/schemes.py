@@ -16,7 +16,6 @@
 from __future__ import annotations
 
 import math
-import time
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -258,7 +257,7 @@ def trbdf2_integrate(M: sp.spmatrix, q0: np.ndarray, times, *, rtol: float = 1e-
     if h_init is None:
         h_init = 0.1
     h_init = min(h_init, t_end)
-    # integer positions in units of h0 = t_end / 2^m (m = 48: steps from ~3.6e-15 t_end up)
+    # integer positions in units of h0 = t_end / ratio^m = t_end / 2^96 (exact integer arithmetic)
     m = 96 // int(math.log2(ratio))
     h0 = t_end / ratio ** m
     k_start = max(0, int(round(math.log(h_init / h0, ratio))))
@@ -280,7 +279,7 @@ def trbdf2_integrate(M: sp.spmatrix, q0: np.ndarray, times, *, rtol: float = 1e-
     while pos < total:
         if info.steps + info.rejected > max_steps:
             raise RuntimeError(f"TR-BDF2: more than {max_steps} steps; tolerance too tight?")
-        # largest level allowed by alignment and by the remaining span
+        # the current level, lowered if the step would pass t_end
         kk = k
         while kk > 0 and pos + ratio ** kk > total:
             kk -= 1
