@@ -20,9 +20,10 @@ round-off for every point whose centre is in the domain):
       2 cut w from the edge.
 Periodic axes wrap.
 
-Cost: the per-axis weights are small dense stencils; the 2D sum is a matrix product
-Wz^T diag(m) Wx done in blocks of points sorted by their x stencil, so that each product
-only spans the x columns its points reach (no Python loop over points).
+Cost: points are sorted by x and taken in blocks (<= 4096 points, <= half a stencil of x
+cells); per block the x weights live on the block's own columns (reach of its points), the
+z weights densely on the nz rows (plus mirror / periodic images near the z edges), and the
+2D sum is the matrix product Wz^T diag(m) Wx (BLAS); no Python loop over points.
 """
 from __future__ import annotations
 
@@ -36,47 +37,6 @@ DEFAULT_CUT = 3.0
 
 
 WALLS = ("mirror", "renormalise")
-
-
-def axis_weights(coord: np.ndarray, lo: float, d: float, n: int, w: float, periodic: bool,
-                 cut: float = DEFAULT_CUT, wall: str = "mirror") -> tuple[np.ndarray, np.ndarray]:
-    """Normalised 1D Gaussian weights of points on cells [lo + i d, lo + (i+1) d), i in [0, n).
-
-    Returns (start, weights): weights[p, k] belongs to the (unwrapped) cell start[p] + k and
-    every row sums to 1 (wall "renormalise": over cells inside the domain; otherwise over
-    all its cells, those outside to be wrapped (periodic) or mirrored back in by the caller).
-    A point whose cut kernel reaches no cell centre (w much smaller than d) gets weight 1
-    on its nearest in-domain cell.
-    """
-    half = int(math.ceil(cut * w / d)) + 1
-    S = 2 * half + 1
-    start = np.floor((coord - lo) / d).astype(np.int64) - half
-    base = (lo + (start + 0.5) * d - coord) / w  # u of the first stencil cell
-    u2 = base[:, None] + (np.arange(S) * (d / w))[None, :]
-    np.square(u2, out=u2)
-    inside = u2 <= cut * cut
-    np.multiply(u2, -0.5, out=u2)
-    wts = np.zeros_like(u2)
-    np.exp(u2, out=wts, where=inside)
-    if not periodic and wall == "renormalise":  # only rows whose stencil sticks out
-        edge = np.flatnonzero((start < 0) | (start + S > n))
-        if edge.size:
-            cells = start[edge, None] + np.arange(S)[None, :]
-            sub = wts[edge]
-            sub[(cells < 0) | (cells >= n)] = 0.0
-            wts[edge] = sub
-    total = wts.sum(axis=1)
-    empty = total <= 0.0
-    if np.any(empty):  # kernel narrower than a cell: nearest in-domain cell takes it all
-        nearest = np.floor((coord[empty] - lo) / d).astype(np.int64)
-        if not periodic:
-            nearest = np.clip(nearest, 0, n - 1)
-        k = np.clip(nearest - start[empty], 0, 2 * half)
-        wts[empty] = 0.0
-        wts[np.flatnonzero(empty), k] = 1.0
-        total[empty] = 1.0
-    wts /= total[:, None]
-    return start, wts
 
 
 def _fold(field: np.ndarray, pad: int, n: int, mode: str, axis: int) -> np.ndarray:
@@ -96,24 +56,16 @@ def _fold(field: np.ndarray, pad: int, n: int, mode: str, axis: int) -> np.ndarr
     return np.moveaxis(moved @ onehot, -1, axis)
 
 
-def _map_cells(cells: np.ndarray, n: int, mode: str) -> np.ndarray:
-    """Unwrapped cell indices -> [0, n): "wrap" (periodic) or "mirror" about the edges."""
-    if mode == "wrap":
-        return cells % n
-    if cells.size and cells.min() >= -n and cells.max() < 2 * n:  # one reflection at most
-        m = np.where(cells < 0, -1 - cells, cells)
-        return np.where(m >= n, 2 * n - 1 - m, m)
-    m = cells % (2 * n)
-    return np.where(m >= n, 2 * n - 1 - m, m)
-
-
 def deposit(x: np.ndarray, z: np.ndarray, values: np.ndarray, grid: Grid, width: float,
-            cut: float = DEFAULT_CUT, block: int | None = None, wall: str = "mirror") -> np.ndarray:
+            cut: float = DEFAULT_CUT, block: int | None = None, wall: str = "mirror",
+            chunk: int = 4096) -> np.ndarray:
     """Kernel sum of points (x, z) carrying ``values`` (n, nf) -> fields (nf, nz, nx) per unit volume.
 
     Points must lie inside the domain along non-periodic axes (the caller drops or folds
     the others); along periodic axes any coordinate is wrapped.  Exact: for every field
     f, fields[f].sum() * grid.cell_volume == values[:, f].sum() to round-off.
+    Points are sorted by x and processed in blocks of at most ``chunk`` points spanning at
+    most ``block`` x cells (default: half a stencil), so the work arrays stay small.
     """
     x = np.asarray(x, dtype=float)
     z = np.asarray(z, dtype=float)
@@ -130,57 +82,95 @@ def deposit(x: np.ndarray, z: np.ndarray, values: np.ndarray, grid: Grid, width:
     if grid.periodic_z:
         z = grid.z_lo + np.mod(z - grid.z_lo, grid.z_hi - grid.z_lo)
     nx, nz = grid.nx, grid.nz
-    sx, wx = axis_weights(x, grid.x_lo, grid.dx, nx, width, grid.periodic_x, cut, wall)
-    sz, wz = axis_weights(z, grid.z_lo, grid.dz, nz, width, grid.periodic_z, cut, wall)
-    Sx, Sz = wx.shape[1], wz.shape[1]
-    # z: each point's stencil is mapped onto the nz rows at once (wrap / mirror / drop);
-    # x: stencils go to padded columns, folded once at the end
     zmode = "wrap" if grid.periodic_z else ("drop" if wall == "renormalise" else "mirror")
     xmode = "wrap" if grid.periodic_x else ("drop" if wall == "renormalise" else "mirror")
-    # only stencils that stick out of [0, nz) need mapping (and may then hit a cell twice)
-    zedge = (sz < 0) | (sz + Sz > nz)
-    ecells = sz[zedge, None] + np.arange(Sz)[None, :]
-    ew = wz[zedge]
-    if zmode == "drop":
-        keep = (ecells >= 0) & (ecells < nz)
-        ecells = np.where(keep, ecells, 0)
-        ew = np.where(keep, ew, 0.0)
-    else:
-        ecells = _map_cells(ecells, nz, zmode)
-    eindex = np.full(x.size, -1, dtype=np.int64)
-    eindex[zedge] = np.arange(int(zedge.sum()))
-    padx = Sx // 2 + 1  # stencils of points inside the domain stay within these pads
-    sx = np.clip(sx, -padx, nx + padx - Sx)
+    half_x = int(math.ceil(cut * width / grid.dx)) + 1
+    Sx = 2 * half_x + 1
+    padx = half_x + 1  # stencils of points inside the domain stay within these pads
     nxp = nx + 2 * padx
     out = np.zeros((nz, nf, nxp))
     if x.size:
+        cellx = np.floor((x - grid.x_lo) / grid.dx).astype(np.int64)
+        order = np.argsort(cellx, kind="stable")
+        cs = cellx[order]
         B = block or max(Sx // 2, 8)
-        order = np.argsort(sx, kind="stable")
-        sxs = sx[order]
-        bounds = np.searchsorted(sxs, np.arange(sxs[0], sxs[-1] + B + 1, B))
-        for a, b in zip(bounds[:-1], bounds[1:]):
-            if a == b:
-                continue
+        cuts = np.searchsorted(cs, np.arange(cs[0], cs[-1] + B + 1, B))
+        edges = np.unique(np.concatenate([np.arange(a, b, chunk) for a, b in zip(cuts[:-1], cuts[1:]) if b > a]
+                                         + [[x.size]]))
+        for a, b in zip(edges[:-1], edges[1:]):
             sel = order[a:b]
-            col0 = int(sxs[a])
-            ncol = int(sxs[b - 1]) - col0 + Sx
-            nb = b - a
-            base = np.arange(nb) * ncol + (sx[sel] - col0)
-            Wx = np.zeros(nb * ncol)
-            Wx[(base[:, None] + np.arange(Sx)).ravel()] = wx[sel].ravel()
-            Wz = np.zeros(nb * nz)
-            inner = ~zedge[sel]
-            zbase = np.flatnonzero(inner) * nz + sz[sel][inner]
-            Wz[(zbase[:, None] + np.arange(Sz)).ravel()] = wz[sel][inner].ravel()
-            if not inner.all():
-                rows = np.flatnonzero(~inner)
-                k = eindex[sel[rows]]
-                np.add.at(Wz, (rows[:, None] * nz + ecells[k]).ravel(), ew[k].ravel())
-            Wz = Wz.reshape(nb, nz)
-            M = (values[sel][:, :, None] * Wx.reshape(nb, 1, ncol)).reshape(nb, nf * ncol)
-            out[:, :, col0 + padx: col0 + padx + ncol] += (Wz.T @ M).reshape(nz, nf, ncol)
+            _block_sum(out, x[sel], z[sel], values[sel], grid, width, cut, wall, zmode, padx)
     out = _fold(out, padx, nx, xmode, axis=2)
     return np.ascontiguousarray(out.transpose(1, 0, 2)) / grid.cell_volume
+
+
+def _gauss(coord: np.ndarray, centres: np.ndarray, w: float, cut: float) -> np.ndarray:
+    """exp(-u^2/2), u = (centre - coord)/w, zero for |u| > cut: (len(coord), len(centres))."""
+    u2 = centres[None, :] - coord[:, None]
+    u2 *= 1.0 / w
+    np.square(u2, out=u2)
+    inside = u2 <= cut * cut
+    u2 *= -0.5
+    g = np.zeros_like(u2)
+    np.exp(u2, out=g, where=inside)
+    return g
+
+
+def _z_weights(z: np.ndarray, grid: Grid, w: float, cut: float, zmode: str):
+    """Unnormalised kernel weights of points on the nz rows (dense), with the images that
+    mirror ("mirror") or wrap ("wrap") the kernel mass falling outside back in, and the
+    row sums (= the sum over the whole cut stencil, so rows sum to one once divided)."""
+    zc = grid.z
+    Wz = _gauss(z, zc, w, cut)
+    length = grid.z_hi - grid.z_lo
+    reach = cut * w
+    if zmode != "drop":
+        lo_img = z - grid.z_lo < reach + grid.dz
+        hi_img = grid.z_hi - z < reach + grid.dz
+        if zmode == "mirror":
+            images = ((lo_img, 2 * grid.z_lo - z), (hi_img, 2 * grid.z_hi - z))
+        else:
+            images = ((lo_img, z - length), (hi_img, z + length))
+        for rows, pos in images:
+            if rows.any():
+                Wz[rows] += _gauss(pos[rows], zc, w, cut)
+    return Wz
+
+
+def _block_sum(out, x, z, values, grid, width, cut, wall, zmode, padx):
+    """Add one block of points (close in x) to ``out`` (nz, nf, nx + 2 padx).
+
+    x: weights on the block's own padded columns (folded later); z: dense weights on the
+    nz rows with mirrored / wrapped images.  Each point's weights are normalised through
+    its values (values / (sum_x * sum_z)), so every point deposits exactly its values."""
+    nx, nz = grid.nx, grid.nz
+    nb, nf = values.shape
+    if zmode != "drop" and cut * width > grid.z_hi - grid.z_lo - grid.dz:
+        raise ValueError(f"kernel reach {cut * width:g} exceeds the z extent of the grid "
+                         f"{grid.z_hi - grid.z_lo:g}: use a smaller --width or a taller grid")
+    cellx = np.floor((x - grid.x_lo) / grid.dx).astype(np.int64)
+    half = int(math.ceil(cut * width / grid.dx)) + 1
+    col0 = max(int(cellx.min()) - half, -padx)
+    col1 = min(int(cellx.max()) + half, nx + padx - 1)
+    cols = np.arange(col0, col1 + 1)
+    Wx = _gauss(x, grid.x_lo + (cols + 0.5) * grid.dx, width, cut)
+    if wall == "renormalise" and not grid.periodic_x:
+        Wx[:, (cols < 0) | (cols >= nx)] = 0.0
+    Wz = _z_weights(z, grid, width, cut, zmode)
+    tx = Wx.sum(axis=1)
+    tz = Wz.sum(axis=1)
+    for W, t, coord, centres, lo_, d_, n_ in ((Wx, tx, x, None, grid.x_lo, grid.dx, nx),
+                                             (Wz, tz, z, None, grid.z_lo, grid.dz, nz)):
+        empty = t <= 0.0
+        if np.any(empty):  # kernel narrower than a cell: the nearest in-domain cell takes it all
+            near = np.clip(np.floor((coord[empty] - lo_) / d_).astype(np.int64), 0, n_ - 1)
+            if W is Wx:
+                near = np.clip(near - col0, 0, W.shape[1] - 1)
+            W[np.flatnonzero(empty), near] = 1.0
+            t[empty] = 1.0
+    ncol = cols.size
+    M = ((values / (tx * tz)[:, None])[:, :, None] * Wx[:, None, :]).reshape(nb, nf * ncol)
+    out[:, :, col0 + padx: col0 + padx + ncol] += (Wz.T @ M).reshape(nz, nf, ncol)
 
 
 def cell_counts(x: np.ndarray, z: np.ndarray, grid: Grid) -> np.ndarray:

@@ -6,7 +6,7 @@ import pytest
 from scipy.special import erf
 
 from coarse_grain.grid import Grid
-from coarse_grain.kernel import axis_weights, deposit
+from coarse_grain.kernel import deposit
 
 W = 1.0e-3  # kernel std (m)
 
@@ -74,17 +74,6 @@ def test_blocking_does_not_change_the_result():
     a = deposit(x, z, v, g, W, block=7)
     b = deposit(x, z, v, g, W, block=1000)
     np.testing.assert_allclose(a, b, rtol=0, atol=1e-12 * np.abs(a).max())
-
-
-def test_axis_weights_rows_sum_to_one():
-    rng = np.random.default_rng(2)
-    c = rng.uniform(0, 1, 500)
-    start, w = axis_weights(c, 0.0, 0.01, 100, 0.03, periodic=False, wall="renormalise")
-    np.testing.assert_allclose(w.sum(axis=1), 1.0, rtol=1e-14)
-    cells = start[:, None] + np.arange(w.shape[1])
-    assert np.all(w[(cells < 0) | (cells >= 100)] == 0)
-    start, w = axis_weights(c, 0.0, 0.01, 100, 0.03, periodic=False, wall="mirror")
-    np.testing.assert_allclose(w.sum(axis=1), 1.0, rtol=1e-14)
 
 
 @pytest.mark.parametrize("wall", ["mirror", "renormalise"])
