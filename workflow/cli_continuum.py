@@ -139,6 +139,7 @@ def run(a) -> int:
                     feats.append(dict(t=float(t), z=z, W=W, x_c=_num(xc[it]), phi=_num(phi[it])))
             if len(mass) == 1:
                 mass = mass[0]
+            feats.sort(key=lambda f: (f["t"], -1.0 if f["z"] is None else f["z"]))  # by time, then height
     for w in caught:
         print(f"wetshear continuum: warning: {w.message}", file=sys.stderr)
     info = results[0].info
