@@ -20,7 +20,7 @@ round-off for every point whose centre is in the domain):
       2 cut w from the edge.
 Periodic axes wrap.
 
-Cost: points are sorted by x and taken in blocks (<= 4096 points, <= half a stencil of x
+Cost: points are sorted by x and taken in blocks (<= 1024 points, <= half a stencil of x
 cells); per block the x weights live on the block's own columns (reach of its points), the
 z weights densely on the nz rows (plus mirror / periodic images near the z edges), and the
 2D sum is the matrix product Wz^T diag(m) Wx (BLAS); no Python loop over points.
@@ -58,7 +58,7 @@ def _fold(field: np.ndarray, pad: int, n: int, mode: str, axis: int) -> np.ndarr
 
 def deposit(x: np.ndarray, z: np.ndarray, values: np.ndarray, grid: Grid, width: float,
             cut: float = DEFAULT_CUT, block: int | None = None, wall: str = "mirror",
-            chunk: int = 4096) -> np.ndarray:
+            chunk: int = 1024) -> np.ndarray:
     """Kernel sum of points (x, z) carrying ``values`` (n, nf) -> fields (nf, nz, nx) per unit volume.
 
     Points must lie inside the domain along non-periodic axes (the caller drops or folds

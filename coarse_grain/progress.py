@@ -25,9 +25,9 @@ class Progress:
             return
         frac = min(done / self.total, 1.0)
         elapsed = time.perf_counter() - self.t0
-        eta = elapsed / frac - elapsed if frac > 0 else float("nan")
+        eta = f"{elapsed / frac - elapsed:6.1f}s" if frac > 0 else "     ?"
         bar = "#" * int(30 * frac) + "." * (30 - int(30 * frac))
-        text = f"{self.label} [{bar}] {done}/{self.total} {elapsed:6.1f}s eta {eta:6.1f}s {note}"
+        text = f"{self.label} [{bar}] {done}/{self.total} {elapsed:6.1f}s eta {eta} {note}"
         if self.tty:
             self.stream.write("\r" + text[:120])
             self.stream.flush()
