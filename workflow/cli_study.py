@@ -10,6 +10,8 @@ from workflow.errors import UserError
 def add_arguments(p):
     p.add_argument("run", metavar="RUN", help="run directory (runs/SCENE) or scene name")
     p.add_argument("--quick", action="store_true", help="coarse grids only (for tests; seconds)")
+    p.add_argument("--dem-runs", default="", help="comma-separated further DEM runs (dirs or scene names) of "
+                   "the scene at other sizes (e.g. L_y), scored as DEM tiers")
     p.add_argument("--max-paper-steps", type=int, default=40000,
                    help="skip paper-scheme tiers needing more time steps (default 40000)")
 
@@ -21,7 +23,13 @@ def run(args) -> int:
     if args.max_paper_steps < 0:
         raise UserError(f"--max-paper-steps must be >= 0, got {args.max_paper_steps}")
     run_dir = resolve_run(args.run, need=layout.calibration_file, what="calibration; run `wetshear calibrate RUN`")
-    st = run_study(run_dir, quick=args.quick, max_paper_steps=args.max_paper_steps)
+    others = [resolve_run(r, what="a complete DEM run; run `wetshear cg` and `wetshear fit` on it too")
+              for r in args.dem_runs.split(",") if r.strip()]
+    for o in others:
+        for need in (layout.cg_file(o), layout.fit_file(o)):
+            if not need.exists():
+                raise UserError(f"{need}: missing; run `wetshear cg {o}` and `wetshear fit {o}` first")
+    st = run_study(run_dir, quick=args.quick, max_paper_steps=args.max_paper_steps, dem_runs=others)
     write_json(study_file(run_dir), st)
     print(f"{'tier':32s} {'wall_s':>9s} {'x_c/ref':>9s} {'x_c/DEM':>9s} {'prof/ref':>9s} {'prof/DEM':>9s}")
     for t in st["tiers"]:

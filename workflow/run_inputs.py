@@ -191,10 +191,11 @@ def load(run: Path) -> DemData:
     x_nd = scales.length_to_nd(xh)
     z_nd = scales.length_to_nd(z_all[rows])
 
-    # Q0: mean of the initial state in the bulk (1 d_p away from plates, side wall and surface)
+    # Q0: mean of the initial state in the bulk (1 d_p from plate and surface, 3 d_p from the side wall:
+    # the glued wall layer plus the kernel reach, as compare.WALL_MARGIN)
     Hn, Lxn = scales.length_to_nd(H), scales.length_to_nd(L / 2)
     bz = (z_nd >= 1.0) & (z_nd <= Hn - 1.0)
-    bx = x_nd <= Lxn - 1.0
+    bx = x_nd <= Lxn - 3.0
     if not bz.any() or not bx.any():
         bz, bx = np.ones_like(z_nd, bool), np.ones_like(x_nd, bool)
     Q0 = float(Qh[0][np.ix_(bz, bx)].mean())

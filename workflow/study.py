@@ -220,8 +220,34 @@ def dem_tier(run: Path, p: Problem) -> dict | None:
             "particles": comp.get("atoms", comp.get("n_particles"))}
 
 
-def run_study(run: Path, *, quick: bool = False, max_paper_steps: int = 40000, dem=None, cal=None) -> dict:
-    """Run every tier, score it and return the study.json content."""
+def other_dem_profiles(p: Problem, main_scales, other_run: Path):
+    """Profiles of another DEM run (e.g. the same scene at another L_y) at the heights and times
+    of ``p`` (in the main run's units; linear in t and z) and its feature baselines."""
+    from workflow.run_inputs import load
+
+    o = load(other_run)
+    t_o = main_scales.time_to_nd(o.scales.time_to_si(o.t))
+    if t_o[-1] < p.t[-1] * 0.999:
+        raise ValueError(f"{other_run}: its DEM ends at t = {t_o[-1]:.3g}, before the study's {p.t[-1]:.3g}")
+    x_o = main_scales.length_to_nd(o.scales.length_to_si(o.x))
+    z_o = main_scales.length_to_nd(o.scales.length_to_si(o.z))
+    It = interp_matrix(t_o, p.t)
+    Iz = interp_matrix(z_o, np.asarray(p.heights, float))
+    prof, base = {}, {}
+    for i, h in enumerate(p.heights):
+        rows = np.einsum("j,tjx->tx", Iz[i], o.Q)               # (nt_o, nx_o) at height h
+        prof[h] = (x_o, It @ rows)
+        base[h] = row_baseline(x_o, rows[0], main_scales.length_to_nd(o.scales.length_to_si(o.Lx)))
+    return prof, base, o
+
+
+def run_study(run: Path, *, quick: bool = False, max_paper_steps: int = 40000, dem=None, cal=None,
+              dem_runs=()) -> dict:
+    """Run every tier, score it and return the study.json content.  ``dem_runs``: further DEM
+    runs of the scene at other sizes, scored as tiers against this run's DEM and the reference."""
+    from workflow.run_inputs import load
+
+    dem = dem or load(run)
     p = problem_from_run(run, dem=dem, cal=cal)
     tiers, skipped = default_tiers(p, quick, max_paper_steps)
     outputs = [fn() for fn, _ in tiers]
@@ -243,9 +269,20 @@ def run_study(run: Path, *, quick: bool = False, max_paper_steps: int = 40000, d
         rows.append({"tier": "DEM (this run)", "family": "dem", "params": {"particles": d["particles"]},
                      "wall_s": d["wall_s"], "error_ref": e_ref,
                      "error_dem": {q: 0.0 for q in QUANTITIES}, "info": {}, "is_reference": False})
+    for other in dem_runs:
+        prof_o, base_o, o = other_dem_profiles(p, dem.scales, Path(other))
+        d = dem_tier(Path(other), p) or {"wall_s": float("nan"), "particles": None}
+        rows.append({"tier": f"DEM {Path(other).name}", "family": "dem",
+                     "params": {"particles": d["particles"], "L": o.Lx * 2, "run": str(other)},
+                     "wall_s": d["wall_s"],
+                     "error_ref": errors_against(prof_o, ref.profiles, p.heights, base_ref, base_o, xb),
+                     "error_dem": errors_against(prof_o, dem_prof, p.heights, base_dem, base_o, xb),
+                     "info": {}, "is_reference": False})
+    n_dem = 1 + len(dem_runs)
     return {"run": str(run), "C_liq": p.C, "heights": p.heights, "t": p.t.tolist(), "quick": quick,
             "reference": ref.name, "quantities": list(QUANTITIES), "tiers": rows, "skipped": skipped,
-            "dem_sizes_note": "one DEM size (this run); a second size needs another DEM run of the scene "
-                              "at a different L_y, not run by the study",
+            "dem_sizes_note": (f"{n_dem} DEM sizes: this run and " + ", ".join(Path(r).name for r in dem_runs))
+                              if dem_runs else "one DEM size (this run); give further runs of the scene at "
+                              "other sizes with --dem-runs",
             "error_definitions": "max over heights; x_c, phi: mean relative error over DEM snapshot "
                                  "times t > 0; profile: RMS(Q - Q_ref)/Q0 at the last time"}

@@ -71,7 +71,8 @@ def test_synthetic_chain(tmp_path):
     run = make_run(root / "syn", C_true=1.5, noise=0.003)
     ws(["calibrate", "syn"], root)
     ws(["calibrate", "syn", "--continuum"], root)
-    ws(["study", "syn", "--quick"], root)
+    shutil.copytree(run, root / "syn2")            # a second 'DEM size' identical to the first
+    ws(["study", "syn", "--quick", "--dem-runs", "syn2"], root)
     ws(["calibrate", "syn", "--variants"], root)
     ws(["report", "syn"], root)
     m = check_metrics(run)
@@ -81,6 +82,9 @@ def test_synthetic_chain(tmp_path):
     st = json.loads((run / "continuum" / "study.json").read_text())
     by = {t["tier"]: t for t in st["tiers"]}
     assert by[st["reference"]]["error_ref"]["x_c"] == 0
+    # the identical second DEM run: no error against this run's DEM, the same one against the reference
+    assert by["DEM syn2"]["error_dem"]["x_c"] < 1e-9 and by["DEM syn2"]["error_dem"]["profile"] < 1e-9
+    assert by["DEM syn2"]["error_ref"]["x_c"] == pytest.approx(by["DEM (this run)"]["error_ref"]["x_c"])
     # grid convergence of the fast full model towards the reference, and 2D beats 1D
     fast = [t for t in st["tiers"] if t["family"] == "full-fast" and not t["is_reference"]]
     errs = [t["error_ref"]["profile"] for t in fast]
