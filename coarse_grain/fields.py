@@ -10,7 +10,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from coarse_grain.bridges import BridgeColumns, gauss_legendre_points, read_bridges
+from coarse_grain.bridges import BridgeColumns, Bridges, gauss_legendre_points, read_bridges
 from coarse_grain.dump_reader import DumpFormatError, Snapshot
 from coarse_grain.grid import Grid
 from coarse_grain.kernel import DEFAULT_CUT, cell_counts, deposit
@@ -152,6 +152,30 @@ def _clip_edges(grid: Grid, x: np.ndarray, z: np.ndarray):
             np.minimum(z, np.nextafter(grid.z_hi, grid.z_lo)) if not grid.periodic_z else z)
 
 
+def _subtract_pair_bridges(centre: np.ndarray, atoms: Snapshot, bridges: Snapshot, br: Bridges,
+                           keep: np.ndarray, strict: bool) -> np.ndarray:
+    """centre -= 0.5 V_b at both ends of every kept bridge (share -> wall-bridge liquid).
+
+    Returns the bridges to deposit: those with both ends among the atoms.  strict: an end
+    that is not among the atoms is an error (with --types such bridges are left out, their
+    halves staying in the shares at the particle centres, so the total stays exact)."""
+    ids = atoms.column("id").astype(np.int64)
+    order = np.argsort(ids)
+    sorted_ids = ids[order]
+    found = []
+    for end in (br.id_i, br.id_j):
+        pos = np.clip(np.searchsorted(sorted_ids, end), 0, max(len(ids) - 1, 0))
+        ok = sorted_ids[pos] == end if len(ids) else np.zeros(end.shape, bool)
+        if strict and np.any(keep & ~ok):
+            bad = end[keep & ~ok][0]
+            raise DumpFormatError(f"{bridges.where()}: bridge of atom id {int(bad)} which is not in {atoms.where()}")
+        found.append((pos, ok))
+    both = found[0][1] & found[1][1] & keep
+    for pos, _ in found:
+        np.add.at(centre, order[pos[both]], -0.5 * br.volume[both])
+    return both
+
+
 def snapshot_sums(atoms: Snapshot, bridges: Snapshot | None, setup: Setup, cfg: CGConfig):
     """Fields (dict name -> (nz, nx)) and scalar totals (dict) of one snapshot.
 
@@ -184,27 +208,16 @@ def snapshot_sums(atoms: Snapshot, bridges: Snapshot | None, setup: Setup, cfg: 
     if bridges is not None:
         br = read_bridges(bridges, cfg.bridge_columns)
         keep = br.volume != 0.0
-        scal["n_bridges"] = float(np.count_nonzero(keep))
-        scal["bridge_total"] = float(br.volume[keep].sum())
         if share is not None and keep.any():
-            if not atoms.has("id"):
-                atoms.column("id")  # raises: ids are needed to subtract pair bridges from shares
-            ids = atoms.column("id").astype(np.int64)
-            order = np.argsort(ids)
-            for end in (br.id_i[keep], br.id_j[keep]):
-                pos = np.searchsorted(ids[order], end)
-                pos = np.clip(pos, 0, n - 1)
-                bad = ids[order][pos] != end
-                if np.any(bad):
-                    raise DumpFormatError(f"{bridges.where()}: bridge of atom id {int(end[bad][0])} "
-                                          f"which is not in {atoms.where()}")
-                np.add.at(centre_bridge, order[pos], -0.5 * br.volume[keep])
+            keep &= _subtract_pair_bridges(centre_bridge, atoms, bridges, br, keep, strict=cfg.types is None)
             scal["wall_bridge_total"] = float(centre_bridge.sum())
             if centre_bridge.min(initial=0.0) < -1e-6 * max(np.abs(share).max(), 1e-300):
                 warnings.warn(f"{bridges.where()}: liquid-bridge share smaller than half its pair "
                               "bridges for some atoms (inconsistent dumps?)", stacklevel=2)
-        bpts, bvol = gauss_legendre_points(
-            type(br)(br.pos_i[keep], br.pos_j[keep], br.id_i[keep], br.id_j[keep], br.volume[keep]), cfg.n_gl)
+        scal["n_bridges"] = float(np.count_nonzero(keep))
+        scal["bridge_total"] = float(br.volume[keep].sum())
+        bpts, bvol = gauss_legendre_points(Bridges(br.pos_i[keep], br.pos_j[keep], br.id_i[keep],
+                                                   br.id_j[keep], br.volume[keep]), cfg.n_gl)
     liquid = film + centre_bridge
     scal["liquid_total"] = float(liquid.sum() + bvol.sum())
 

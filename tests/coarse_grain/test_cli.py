@@ -162,3 +162,45 @@ def test_fit_bad_file(tmp_path):
     assert p.returncode == 2 and "not an HDF5 file" in p.stderr
     p = cli("fit", tmp_path / "missing.h5")
     assert p.returncode == 2 and "missing.h5" in p.stderr
+
+
+def test_half_cell_fit_matches_full_cell(dumps, serial_h5, tmp_path):
+    out = tmp_path / "half.h5"
+    p = cli("cg", "--atoms", dumps / "atoms.*.txt", "--bridges", dumps / "bridges.*.txt.gz", "--out", out,
+            "--grid", "40,24", "--window", "2", "--half", "--no-progress")
+    assert p.returncode == 0, p.stderr
+    half = read_fields(out)
+    full = read_fields(serial_h5)
+    assert half.x.min() > 0 and half.attrs["half"]
+    np.testing.assert_allclose(half.integral("Q"), full.integral("Q"), rtol=1e-9)
+    from coarse_grain.fits import fit_shear_band
+    fh, ff = fit_shear_band(half), fit_shear_band(full)
+    mid = lambda f: np.array([W for W, z in zip(f.W, f.z) if 3e-3 < z < 9e-3])  # noqa: E731
+    np.testing.assert_allclose(mid(fh), mid(ff), rtol=0.02)
+
+
+def test_progress_bar_on_stderr(dumps, tmp_path):
+    p = cli("cg", "--atoms", dumps / "atoms.*.txt", "--out", tmp_path / "o.h5", "--grid", "20,10",
+            "--window", "3", "--progress")
+    assert p.returncode == 0
+    bars = [line for line in p.stderr.splitlines() if line.startswith("cg [")]
+    assert len(bars) >= 3 and bars[-1].startswith("cg [##############################] 6/6")
+    assert "wrote" in p.stdout
+
+
+@pytest.mark.skipif(shutil.which("mpirun") is None, reason="no mpirun")
+def test_mpirun_error_on_one_rank_is_reported_once(dumps, tmp_path):
+    for k in range(4):
+        shutil.copy(dumps / f"atoms.{1000 * k}.txt", tmp_path)
+    bad = tmp_path / "atoms.3000.txt"  # window 1 (snapshots 2-3) belongs to rank 1
+    lines = bad.read_text().splitlines()
+    lines[12] = lines[12] + " 7"
+    bad.write_text("\n".join(lines) + "\n")
+    p = subprocess.run(["timeout", "-s", "KILL", "120", "mpirun", "-np", "2", "--oversubscribe"] + CLI +
+                       ["cg", "--atoms", str(tmp_path / "atoms.*.txt"), "--out", str(tmp_path / "o.h5"),
+                        "--grid", "20,10", "--window", "2"], cwd=ROOT, capture_output=True, text=True, timeout=150,
+                       env={**os.environ, "OMPI_ALLOW_RUN_AS_ROOT": "1", "OMPI_ALLOW_RUN_AS_ROOT_CONFIRM": "1"})
+    assert p.returncode != 0
+    errors = [line for line in p.stderr.splitlines() if line.startswith("wetshear cg: error:")]
+    assert len(errors) == 1 and "atoms.3000.txt: snapshot at timestep 3000, line 13: expected 12 columns" in errors[0]
+    assert not (tmp_path / "o.h5").exists()

@@ -118,3 +118,17 @@ def test_types_selects_atoms():
     cols = atoms_cols(p[:, 0], p[:, 1], p[:, 2], radius=R, types=types)
     setup, f, scal = fields_of(cols, CGConfig(width=A, nx=40, nz=20, types=(1,)))
     assert scal["n_atoms"] == np.count_nonzero(types == 1)
+
+
+def test_types_with_bridges_keeps_the_selected_liquid_exact():
+    from cg_synth import bridge_cols
+    pos = np.array([[-0.005, 0.001, 0.004], [-0.004, 0.001, 0.004], [0.0, 0.001, 0.004], [0.001, 0.001, 0.004]])
+    types = np.array([1, 1, 1, 2])
+    vb = np.array([2e-11, 3e-11])  # bridge 1-2 (both type 1), bridge 3-4 (type 1 - type 2)
+    share = np.array([1e-11, 1e-11, 1.5e-11, 1.5e-11])
+    cols = atoms_cols(pos[:, 0], pos[:, 1], pos[:, 2], radius=R, film=1e-12, share=share, types=types)
+    bsnap = snapshot(bridge_cols(pos[[0, 2]], pos[[1, 3]], [1, 3], [2, 4], vb), BOX, (False, True, False), kind="entries")
+    setup, f, scal = fields_of(cols, CGConfig(width=A, nx=80, nz=32, types=(1,)), bridges=bsnap)
+    expect = 3 * 1e-12 + share[:3].sum()
+    assert f["Q"].sum() * setup.grid.cell_volume == pytest.approx(expect, rel=1e-12)
+    assert scal["n_bridges"] == 1 and scal["bridge_total"] == pytest.approx(2e-11)
