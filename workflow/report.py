@@ -178,31 +178,29 @@ def _xc(x, Q, q0, eps=0.0):
 
 
 def fig_trajectories(dem, cmp, cont, out: Path):
+    """x_c(t) and v_c(x_c) at the heights, t > 0 only (at t = 0 the excess is noise)."""
     import matplotlib.pyplot as plt
     from continuum.features import peak_velocity
 
     fig, (a, b) = plt.subplots(1, 2, figsize=(11, 3.6))
-    rows = [ph["row"] for ph in cmp["per_height"].values()]
+    tf = cont["t_fine"]
     for i, ((key, ph), hh) in enumerate(zip(cmp["per_height"].items(), cont["heights"])):
         c = f"C{i}"
-        a.plot(ph["t"], ph["x_c_dem"], "o", color=c, ms=4, label=f"DEM {key}")
+        td, xd = np.asarray(ph["t"])[1:], np.asarray(ph["x_c_dem"], float)[1:]
+        a.plot(td, xd, "o", color=c, ms=4, label=f"DEM {key}")
         rc = int(np.argmin(np.abs(cont["z"] - ph["z"])))
-        xc_full = _xc(cont["x"], cont["Q_fine"][:, rc], ph["Q0"], ph["eps"])
-        a.plot(cont["t_fine"], xc_full, "-", color=c, label="full 2D")
-        xs = _xc(cont["x"], hh["Q_simplified"], hh["Q0"])
-        a.plot(cont["t_fine"], xs, "--", color=c, lw=1, label="simplified")
-        ok = np.isfinite(xs)
-        if ok.sum() > 2:
-            b.plot(xs[ok][1:], peak_velocity(cont["t_fine"][ok], xs[ok])[1:], "--", color=c, label=f"simplified {key}")
-        okf = np.isfinite(xc_full)
-        if okf.sum() > 2:
-            b.plot(xc_full[okf][1:], peak_velocity(cont["t_fine"][okf], xc_full[okf])[1:], "-", color=c,
-                   label=f"full {key}")
-        xd = np.asarray(ph["x_c_dem"], float)
+        curves = (("full 2D", "-", _xc(cont["x"], cont["Q_fine"][:, rc], ph["Q0"], ph["eps"])),
+                  ("simplified", "--", _xc(cont["x"], hh["Q_simplified"], hh["Q0"])))
+        for lab, ls, xc in curves:
+            a.plot(tf[1:], xc[1:], ls, color=c, lw=1.2, label=f"{lab} {key}")
+            ok = np.isfinite(xc)
+            ok[0] = False
+            if ok.sum() > 3:
+                v = peak_velocity(tf[ok], xc[ok])
+                b.plot(xc[ok][1:], v[1:], ls, color=c, label=f"{lab} {key}")
         okd = np.isfinite(xd)
         if okd.sum() > 2:
-            b.plot(xd[okd], peak_velocity(np.asarray(ph["t"])[okd], xd[okd]), "o", color=c, ms=3, label=f"DEM {key}")
-    del rows
+            b.plot(xd[okd], peak_velocity(td[okd], xd[okd]), "o", color=c, ms=3, label=f"DEM {key}")
     a.set_xlabel("t"); a.set_ylabel("x_c / d_p"); a.set_title("peak trajectories x_c(t)"); a.legend(fontsize=6)
     b.set_xlabel("x_c / d_p"); b.set_ylabel("v_c"); b.set_title("peak velocity v_c(x_c)"); b.legend(fontsize=6)
     return _save(fig, out)
