@@ -367,7 +367,7 @@ void CohesionModel<COHESION_LIQUID_MIGRATION>::endPass(SurfacesIntersectData &, 
     const double ai = x[b.i][X_RELEASED] > 0. ? chi * x[b.i][X_RELEASED] / x[b.i][X_NWET] : 0.;
     const double aj = x[b.j][X_RELEASED] > 0. ? chi * x[b.j][X_RELEASED] / x[b.j][X_NWET] : 0.;
     double Vb = b.hist[0] + ai + aj;
-    if (Vb > maxBridgeVolume) {
+    if (Vb > maxBridgeVolume && ai + aj > 0.) {
       const double excess = Vb - maxBridgeVolume;
       const double ei = excess * (ai / (ai + aj));
       credit[b.i] += ei;
