@@ -99,3 +99,51 @@ def test_primitive_wall_needs_skin_beyond_rupture_distance(tmp_path):
     res = H.run(text, tmp_path)
     assert res.returncode != 0
     assert "use a neighbor skin >=" in res.output
+
+
+POUR = """
+pair_style gran model hertz tangential history cohesion liquid/migration
+pair_coeff * *
+fix floor all wall/gran model hertz tangential history cohesion liquid/migration primitive type 1 zplane -0.006
+fix plane all mesh/surface file plane.stl type 1 move 0 0 0.005
+fix roof all wall/gran model hertz tangential history cohesion liquid/migration mesh n_meshes 1 meshes plane
+timestep 5e-6
+lattice sc 0.00215
+region fill block -0.006 0.006 -0.006 0.006 -0.005 0.004 units box
+create_atoms 1 region fill
+set atom * diameter 0.002 density 2500
+fix integr all nve/sphere
+fix grav all gravity 9.81 vector 0 0 -1
+run 0
+set group all property/atom liquidFilmVolume 2e-11
+variable vx atom 0.3*sin(2*PI*(y+0.37*z)/0.012)
+variable vy atom 0.3*sin(2*PI*(z+0.53*x)/0.012)
+variable vz atom 0.6*sin(2*PI*(x+0.71*y)/0.012)
+velocity all set v_vx v_vy v_vz
+dump da all custom 250 atoms.dump id f_liquidFilmVolume f_liquidBridgeShare f_liquidLost f_liquidBridgeEvents[1] f_liquidBridgeEvents[2] f_liquidWallBridge z
+dump_modify da format "%d %.17g %.17g %.17g %.17g %.17g %.17g %.17g"
+run 3000
+"""
+
+
+@pytest.mark.parametrize("np_", [1, 2])
+def test_wet_assembly_between_walls_conserves_liquid(tmp_path, np_):
+    """Wet particles thrown between a primitive floor and an STL roof (z = 5 mm), periodic
+    in x and y: pair and wall bridges form and rupture, the total stays constant."""
+    text = (H.header(box=0.006, boundary="p p f", processors="2 1 1" if np_ == 2 else None, skin=0.0006)
+            + H.materials() + H.liquid(vmax=4e-11) + POUR)
+    stl = STL.replace("0.005", "0.006").replace("-0.006", "-0.006")
+    res = H.run(text, tmp_path, np_=np_, files={"plane.stl": stl})
+    assert res.returncode == 0, res.output[-3000:]
+    frames = H.read_dump_custom(tmp_path / "atoms.dump")
+    n = len(frames[0][2])
+    for step, _, rows in frames:
+        assert rows[:, 1].sum() + rows[:, 2].sum() == pytest.approx(n * 2e-11, rel=1e-12), step
+        assert rows[:, 3].sum() == 0.0
+    events = frames[-1][2][:, 4:6].sum(axis=0)
+    assert events[0] > 150 and events[1] > 50
+    # wall bridges at the floor and at the roof, at some time
+    wall = [(rows[:, 6] > 0) for _, _, rows in frames]
+    z = [rows[:, 7] for _, _, rows in frames]
+    assert any((w & (zz < -0.004)).any() for w, zz in zip(wall, z))
+    assert any((w & (zz > 0.003)).any() for w, zz in zip(wall, z))
