@@ -24,8 +24,11 @@ def _atomic_target(path: Path) -> Path:
     return path.with_name(f".{path.name}.{os.getpid()}.tmp")
 
 
-def write_fields(path: str | os.PathLike, cg: CGFields, xdmf: bool = True) -> Path:
-    """Write ``cg`` to ``path`` atomically (tmp + rename); also PATH.xdmf unless xdmf=False."""
+def write_fields(path: str | os.PathLike, cg: CGFields, xdmf: bool = True, compress: bool = False) -> Path:
+    """Write ``cg`` to ``path`` atomically (tmp + rename); also PATH.xdmf unless xdmf=False.
+
+    compress: gzip (level 1, shuffle) the fields; measured on the tiny scene it saves ~35 %
+    of the size at ~30x the write time (doubles compress poorly), hence off by default."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     tmp = _atomic_target(path)
@@ -40,8 +43,8 @@ def write_fields(path: str | os.PathLike, cg: CGFields, xdmf: bool = True) -> Pa
             h5.create_dataset("step", data=cg.step).attrs["units"] = "timestep"
             h5.attrs["fields"] = json.dumps(list(cg.fields))
             for name, arr in cg.fields.items():
-                ds = h5.create_dataset(name, data=arr, compression="gzip", compression_opts=4,
-                                        shuffle=True, chunks=(1,) + arr.shape[1:])
+                opts = dict(compression="gzip", compression_opts=1, shuffle=True) if compress else {}
+                ds = h5.create_dataset(name, data=arr, chunks=(1,) + arr.shape[1:], **opts)
                 ds.attrs["units"] = FIELD_UNITS.get(name, "")
             sgrp = h5.create_group("scalars")
             for name, arr in cg.scalars.items():

@@ -41,6 +41,7 @@ def add_arguments(p) -> None:
                    help="1-based columns of the bridge dump (keys xi yi zi xj yj zj idi idj vb; "
                         "defaults xi=1,yi=2,zi=3,xj=4,yj=5,zj=6,idi=7,idj=8,vb=10)")
     p.add_argument("--no-xdmf", action="store_true", help="do not write the XDMF file")
+    p.add_argument("--compress", action="store_true", help="gzip the fields (~35 %% smaller, much slower to write)")
     prog = p.add_mutually_exclusive_group()
     prog.add_argument("--progress", dest="progress", action="store_true", default=None,
                       help="progress on stderr even when it is not a terminal")
@@ -167,7 +168,7 @@ def _run(args, comm, rank) -> int:
     cg = coarse_grain(atoms, bridges, cfg, comm=comm, progress=args.progress)
     if rank != 0:
         return 0
-    write_fields(out, cg, xdmf=not args.no_xdmf)
+    write_fields(out, cg, xdmf=not args.no_xdmf, compress=args.compress)
     integral = cg.integral("Q")
     liquid = cg.scalars["liquid_in_domain"]
     rel = float(np.max(np.abs(integral - liquid) / np.where(liquid > 0, liquid, 1.0)))

@@ -167,10 +167,12 @@ def test_fit_bad_file(tmp_path):
 def test_half_cell_fit_matches_full_cell(dumps, serial_h5, tmp_path):
     out = tmp_path / "half.h5"
     p = cli("cg", "--atoms", dumps / "atoms.*.txt", "--bridges", dumps / "bridges.*.txt.gz", "--out", out,
-            "--grid", "40,24", "--window", "2", "--half", "--no-progress")
+            "--grid", "40,24", "--window", "2", "--half", "--no-progress", "--compress")
     assert p.returncode == 0, p.stderr
     half = read_fields(out)
     full = read_fields(serial_h5)
+    with h5py.File(out) as h5:
+        assert h5["Q"].compression == "gzip"
     assert half.x.min() > 0 and half.attrs["half"]
     np.testing.assert_allclose(half.integral("Q"), full.integral("Q"), rtol=1e-9)
     from coarse_grain.fits import fit_shear_band
@@ -204,3 +206,28 @@ def test_mpirun_error_on_one_rank_is_reported_once(dumps, tmp_path):
     errors = [line for line in p.stderr.splitlines() if line.startswith("wetshear cg: error:")]
     assert len(errors) == 1 and "atoms.3000.txt: snapshot at timestep 3000, line 13: expected 12 columns" in errors[0]
     assert not (tmp_path / "o.h5").exists()
+
+
+def test_run_dir_shortcuts_use_the_run_layout(dumps, tmp_path):
+    """`wetshear cg RUN_DIR` / `wetshear fit RUN_DIR` on a run laid out like workflow.layout says."""
+    run = tmp_path / "runs" / "synth"
+    (run / "dem" / "dumps").mkdir(parents=True)
+    for f in dumps.glob("atoms.*.txt"):
+        shutil.copy(f, run / "dem" / "dumps" / f.name)
+    for f in dumps.glob("bridges.*.txt.gz"):  # the layout's bridges glob is bridges.*.txt
+        (run / "dem" / "dumps" / f.name[:-3]).write_bytes(__import__("gzip").decompress(f.read_bytes()))
+    (run / "dem" / "run.json").write_text(json.dumps({"dt": 2e-5, "d_p": 0.9e-3, "H": 0.008, "H_bed": 0.0085}))
+    p = cli("cg", run, "--grid", "60,20", "--window", "3", "--json")
+    assert p.returncode == 0, p.stderr
+    cg = read_fields(run / "cg" / "fields.h5")
+    assert (run / "cg" / "fields.xdmf").exists()
+    np.testing.assert_allclose(cg.t, [1000 * 2e-5, 4000 * 2e-5])          # dt of run.json
+    assert cg.attrs["z_hi"] == pytest.approx(0.0085 + 3 * 0.9e-3)          # grid up to H_bed + 3 d_p
+    assert len(cg.attrs["bridges_sources"]) == 6
+    np.testing.assert_allclose(cg.integral("Q"), cg.scalars["liquid_in_domain"], rtol=1e-9)
+    p = cli("fit", run)
+    assert p.returncode == 0, p.stderr
+    fit = json.loads((run / "cg" / "fit.json").read_text())
+    assert fit["z0"] == 0.0 and len(fit["W"]) > 3
+    p = cli("fit", tmp_path / "runs" / "nothing")
+    assert p.returncode == 2
