@@ -100,8 +100,11 @@ def coarse_grain(atoms_paths: Sequence[str], bridges_paths: Sequence[str] | None
         if acc is not None:
             mine[acc[0]] = _close(acc, grid)
         bar.update(len(atoms_paths))
-    except (DumpFormatError, ValueError, OSError) as exc:
-        error = f"{exc.args[0] if exc.args else exc}"
+    except Exception as exc:  # noqa: BLE001  (under MPI every rank must learn of it, or they hang)
+        if comm is None:
+            raise
+        known = isinstance(exc, (DumpFormatError, ValueError, OSError))
+        error = f"{exc.args[0] if exc.args else exc}" if known else f"rank {rank}: {type(exc).__name__}: {exc}"
     finally:
         bar.close()
     if comm is not None:
@@ -112,8 +115,6 @@ def coarse_grain(atoms_paths: Sequence[str], bridges_paths: Sequence[str] | None
         if rank != 0:
             return None
         mine = {k: v for part in parts for k, v in part.items()}
-    elif error:
-        raise DumpFormatError(error)
     if not mine:
         raise DumpFormatError(f"no complete snapshot in {atoms_paths[0]}")
     return _assemble(mine, setup, cfg, atoms_paths, bridges_paths, size)
