@@ -134,6 +134,10 @@ def make_setup(snap: Snapshot, cfg: CGConfig) -> Setup:
         xlo = x_mid
     ly = float(snap.box[1, 1] - snap.box[1, 0])
     grid = Grid(float(xlo), float(xhi), float(zlo), float(zhi), cfg.nx, cfg.nz, ly, periodic_x, periodic_z)
+    if cfg.wall == "mirror" or periodic_z:
+        if cfg.cut * width > grid.z_hi - grid.z_lo - grid.dz:
+            raise ValueError(f"kernel reach {cfg.cut:g} x width {width:g} exceeds the z extent "
+                             f"{grid.z_hi - grid.z_lo:g} of the grid: use a smaller --width or a taller --zlim")
     return Setup(grid=grid, width=width, x_mid=x_mid)
 
 

@@ -129,6 +129,8 @@ def test_mpirun_two_ranks_gives_identical_results(dumps, serial_h5, tmp_path):
     (["--out", "{t}/o.h5"], "give RUN_DIR, or --atoms"),
     (["--atoms", "{d}/atoms.*.txt", "--out", "{t}/o.h5", "--wall", "soft"], "--wall must be mirror or renormalise"),
     (["--atoms", "{d}/atoms.*.txt", "--out", "{t}/o.h5", "--window", "0"], "--window must be >= 1"),
+    (["--atoms", "{d}/atoms.*.txt", "--out", "{t}/o.h5", "--width", "0.01"], "exceeds the z extent"),
+    (["--atoms", "{d}/atoms.*.txt", "--out", "{t}/o.h5", "--zlim", "0.01,0.0"], "empty grid domain"),
 ])
 def test_cg_bad_input_is_one_clear_line(dumps, tmp_path, args, message):
     p = cli("cg", *[a.format(d=dumps, t=tmp_path) for a in args])
