@@ -2,7 +2,8 @@
  * when the shared library is loaded (LD_PRELOAD on the stock liggghts executable).
  * Supported combinations (pair_style gran and fix wall/gran):
  *   model hooke | hooke/stiffness | hertz | hertz/stiffness, tangential history,
- *   cohesion liquid/migration, no rolling friction, surface default.
+ *   cohesion liquid/migration, no rolling friction, surface default;
+ *   and hertz | hooke/stiffness with rolling_friction cdt | epsd2.
  */
 #include "fix_insert_stream.h"
 #include "contact_models.h"
@@ -25,10 +26,10 @@ template <typename T>
 Walls::IGranularWall *create_wall(LAMMPS_NS::LAMMPS *lmp, LAMMPS_NS::FixWallGran *parent, int64_t hash)
 { return new T(lmp, parent, hash); }
 
-template <int NORMAL, int TANGENTIAL>
+template <int NORMAL, int TANGENTIAL, int ROLLING = ROLLING_OFF>
 void register_combination()
 {
-  typedef GranStyle<NORMAL, TANGENTIAL, COHESION_LIQUID_MIGRATION, ROLLING_OFF, SURFACE_DEFAULT> Style;
+  typedef GranStyle<NORMAL, TANGENTIAL, COHESION_LIQUID_MIGRATION, ROLLING, SURFACE_DEFAULT> Style;
   typedef ContactModel<Style> CModel;
   PairStyles::Factory::instance().addStyle("gran", Style::HASHCODE, &create_pair<PairStyles::Granular<CModel> >);
   Walls::Factory::instance().addStyle("gran", Style::HASHCODE, &create_wall<Walls::Granular<CModel> >);
@@ -42,6 +43,10 @@ struct Registrar {
     register_combination<HOOKE, TANGENTIAL_HISTORY>();
     register_combination<HERTZ, TANGENTIAL_HISTORY>();
     register_combination<HERTZ_STIFFNESS, TANGENTIAL_HISTORY>();
+    register_combination<HERTZ, TANGENTIAL_HISTORY, ROLLING_CDT>();
+    register_combination<HERTZ, TANGENTIAL_HISTORY, ROLLING_EPSD2>();
+    register_combination<HOOKE_STIFFNESS, TANGENTIAL_HISTORY, ROLLING_CDT>();
+    register_combination<HOOKE_STIFFNESS, TANGENTIAL_HISTORY, ROLLING_EPSD2>();
   }
 } registrar;
 

@@ -147,13 +147,17 @@ EXTRA = {
                        "fix k2 all property/global kt peratomtypepair 1 1e5\n"
                        "fix k3 all property/global gamman peratomtypepair 1 1\n"
                        "fix k4 all property/global gammat peratomtypepair 1 1",
+    "hertz rolling_friction cdt": "fix rf all property/global coefficientRollingFriction peratomtypepair 1 0.1",
+    "hertz rolling_friction epsd2": "fix rf all property/global coefficientRollingFriction peratomtypepair 1 0.1",
 }
 
 
 @pytest.mark.parametrize("model", sorted(EXTRA))
 def test_other_normal_models_form_and_rupture(tmp_path, model):
     """Every registered combination loads; V_b is the first history column for each."""
-    text = script(1e-11, 2e-11, 8e-11, 1).replace("model hertz", f"model {model}")
+    normal, _, rolling = model.partition(" ")
+    text = script(1e-11, 2e-11, 8e-11, 1).replace("model hertz", f"model {normal}")
+    text = text.replace("cohesion liquid/migration", f"cohesion liquid/migration {rolling}")
     text = text.replace("pair_style gran", EXTRA[model] + "\npair_style gran", 1)
     res = H.run(text, tmp_path)
     assert res.returncode == 0, res.output[-3000:]
