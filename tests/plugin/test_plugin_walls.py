@@ -147,3 +147,33 @@ def test_wet_assembly_between_walls_conserves_liquid(tmp_path, np_):
     z = [rows[:, 7] for _, _, rows in frames]
     assert any((w & (zz < -0.004)).any() for w, zz in zip(wall, z))
     assert any((w & (zz > 0.003)).any() for w, zz in zip(wall, z))
+
+
+def test_wall_bridge_survives_restart(tmp_path):
+    """A primitive-wall bridge written by write_restart while stretched is restored by
+    read_restart (wall history + per-atom properties) and ruptures at the same step."""
+    full = script("primitive", 3e-11, 8e-11).replace("run 2000", "run 400\nrun 1600")
+    first = script("primitive", 3e-11, 8e-11).replace("run 2000", "run 400\nwrite_restart wall.restart")
+    wall = "fix wall all wall/gran model hertz tangential history cohesion liquid/migration primitive type 1 zplane 0.0"
+    resume = ("atom_modify map array\nnewton off\ncommunicate single vel yes\nread_restart wall.restart\n"
+              "neighbor 0.0006 bin\nneigh_modify delay 0\n" + H.materials() + H.liquid(gamma=GAMMA, theta=THETA_DEG, vmax=8e-11)
+              + f"pair_style gran model hertz tangential history cohesion liquid/migration\npair_coeff * *\n{wall}\n"
+              f"timestep {DT}\n"
+              "dump da all custom 1 atoms_b.dump id x y z fx fy fz f_liquidFilmVolume f_liquidBridgeShare\n"
+              'dump_modify da format "%d %.17g %.17g %.17g %.17g %.17g %.17g %.17g %.17g"\n'
+              f"fix mv all move linear 0 0 {V}\nrun 1600\n")
+    a = H.run(full, tmp_path / "a")
+    assert a.returncode == 0, a.output[-3000:]
+    b = H.run(first, tmp_path / "b")
+    assert b.returncode == 0, b.output[-3000:]
+    b2 = H.run(resume, tmp_path / "b")
+    assert b2.returncode == 0, b2.output[-3000:]
+    ra = {s: r[0] for s, _, r in H.read_dump_custom(tmp_path / "a" / "atoms.dump")}
+    rb = {s: r[0] for s, _, r in H.read_dump_custom(tmp_path / "b" / "atoms_b.dump")}
+    mid = 500
+    assert ra[mid][8] == pytest.approx(3e-11, rel=1e-15) and rb[mid][8] == ra[mid][8]  # wet at the restart
+    assert rb[mid][6] == pytest.approx(ra[mid][6], rel=1e-12)                           # same Willett force
+    rupt_a = min(s for s in ra if s > mid and ra[s][8] == 0.0)
+    rupt_b = min(s for s in rb if s > mid and rb[s][8] == 0.0)
+    assert rupt_a == rupt_b
+    assert rb[max(rb)][7] == pytest.approx(3e-11, rel=1e-15)
