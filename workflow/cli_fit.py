@@ -26,6 +26,10 @@ def add_arguments(p) -> None:
                    help="fit rows whose max solid fraction >= this x the overall max (default 0.5)")
     p.add_argument("--z-min", type=float, help="fit (2.1) on heights z - z0 > Z_MIN only (default: one kernel "
                                                "width, below which W is the kernel's own width)")
+    p.add_argument("--gdot", metavar="GDOT.h5",
+                   help="also write the fitted shear rate gdot(x, z) on the CG grid (x, z - z0) to this HDF5 file")
+    p.add_argument("--gdot-form", choices=("erf", "paper"), default="erf",
+                   help="gdot as d/dx of the fitted erf (default) or with the paper's sqrt(2/pi) prefactor")
     p.add_argument("--deconvolve", action="store_true",
                    help="report sqrt(W^2 - 2 w^2), W before the smoothing by the kernel of std w")
 
@@ -57,6 +61,8 @@ def run(args) -> int:
         from workflow.atomic import write_json
 
         write_json(out, data)
+    if args.gdot:
+        _write_gdot(Path(args.gdot), cg, fit, args.gdot_form)
     if args.json:
         print(json.dumps(data))
     else:
@@ -66,3 +72,25 @@ def run(args) -> int:
               f"H = {fmt(b.H, b.H_err)}, alpha = {fmt(b.alpha, b.alpha_err)}"
               + ("" if b.ok else f" (band fit failed: {b.reason})") + (f"; wrote {out}" if out else ""))
     return 0
+
+
+def _write_gdot(path: Path, cg, fit, form: str) -> None:
+    """gdot(x, z) of the (2.1) fit on the CG grid rows z - z0 >= 0 (1/s), atomically."""
+    import h5py
+    import numpy as np
+
+    from coarse_grain.fits import fitted_shear_rate
+    from workflow.atomic import atomic_path
+
+    if not fit.band.ok:
+        raise UserError(f"--gdot: the W(z) fit failed ({fit.band.reason}); no shear rate to write")
+    z = cg.z - fit.z0
+    rows = z >= 0
+    gdot = fitted_shear_rate(cg.x, z[rows], fit, form=form)
+    with atomic_path(path) as tmp:
+        with h5py.File(tmp, "w") as h5:
+            h5.create_dataset("x", data=cg.x).attrs["units"] = "m"
+            h5.create_dataset("z", data=z[rows]).attrs["units"] = "m (above z0)"
+            h5.create_dataset("gdot", data=gdot).attrs["units"] = "1/s"
+            h5.attrs.update({"form": form, "W_top": fit.band.W_top, "H": fit.band.H, "alpha": fit.band.alpha,
+                             "z0": fit.z0, "U": float(np.mean(np.abs(fit.U))), "xc": float(np.mean(fit.xc))})

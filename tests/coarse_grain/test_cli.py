@@ -93,6 +93,13 @@ def test_fit_json_contract(serial_h5, tmp_path):
         assert key in data
     assert len(data["W"]) == len(data["z"]) >= 5
     assert json.loads(out.read_text())["W"] == data["W"]
+    g = tmp_path / "gdot.h5"
+    assert cli("fit", serial_h5, "--gdot", g).returncode == 0
+    with h5py.File(g) as h5:
+        gd, x = h5["gdot"][()], h5["x"][()]
+        assert gd.shape == (h5["z"].size, x.size)
+    # d/dx of the fitted erf: integrates over x to the fitted velocity jump U (~0.02 m/s)
+    np.testing.assert_allclose(np.trapezoid(gd, x, axis=1), np.mean(np.abs(data["U"])), rtol=2e-2)
     # W of the erf profile (4 mm) smoothed by the kernel: sqrt(W^2 + 2 w^2) in the bulk
     mid = [W for W, z in zip(data["W"], data["z"]) if 3e-3 < z < 9e-3]
     np.testing.assert_allclose(mid, np.sqrt(4e-3 ** 2 + 2 * 0.9e-3 ** 2), rtol=0.1)

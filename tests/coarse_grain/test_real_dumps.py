@@ -129,7 +129,7 @@ def test_tiny_scene_liquid_total_of_Q(request, tmp_path):
     np.testing.assert_allclose(cg.scalars["liquid_total"], totals, rtol=1e-9)
     inside = cg.scalars["liquid_in_domain"]
     np.testing.assert_allclose(cg.integral("Q"), inside, rtol=1e-6)
-    assert np.all(inside >= (1 - 1e-6) * totals * 0.99)  # (almost) everything is inside the grid
+    assert np.all(inside >= 0.99 * totals)  # (almost) everything is inside the grid
     p = subprocess.run([sys.executable, "-m", "workflow.cli", "fit", str(out), "--json"], cwd=ROOT,
                        capture_output=True, text=True, timeout=120)
     assert p.returncode == 0, p.stderr[-2000:]
