@@ -182,12 +182,18 @@ def fig_trajectories(dem, cmp, cont, out: Path):
     import matplotlib.pyplot as plt
     from continuum.features import peak_velocity
 
-    fig, (a, b) = plt.subplots(1, 2, figsize=(11, 3.6))
+    from continuum.features import accumulated_liquid
+
+    fig, (a, p, b) = plt.subplots(1, 3, figsize=(15, 3.6))
     tf = cont["t_fine"]
     for i, ((key, ph), hh) in enumerate(zip(cmp["per_height"].items(), cont["heights"])):
         c = f"C{i}"
         td, xd = np.asarray(ph["t"])[1:], np.asarray(ph["x_c_dem"], float)[1:]
         a.plot(td, xd, "o", color=c, ms=4, label=f"DEM {key}")
+        p.plot(td, np.asarray(ph["phi_dem"], float)[1:], "o", color=c, ms=4, label=f"DEM {key}")
+        p.plot(td, np.asarray(ph["phi_cont"], float)[1:], "-", color=c, label=f"full 2D {key}")
+        p.plot(tf[1:], np.asarray(accumulated_liquid(cont["x"], hh["Q_simplified"], hh["Q0"]))[1:], "--",
+               color=c, lw=1, label=f"simplified {key}")
         rc = int(np.argmin(np.abs(cont["z"] - ph["z"])))
         curves = (("full 2D", "-", _xc(cont["x"], cont["Q_fine"][:, rc], ph["Q0"], ph["eps"])),
                   ("simplified", "--", _xc(cont["x"], hh["Q_simplified"], hh["Q0"])))
@@ -202,6 +208,8 @@ def fig_trajectories(dem, cmp, cont, out: Path):
         if okd.sum() > 2:
             b.plot(xd[okd], peak_velocity(td[okd], xd[okd]), "o", color=c, ms=3, label=f"DEM {key}")
     a.set_xlabel("t"); a.set_ylabel("x_c / d_p"); a.set_title("peak trajectories x_c(t)"); a.legend(fontsize=6)
+    p.set_xlabel("t"); p.set_ylabel("phi / d_p"); p.set_title("accumulated liquid phi(t) (4.2)")
+    p.legend(fontsize=6)
     b.set_xlabel("x_c / d_p"); b.set_ylabel("v_c"); b.set_title("peak velocity v_c(x_c)"); b.legend(fontsize=6)
     return _save(fig, out)
 
@@ -316,7 +324,7 @@ def build_report(run: Path) -> Path:
     figs = [(fig_velocity(dem, rdir / "velocity_W.png", (cal["z_rows"], cal["W_rows"])), "v_y(x) erf fits and W(z) with the (2.1) fit")]
     figs.append((fig_fields(dem, Qc_dem, rdir / "Q_fields.png"), "DEM and continuum Q(x, z) and their difference"))
     figs.append((fig_profiles(dem, cmp, cont, rdir / "profiles.png"), "profiles Q(x) at two heights, last time"))
-    figs.append((fig_trajectories(dem, cmp, cont, rdir / "trajectories.png"), "x_c(t) and v_c(x_c)"))
+    figs.append((fig_trajectories(dem, cmp, cont, rdir / "trajectories.png"), "x_c(t), phi(t) and v_c(x_c)"))
     pe = fig_split(cont, rdir / "split.png")
     figs.append((rdir / "split.png", "drift / diffusion split and Peclet number"))
     figs.append((fig_locus(cmp, rdir / "peak_locus.png"), "peak locus x_c(z)"))
