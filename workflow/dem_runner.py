@@ -138,7 +138,10 @@ def _stop(proc: subprocess.Popen):
 
 def mpirun_command(mpirun: str, liggghts: str, lib: Path | None, ranks: int,
                    input_file: Path) -> list[str]:
-    cmd = [mpirun, "-np", str(ranks)]
+    # --bind-to none: on a shared machine a rank pinned to a busy core cannot move away, which
+    # made 2 ranks 4x slower than 1 here; extra options from $WETSHEAR_MPIRUN_ARGS.
+    cmd = [mpirun, "-np", str(ranks), "--bind-to", "none"]
+    cmd += os.environ.get("WETSHEAR_MPIRUN_ARGS", "").split()
     if ranks > (os.cpu_count() or 1):
         cmd.append("--oversubscribe")
     if lib is not None:
