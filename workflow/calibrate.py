@@ -108,7 +108,8 @@ def band_rows(dem, z, W_min: float, profile: str = "auto") -> tuple[np.ndarray, 
     if profile == "auto":
         profile = "fit21" if dem.band_fit_ok else "measured"
     if profile == "fit21":
-        W = np.asarray(band_width(z, W_top=dem.W_top, H=dem.H_fit, alpha=dem.alpha, W_min=W_min), float)
+        W = np.asarray(band_width(np.asarray(z) - dem.z0, W_top=dem.W_top, H=dem.H_fit, alpha=dem.alpha,
+                                  W_min=W_min), float)
     else:
         if dem.W_z.size < 2:
             raise UserError("profile 'measured' needs the W(z) list of fit.json")

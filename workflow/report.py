@@ -126,7 +126,7 @@ def fig_velocity(dem, out: Path, W_used=None):
         b.plot(dem.W_zz, dem.W_z, "o", ms=3, label="erf fits W(z)")
     zz = np.linspace(0, dem.H, 100)
     lab = f"(2.1): W_top={dem.W_top:.3g}, H={dem.H_fit:.3g}, alpha={dem.alpha:.3g}"
-    b.plot(zz, band_width(zz, dem.W_top, dem.H_fit, dem.alpha, 0.0), "-",
+    b.plot(zz, band_width(zz - dem.z0, dem.W_top, dem.H_fit, dem.alpha, 0.0), "-",
            label=lab if dem.band_fit_ok else lab + " (rejected, see text)")
     if W_used is not None:
         b.plot(W_used[0], W_used[1], "k--", lw=1, label="W(z) used by the continuum model")

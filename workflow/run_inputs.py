@@ -81,6 +81,7 @@ class DemData:
     Lx: float                # half-cell width L/2
     H: float                 # bed (filling) height
     W_top: float             # fit of (2.1), non-dimensional
+    z0: float                # origin of the (2.1) fit's z (fit.json z0), non-dimensional
     band_fit_ok: bool        # the (2.1) fit is physically sensible (band_fit_sane)
     band_fit_note: str
     H_fit: float
@@ -142,7 +143,9 @@ def load(run: Path) -> DemData:
     Wz = np.asarray(fit.get("z", []), float)
     ok = np.isfinite(W_list) & np.isfinite(Wz) & (W_list > 0) if W_list.size == Wz.size else np.zeros(0, bool)
     W_list, Wz = W_list[ok], Wz[ok]
-    sane, why = band_fit_sane(W_top, float(fit["H"]), float(fit["alpha"]), H, W_list, Wz)
+    z0 = float(fit.get("z0") or 0.0)          # fit.json heights (and (2.1)) are measured from z0
+    Wz = Wz + z0
+    sane, why = band_fit_sane(W_top, float(fit["H"]), float(fit["alpha"]), H - z0, W_list, Wz)
     if not sane and W_list.size < 3:
         raise UserError(f"{fit_path}: the (2.1) fit is unusable ({why}) and fewer than 3 measured W(z) values")
     # the time scale uses W_top (MODEL.md 2): the (2.1) value, or the measured W near the surface
@@ -206,7 +209,7 @@ def load(run: Path) -> DemData:
     errs = {k: float(fit.get(f"{k}_err", float("nan")) or float("nan")) for k in ("W_top", "H", "alpha")}
     return DemData(
         scales=scales, x=x_nd, z=z_nd, t=t_nd, Q=Qh, Q0=Q0, V=scales.V_nd, Lx=Lxn, H=Hn,
-        W_top=scales.length_to_nd(W_top), band_fit_ok=sane, band_fit_note=why, H_fit=scales.length_to_nd(float(fit["H"])),
+        W_top=scales.length_to_nd(W_top), z0=scales.length_to_nd(z0), band_fit_ok=sane, band_fit_note=why, H_fit=scales.length_to_nd(float(fit["H"])),
         alpha=float(fit["alpha"]),
         fit_err={"W_top_err": errs["W_top"] / d_p, "H_err": errs["H"] / d_p, "alpha_err": errs["alpha"]},
         W_z=W_list / d_p, W_zz=Wz / d_p, t_si=t_all[keep],
