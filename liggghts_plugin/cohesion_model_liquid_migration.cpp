@@ -198,9 +198,10 @@ void CohesionModel<COHESION_LIQUID_MIGRATION>::connectToProperties(PropertyRegis
     // a primitive wall keeps its own particle list with the neighbour skin as threshold
     // (fix_wall_gran.cpp: buildNeighList(skin)), ignoring contact_distance_factor
     for (int k = 0; k < modify->nfix; k++) {
-      if (strncmp(modify->fix[k]->style, "wall/gran", 9) != 0) continue;
+      if (strcmp(modify->fix[k]->style, "wall/gran") != 0) continue;
       FixWallGran *fw = dynamic_cast<FixWallGran *>(modify->fix[k]);
-      if (fw && !fw->is_mesh_wall() && neighbor->skin < 1.1 * scmax) {
+      if (fw && !fw->is_mesh_wall() && fw->contact_match("cohesion", "liquid/migration") &&
+          neighbor->skin < 1.1 * scmax) {
         char msg[512];
         snprintf(msg, sizeof msg, "liquid/migration: primitive fix wall/gran %s only sees particles within the neighbor skin "
                  "(%g m); wall bridges rupture up to s_c(V_max) = %g m: use a neighbor skin >= %g m",

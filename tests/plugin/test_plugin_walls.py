@@ -177,3 +177,11 @@ def test_wall_bridge_survives_restart(tmp_path):
     rupt_b = min(s for s in rb if s > mid and rb[s][8] == 0.0)
     assert rupt_a == rupt_b
     assert rb[max(rb)][7] == pytest.approx(3e-11, rel=1e-15)
+
+
+def test_dry_primitive_wall_beside_a_wet_mesh_needs_no_large_skin(tmp_path):
+    """The skin rule applies only to primitive walls that use liquid/migration."""
+    text = script("mesh", 3e-11, 8e-11).replace("neighbor 0.0006 bin", "neighbor 0.0002 bin")
+    text = text.replace("timestep", "fix side all wall/gran model hertz tangential history primitive type 1 xplane -0.005\ntimestep", 1)
+    res = H.run(text, tmp_path, files={"plane.stl": STL})
+    assert res.returncode == 0, res.output[-3000:]
