@@ -9,6 +9,7 @@ RUN         := $(RUNS_ROOT)/$(SCENE)
 WETSHEAR    := $(PY) -m workflow.cli
 STUDY_FLAGS ?=
 CAL_FLAGS   ?=
+CG_FLAGS    ?=
 
 # $(call timed,STAGE,COMMAND): run COMMAND, record its wall time (atomically) on success.
 define timed
@@ -33,7 +34,7 @@ $(RUN)/dem/complete.json:
 	$(call timed,dem,$(WETSHEAR) dem run $(SCENE) --np $(NP) --resume)
 
 $(RUN)/cg/fields.h5: $(RUN)/dem/complete.json
-	$(call timed,cg,$(WETSHEAR) cg $(RUN))
+	$(call timed,cg,$(WETSHEAR) cg $(RUN) $(CG_FLAGS))
 
 $(RUN)/cg/fit.json: $(RUN)/cg/fields.h5
 	$(call timed,fit,$(WETSHEAR) fit $(RUN))
