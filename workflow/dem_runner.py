@@ -63,6 +63,8 @@ def prepare_run_dir(scene: Scene, *, resume: bool, force: bool) -> tuple[Path, d
     dem = dem_dir(run)
     state_path = rp.state_file(run)
     if dem_complete(run).exists() and not force:
+        if resume:  # nothing left to do (the pipeline always passes --resume)
+            return run, None
         raise UserError(f"{dem} holds a finished run (complete.json); use --force to run again")
     if force and dem.exists():
         shutil.rmtree(dem)
@@ -229,6 +231,10 @@ def run_scene(scene: Scene, *, ranks: int = 1, resume: bool = False, force: bool
         raise UserError(f"--np {ranks}: the number of MPI ranks must be >= 1")
     mpirun, liggghts, lib = check_tools(scene)
     run, state = prepare_run_dir(scene, resume=resume, force=force)
+    if state is None:
+        print(f"dem {scene.name}: {dem_complete(run)} exists: the run is already complete",
+              file=out, flush=True)
+        return run
     chunks = plan_chunks(scene)
     bounds = stage_bounds(chunks)
     total = chunks[-1].step1

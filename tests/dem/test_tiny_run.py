@@ -116,3 +116,9 @@ def test_finished_run_is_not_overwritten(tiny_run):
     assert proc.returncode == 2
     assert "finished run" in proc.stderr and "--force" in proc.stderr
     assert dem_complete(tiny_run).read_text() == before
+    # --resume of a finished run does nothing and succeeds (the pipeline always passes it)
+    proc = subprocess.run([sys.executable, "-m", "workflow.cli", "dem", "run", "tiny", "--resume"],
+                          cwd=ROOT, capture_output=True, text=True, timeout=60,
+                          env={**os.environ, "WETSHEAR_RUNS": str(tiny_run.parent)})
+    assert proc.returncode == 0 and "already complete" in proc.stdout
+    assert dem_complete(tiny_run).read_text() == before
