@@ -24,39 +24,102 @@ def _atomic_target(path: Path) -> Path:
     return path.with_name(f".{path.name}.{os.getpid()}.tmp")
 
 
+class FieldWriter:
+    """Incremental writer of a CG file: windows are appended as they come (resizable
+    datasets, one chunk per window), so memory does not grow with the run; ``close``
+    writes x, z, the attributes and renames the temporary file onto ``path`` (+ XDMF).
+
+    Also a sink for coarse_grain.pipeline.coarse_grain: writer(k, fields, scalars, steps).
+    """
+
+    def __init__(self, path: str | os.PathLike, nz: int, nx: int, cell_volume: float, window_time,
+                 compress: bool = False):
+        self.path = Path(path)
+        self.path.parent.mkdir(parents=True, exist_ok=True)
+        self.tmp = _atomic_target(self.path)
+        self.h5 = h5py.File(self.tmp, "w")
+        self.nz, self.nx, self.cell_volume = nz, nx, cell_volume
+        self.window_time = window_time
+        self.opts = dict(compression="gzip", compression_opts=1, shuffle=True) if compress else {}
+        self.nt = 0
+        self.names: list[str] = []
+        self.max_rel_error = 0.0  # max over windows of |int Q - liquid_in_domain| / liquid_in_domain
+        for name in ("t", "step"):
+            self.h5.create_dataset(name, shape=(0,), maxshape=(None,), dtype=float, chunks=(1024,))
+        self.h5.create_group("scalars")
+
+    def __call__(self, k, fields, scalars, steps) -> None:
+        self.append(fields, scalars, self.window_time(steps))
+
+    def append(self, fields: dict, scalars: dict, t_step: tuple[float, float]) -> None:
+        h5, n = self.h5, self.nt
+        if not self.names:
+            self.names = list(fields)
+            for name in self.names:
+                h5.create_dataset(name, shape=(0, self.nz, self.nx), maxshape=(None, self.nz, self.nx),
+                                  dtype=float, chunks=(1, self.nz, self.nx), **self.opts)
+                h5[name].attrs["units"] = FIELD_UNITS.get(name, "")
+            for name in scalars:
+                h5["scalars"].create_dataset(name, shape=(0,), maxshape=(None,), dtype=float, chunks=(1024,))
+        for name in self.names:
+            h5[name].resize(n + 1, axis=0)
+            h5[name][n] = fields[name]
+        for name, val in scalars.items():
+            ds = h5["scalars"][name]
+            ds.resize(n + 1, axis=0)
+            ds[n] = val
+        for name, val in zip(("t", "step"), t_step):
+            h5[name].resize(n + 1, axis=0)
+            h5[name][n] = val
+        liquid = float(scalars.get("liquid_in_domain", 0.0))
+        if liquid > 0 and "Q" in fields:
+            rel = abs(float(np.sum(fields["Q"])) * self.cell_volume - liquid) / liquid
+            self.max_rel_error = max(self.max_rel_error, rel)
+        self.nt = n + 1
+
+    def close(self, x: np.ndarray, z: np.ndarray, attrs: dict, xdmf: bool = True) -> Path:
+        h5 = self.h5
+        try:
+            h5.attrs["schema"] = SCHEMA
+            for key, val in attrs.items():
+                h5.attrs[key] = json.dumps(val) if isinstance(val, (list, dict, tuple)) else val
+            h5.attrs["fields"] = json.dumps(self.names)
+            h5.create_dataset("x", data=x).attrs["units"] = "m"
+            h5.create_dataset("z", data=z).attrs["units"] = "m"
+            h5["t"].attrs["units"] = attrs.get("t_unit", "s")
+            h5["step"].attrs["units"] = "timestep"
+            t = h5["t"][()]
+        finally:
+            h5.close()
+        os.replace(self.tmp, self.path)
+        if xdmf:
+            _write_xdmf(self.path, self.names, t, len(z), len(x), float(x[0]), float(z[0]),
+                        float(attrs["dx"]), float(attrs["dz"]))
+        return self.path
+
+    def abort(self) -> None:
+        try:
+            self.h5.close()
+        finally:
+            if self.tmp.exists():
+                self.tmp.unlink()
+
+
 def write_fields(path: str | os.PathLike, cg: CGFields, xdmf: bool = True, compress: bool = False) -> Path:
-    """Write ``cg`` to ``path`` atomically (tmp + rename); also PATH.xdmf unless xdmf=False.
+    """Write an in-memory ``cg`` to ``path`` atomically (tmp + rename); also PATH.xdmf.
 
     compress: gzip (level 1, shuffle) the fields; measured on the tiny scene it saves ~35 %
     of the size at ~30x the write time (doubles compress poorly), hence off by default."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = _atomic_target(path)
+    nt, nz, nx = next(iter(cg.fields.values())).shape
+    w = FieldWriter(path, nz, nx, cg.dx * cg.dz * cg.length_y, window_time=None, compress=compress)
     try:
-        with h5py.File(tmp, "w") as h5:
-            h5.attrs["schema"] = SCHEMA
-            for key, val in cg.attrs.items():
-                h5.attrs[key] = json.dumps(val) if isinstance(val, (list, dict, tuple)) else val
-            h5.create_dataset("x", data=cg.x).attrs["units"] = "m"
-            h5.create_dataset("z", data=cg.z).attrs["units"] = "m"
-            h5.create_dataset("t", data=cg.t).attrs["units"] = cg.attrs.get("t_unit", "s")
-            h5.create_dataset("step", data=cg.step).attrs["units"] = "timestep"
-            h5.attrs["fields"] = json.dumps(list(cg.fields))
-            for name, arr in cg.fields.items():
-                opts = dict(compression="gzip", compression_opts=1, shuffle=True) if compress else {}
-                ds = h5.create_dataset(name, data=arr, chunks=(1,) + arr.shape[1:], **opts)
-                ds.attrs["units"] = FIELD_UNITS.get(name, "")
-            sgrp = h5.create_group("scalars")
-            for name, arr in cg.scalars.items():
-                sgrp.create_dataset(name, data=arr)
-        os.replace(tmp, path)
+        for it in range(nt):
+            w.append({k: v[it] for k, v in cg.fields.items()}, {k: v[it] for k, v in cg.scalars.items()},
+                     (float(cg.t[it]), float(cg.step[it])))
     except BaseException:
-        if tmp.exists():
-            tmp.unlink()
+        w.abort()
         raise
-    if xdmf:
-        write_xdmf(path, cg)
-    return path
+    return w.close(cg.x, cg.z, cg.attrs, xdmf=xdmf)
 
 
 def read_fields(path: str | os.PathLike) -> CGFields:
@@ -95,26 +158,26 @@ def read_fields(path: str | os.PathLike) -> CGFields:
 
 
 def write_xdmf(h5_path: str | os.PathLike, cg: CGFields) -> Path:
-    """An XDMF 3 file next to the HDF5 one (same stem) so ParaView opens the fields over time.
+    """An XDMF 3 file next to the HDF5 one (same stem) so ParaView opens the fields over time."""
+    nt, nz, nx = next(iter(cg.fields.values())).shape
+    return _write_xdmf(Path(h5_path), list(cg.fields), cg.t, nz, nx, float(cg.x[0]), float(cg.z[0]), cg.dx, cg.dz)
 
-    Each window is a 2DCoRectMesh (z, x) grid; attributes are hyperslabs of /NAME.
-    """
-    h5_path = Path(h5_path)
+
+def _write_xdmf(h5_path: Path, names, t, nz: int, nx: int, x0: float, z0: float, dx: float, dz: float) -> Path:
+    """Each window is a 2DCoRectMesh (z, x) grid; attributes are hyperslabs of /NAME."""
     out = h5_path.with_suffix(".xdmf")
-    nt, nz, nx = cg.fields["Q"].shape
-    dx, dz = cg.dx, cg.dz
-    x0, z0 = float(cg.x[0]), float(cg.z[0])
+    nt = len(t)
     lines = ['<?xml version="1.0" ?>', '<Xdmf Version="3.0">', " <Domain>",
              '  <Grid Name="cg" GridType="Collection" CollectionType="Temporal">']
     for it in range(nt):
         lines += [f'   <Grid Name="window{it}" GridType="Uniform">',
-                  f'    <Time Value="{float(cg.t[it])!r}"/>',
+                  f'    <Time Value="{float(t[it])!r}"/>',
                   f'    <Topology TopologyType="2DCoRectMesh" Dimensions="{nz} {nx}"/>',
                   '    <Geometry GeometryType="ORIGIN_DXDY">',
                   f'     <DataItem Dimensions="2" Format="XML">{z0!r} {x0!r}</DataItem>',
                   f'     <DataItem Dimensions="2" Format="XML">{dz!r} {dx!r}</DataItem>',
                   "    </Geometry>"]
-        for name in cg.fields:
+        for name in names:
             lines += [f'    <Attribute Name="{name}" AttributeType="Scalar" Center="Node">',
                       f'     <DataItem ItemType="HyperSlab" Dimensions="{nz} {nx}" Type="HyperSlab">',
                       f'      <DataItem Dimensions="3 3" Format="XML">{it} 0 0 1 1 1 1 {nz} {nx}</DataItem>',

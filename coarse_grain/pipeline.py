@@ -3,8 +3,11 @@ average over windows of N snapshots, optionally spread the windows over MPI rank
 
 Window k holds snapshots [k N, (k+1) N) (the last one may be shorter: see the
 ``n_snapshots`` scalar).  Under MPI window k is computed by rank k % size with the very
-same code as in serial (with one BLAS thread: coarse_grain.blas), and rank 0 gathers them,
-so results are bitwise identical for any number of ranks.  Every rank streams all files but parses only the rows of its snapshots.
+same code as in serial (with one BLAS thread: coarse_grain.blas); windows go in rounds of
+``size`` (one per rank), gathered on rank 0 at the end of each round and handed to a sink
+in order, so results are bitwise identical for any number of ranks and memory does not
+grow with the run.  Every rank streams all files but parses only the rows of its
+snapshots.
 """
 from __future__ import annotations
 
@@ -65,59 +68,103 @@ def _paired(atoms_paths, bridges_paths):
         yield snap, partner
 
 
+class _Collect:
+    """Default sink: keeps the windows in memory (for the in-memory CGFields result)."""
+
+    def __init__(self):
+        self.windows = {}
+
+    def __call__(self, k, fields, scalars, steps):
+        self.windows[k] = (fields, scalars, steps)
+
+
 def coarse_grain(atoms_paths: Sequence[str], bridges_paths: Sequence[str] | None, cfg: CGConfig,
-                 comm=None, progress: bool | None = None) -> CGFields | None:
-    """Coarse-grain the dumps; returns the fields on rank 0 (None on other ranks)."""
+                 comm=None, progress: bool | None = None, sink=None):
+    """Coarse-grain the dumps.
+
+    Without ``sink``: returns the fields as a CGFields on rank 0 (None on other ranks).
+    With ``sink(k, fields, scalars, steps)``: each finished window is handed to it on rank 0,
+    in order, as soon as its round of ``size`` windows is done (memory independent of the
+    run length); returns the attributes dict (see :func:`run_attrs`) on rank 0.
+    """
     rank, size = (comm.Get_rank(), comm.Get_size()) if comm is not None else (0, 1)
     if rank != 0:
         warnings.simplefilter("ignore")  # rank 0 reports reader warnings once
     setup = make_setup(first_snapshot(atoms_paths), cfg)
     grid = setup.grid
-    mine: dict[int, tuple] = {}
-    error = None
+    collect = sink is None
+    sink = _Collect() if collect else sink
+    state = {"acc": None, "done": {}, "error": None, "round": 0, "delivered": 0}
     bar = Progress(len(atoms_paths), "cg", enabled=progress if rank == 0 else False)
     files_done = set()
+
+    def flush():
+        """End of a round: close this rank's window, share errors, deliver on rank 0 in order."""
+        if state["acc"] is not None:
+            if state["error"] is None:
+                k = state["acc"][0]
+                state["done"][k] = _close(state["acc"], grid)
+            state["acc"] = None
+        mine, state["done"] = state["done"], {}
+        if comm is not None:
+            errors = [e for e in comm.allgather(state["error"]) if e]
+            if errors:
+                raise DumpFormatError(errors[0])
+            parts = comm.gather(mine, root=0)
+            if rank == 0:
+                mine = {k: v for part in parts for k, v in part.items()}
+        if rank == 0:
+            for k in sorted(mine):
+                sink(k, *mine[k])
+                state["delivered"] += 1
+
     try:
-        acc = None
         for index, (snap, partner) in enumerate(_paired(atoms_paths, bridges_paths)):
             files_done.add(snap.path)
             bar.update(len(files_done) - 1, f"timestep {snap.step}")
             k = index // cfg.window
-            if k % size != rank:
+            if k // size != state["round"]:
+                flush()
+                state["round"] = k // size
+            if k % size != rank or state["error"] is not None:
                 continue
-            if acc is None or acc[0] != k:
-                if acc is not None:
-                    mine[acc[0]] = _close(acc, grid)
-                acc = [k, {name: np.zeros((grid.nz, grid.nx)) for name in SUM_FIELDS + (COUNT_FIELD,)},
-                       dict.fromkeys(SCALARS, 0.0), []]
-            with single_thread():  # bitwise identical for any number of ranks/threads
-                fields, scal = snapshot_sums(snap, partner, setup, cfg)
+            try:
+                with single_thread():  # bitwise identical for any number of ranks/threads
+                    fields, scal = snapshot_sums(snap, partner, setup, cfg)
+            except Exception as exc:  # noqa: BLE001  (every MPI rank must learn of it, or they hang)
+                if comm is None:
+                    raise
+                known = isinstance(exc, (DumpFormatError, ValueError, OSError))
+                state["error"] = (f"{exc.args[0] if exc.args else exc}" if known
+                                  else f"rank {rank}: {type(exc).__name__}: {exc}")
+                continue
+            acc = state["acc"]
+            if acc is None:
+                acc = state["acc"] = [k, {name: np.zeros((grid.nz, grid.nx)) for name in SUM_FIELDS + (COUNT_FIELD,)},
+                                      dict.fromkeys(SCALARS, 0.0), []]
             for name, arr in fields.items():
                 acc[1][name] += arr
             for name, val in scal.items():
                 acc[2][name] += val
             acc[3].append(snap.step)
-        if acc is not None:
-            mine[acc[0]] = _close(acc, grid)
+        flush()
         bar.update(len(atoms_paths))
-    except Exception as exc:  # noqa: BLE001  (under MPI every rank must learn of it, or they hang)
-        if comm is None:
-            raise
-        known = isinstance(exc, (DumpFormatError, ValueError, OSError))
-        error = f"{exc.args[0] if exc.args else exc}" if known else f"rank {rank}: {type(exc).__name__}: {exc}"
     finally:
         bar.close()
-    if comm is not None:
-        errors = [e for e in comm.allgather(error) if e]
-        if errors:
-            raise DumpFormatError(errors[0])
-        parts = comm.gather(mine, root=0)
-        if rank != 0:
-            return None
-        mine = {k: v for part in parts for k, v in part.items()}
-    if not mine:
+    if rank != 0:
+        return None
+    if state["delivered"] == 0:
         raise DumpFormatError(f"no complete snapshot in {atoms_paths[0]}")
-    return _assemble(mine, setup, cfg, atoms_paths, bridges_paths, size)
+    attrs = run_attrs(setup, cfg, atoms_paths, bridges_paths, size)
+    if not collect:
+        return attrs
+    return _assemble(sink.windows, setup, cfg, attrs)
+
+
+def window_time(steps, cfg: CGConfig) -> tuple[float, float]:
+    """(t, step) of a window: the centre of its first and last timestep; t = step dt (or step)."""
+    step = 0.5 * (steps[0] + steps[-1])
+    return (step * cfg.dt if cfg.dt else step), step
 
 
 def _close(acc, grid):
@@ -129,15 +176,21 @@ def _close(acc, grid):
     return fields, scal, steps
 
 
-def _assemble(windows: dict, setup: Setup, cfg: CGConfig, atoms_paths, bridges_paths, nranks) -> CGFields:
+def _assemble(windows: dict, setup: Setup, cfg: CGConfig, attrs: dict) -> CGFields:
     order = sorted(windows)
     names = list(windows[order[0]][0])
     fields = {name: np.stack([windows[k][0][name] for k in order]) for name in names}
     scalars = {name: np.array([windows[k][1][name] for k in order]) for name in windows[order[0]][1]}
-    step = np.array([0.5 * (windows[k][2][0] + windows[k][2][-1]) for k in order])
-    t = step * cfg.dt if cfg.dt else step.copy()
+    times = np.array([window_time(windows[k][2], cfg) for k in order])
     grid = setup.grid
-    attrs = {
+    return CGFields(x=grid.x, z=grid.z, t=times[:, 0], step=times[:, 1], fields=fields, scalars=scalars,
+                    attrs=attrs)
+
+
+def run_attrs(setup: Setup, cfg: CGConfig, atoms_paths, bridges_paths, nranks) -> dict:
+    """The attributes of a CG file (kernel, grid, units, window, sources)."""
+    grid = setup.grid
+    return {
         "kernel": "gaussian", "kernel_width": setup.width, "kernel_cut": cfg.cut,
         "window": cfg.window, "n_gl": cfg.n_gl, "half": cfg.half,
         "nx": grid.nx, "nz": grid.nz, "dx": grid.dx, "dz": grid.dz,
@@ -153,4 +206,3 @@ def _assemble(windows: dict, setup: Setup, cfg: CGConfig, atoms_paths, bridges_p
         "atoms_sources": list(atoms_paths), "bridges_sources": list(bridges_paths or []),
         "field_units": {k: v for k, v in FIELD_UNITS.items()}, "mpi_ranks": nranks,
     }
-    return CGFields(x=grid.x, z=grid.z, t=t, step=step, fields=fields, scalars=scalars, attrs=attrs)

@@ -136,8 +136,8 @@ def _run(args, comm, rank) -> int:
 
     from coarse_grain.dump_reader import expand_glob, iter_file
     from coarse_grain.fields import make_setup
-    from coarse_grain.hdf5 import write_fields
-    from coarse_grain.pipeline import coarse_grain, first_snapshot
+    from coarse_grain.hdf5 import FieldWriter
+    from coarse_grain.pipeline import coarse_grain, first_snapshot, window_time
 
     ztop = None
     dt = args.dt
@@ -159,30 +159,44 @@ def _run(args, comm, rank) -> int:
     if ztop is not None and cfg.zlim is None:
         from dataclasses import replace
         cfg = replace(cfg, zlim=(float(first.box[2, 0]), min(float(first.box[2, 1]), ztop)))
-    make_setup(first, cfg)
+    setup = make_setup(first, cfg)
     if bridges:
         from coarse_grain.bridges import read_bridges
         for snap in iter_file(bridges[0]):
             read_bridges(snap, cfg.bridge_columns)
             break
-    cg = coarse_grain(atoms, bridges, cfg, comm=comm, progress=args.progress)
+    grid = setup.grid
+    writer = None
+    if rank == 0:  # windows are written as they come: memory independent of the run length
+        writer = FieldWriter(out, grid.nz, grid.nx, grid.cell_volume,
+                             window_time=lambda steps: window_time(steps, cfg), compress=args.compress)
+    try:
+        attrs = coarse_grain(atoms, bridges, cfg, comm=comm, progress=args.progress,
+                             sink=writer if rank == 0 else (lambda *a: None))
+    except BaseException:
+        if writer is not None:
+            writer.abort()
+        raise
     if rank != 0:
         return 0
-    write_fields(out, cg, xdmf=not args.no_xdmf, compress=args.compress)
-    integral = cg.integral("Q")
-    liquid = cg.scalars["liquid_in_domain"]
-    rel = float(np.max(np.abs(integral - liquid) / np.where(liquid > 0, liquid, 1.0)))
-    summary = {"out": str(out), "windows": int(cg.t.size), "grid": [int(cg.x.size), int(cg.z.size)],
-               "kernel_width": cg.attrs["kernel_width"], "snapshots": int(cg.scalars["n_snapshots"].sum()),
-               "liquid_total": float(np.mean(cg.scalars["liquid_total"])),
-               "liquid_in_domain": float(np.mean(liquid)), "Q_integral_rel_error": rel,
+    nt = writer.nt
+    writer.close(grid.x, grid.z, attrs, xdmf=not args.no_xdmf)
+    import h5py
+
+    with h5py.File(out, "r") as h5:
+        sc = {k: h5["scalars"][k][()] for k in ("liquid_total", "liquid_in_domain", "n_snapshots")}
+    rel = writer.max_rel_error
+    summary = {"out": str(out), "windows": int(nt), "grid": [grid.nx, grid.nz],
+               "kernel_width": attrs["kernel_width"], "snapshots": int(sc["n_snapshots"].sum()),
+               "liquid_total": float(np.mean(sc["liquid_total"])),
+               "liquid_in_domain": float(np.mean(sc["liquid_in_domain"])), "Q_integral_rel_error": rel,
                "mpi_ranks": comm.Get_size() if comm is not None else 1}
     if args.json:
         print(json.dumps({k: (None if isinstance(v, float) and not math.isfinite(v) else v)
                           for k, v in summary.items()}))
     else:
-        print(f"wetshear cg: wrote {out}: {summary['windows']} windows of {cfg.window} snapshots, "
-              f"{cg.x.size} x {cg.z.size} cells, w = {summary['kernel_width']:.4g}, "
+        print(f"wetshear cg: wrote {out}: {nt} windows of {cfg.window} snapshots, "
+              f"{grid.nx} x {grid.nz} cells, w = {summary['kernel_width']:.4g}, "
               f"|int Q - liquid| / liquid = {rel:.2e}")
     sys.stdout.flush()
     return 0

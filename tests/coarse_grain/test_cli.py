@@ -240,3 +240,22 @@ def test_run_dir_shortcuts_use_the_run_layout(dumps, tmp_path):
     assert fit["z0"] == 0.0 and len(fit["W"]) > 3
     p = cli("fit", tmp_path / "runs" / "nothing")
     assert p.returncode == 2
+
+
+def test_streamed_file_equals_in_memory_result(dumps, serial_h5):
+    """The CLI writes window by window (FieldWriter); the in-memory API gives the same numbers."""
+    from coarse_grain.bridges import BridgeColumns
+    from coarse_grain.dump_reader import expand_glob
+    from coarse_grain.fields import CGConfig
+    from coarse_grain.pipeline import coarse_grain
+
+    cfg = CGConfig(nx=80, nz=24, window=2, dt=1e-5, bridge_columns=BridgeColumns())
+    mem = coarse_grain(expand_glob(str(dumps / "atoms.*.txt")), expand_glob(str(dumps / "bridges.*.txt.gz")),
+                       cfg, progress=False)
+    disk = read_fields(serial_h5)
+    assert list(mem.fields) == list(disk.fields)
+    for name in mem.fields:
+        np.testing.assert_array_equal(mem.fields[name], disk.fields[name], err_msg=name)
+    np.testing.assert_array_equal(mem.t, disk.t)
+    for key in ("kernel_width", "window", "dx", "length_y", "wall_treatment"):
+        assert mem.attrs[key] == disk.attrs[key]
