@@ -119,10 +119,10 @@ class Progress:
         if not force and now - self.t_last < self.every:
             return
         self.t_last = now
-        left = (self.total - step) / self.rate if self.rate else float("nan")
         rate = f"{self.rate:8.0f}" if self.rate else "       ?"
+        left = f"{(self.total - step) / self.rate:6.0f}" if self.rate else "     ?"
         print(f"dem {self.scene.name}: {stage:6s} t = {step * self.scene.timestep_s:8.4f} s  "
-              f"step {step:>8d}/{self.total}  {rate} steps/s  ETA {left:6.0f} s",
+              f"step {step:>8d}/{self.total}  {rate} steps/s  ETA {left} s",
               file=self.out, flush=True)
 
 
