@@ -254,17 +254,20 @@ def fig_locus(cmp, out: Path):
 def fig_study(study, out: Path):
     import matplotlib.pyplot as plt
 
-    fig, ax = plt.subplots(1, 2, figsize=(11, 3.8))
+    fig, axs = plt.subplots(2, 2, figsize=(11, 7), sharex=True)
     markers = {"analytic": "s", "simplified": "^", "full-fast": "o", "full-paper": "D", "dem": "*"}
-    for a, key, title in ((ax[0], "error_ref", "vs finest continuum"), (ax[1], "error_dem", "vs DEM")):
-        for i, t in enumerate(study["tiers"]):
-            e = t[key]["x_c"]
-            if e is None or not np.isfinite(e) or t["wall_s"] is None or not np.isfinite(t["wall_s"]):
-                continue
-            a.loglog([max(t["wall_s"], 1e-5)], [max(e, 1e-6)], markers.get(t["family"], "o"), color=f"C{i % 10}",
-                     label=t["tier"])
-        a.set_xlabel("wall time / s (this machine)"); a.set_ylabel("x_c relative error"); a.set_title(title)
-    ax[1].legend(fontsize=6, loc="center left", bbox_to_anchor=(1, 0.5))
+    for row, q, qlab in ((0, "x_c", "x_c relative error"), (1, "profile", "profile RMS / Q0")):
+        for a, key, title in ((axs[row, 0], "error_ref", "vs finest continuum"), (axs[row, 1], "error_dem", "vs DEM")):
+            for i, t in enumerate(study["tiers"]):
+                e = t[key][q]
+                if e is None or not np.isfinite(e) or t["wall_s"] is None or not np.isfinite(t["wall_s"]):
+                    continue
+                a.loglog([max(t["wall_s"], 1e-5)], [max(e, 1e-6)], markers.get(t["family"], "o"),
+                         color=f"C{i % 10}", label=t["tier"])
+            a.set_ylabel(qlab); a.set_title(f"{q} {title} (errors < 1e-6 drawn at 1e-6)", fontsize=9)
+            if row == 1:
+                a.set_xlabel("wall time / s (this machine)")
+    axs[0, 1].legend(fontsize=6, loc="center left", bbox_to_anchor=(1, 0.5))
     return _save(fig, out)
 
 
@@ -376,6 +379,24 @@ def build_report(run: Path) -> Path:
     return rdir / "index.html"
 
 
+def summary_html(m, study) -> str:
+    """One paragraph: the calibrated C_liq, the DEM-continuum agreement, the cheapest tiers."""
+    xe = [v for v in m["x_c_rel_error"].values() if v is not None]
+    pe = [v for v in m["profile_l2_error"].values() if v is not None]
+    parts = [f"Calibrated C_liq* = {m['C_liq']:.4g} +- {m['C_liq_err']:.2g}."]
+    if xe:
+        parts.append(f"The calibrated full model follows the DEM peak x_c(t) within {100 * max(xe):.1f} % "
+                     f"(worst height) and its last-time profiles within {max(pe):.3g} Q0 (RMS).")
+    if study is not None:
+        from workflow.predict import predict
+        for tol in (0.05, 0.01):
+            d = predict(study, tol, "x_c", "reference")
+            if d["tier"]:
+                parts.append(f"Cheapest tier within {100 * tol:g} % of the finest continuum model in x_c: "
+                             f"{d['tier']} ({d['wall_s']:.2g} s).")
+    return "<p><b>Summary.</b> " + html.escape(" ".join(parts)) + "</p>"
+
+
 def render_html(run, m, cal, cmp, study, variants, figs) -> str:
     esc = html.escape
     fitp = m["fit"]
@@ -383,6 +404,7 @@ def render_html(run, m, cal, cmp, study, variants, figs) -> str:
              "<p>DEM (LIGGGHTS + liquid-migration contact model) against the continuum model "
              "dQ/dt = C_liq lap(gdot Q) (MODEL.md 3.1). Non-dimensional units (lengths / d_p, time x gdot_c^s). "
              "Wall times measured on this (shared, 2-core) machine.</p>",
+             summary_html(m, study),
              "<h2>Fitted parameters</h2>",
              _table([["C_liq* (calibrated)", m["C_liq"], m["C_liq_err"]],
                      ["C_liq / m^2", m["C_liq_m2"], m["C_liq_err_m2"]],
