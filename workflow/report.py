@@ -379,6 +379,10 @@ def build_report(run: Path) -> Path:
     return rdir / "index.html"
 
 
+def _g(v) -> str:
+    return "n/a" if v is None else f"{v:.3g}"
+
+
 def summary_html(m, study) -> str:
     """One paragraph: the calibrated C_liq, the DEM-continuum agreement, the cheapest tiers."""
     xe = [v for v in m["x_c_rel_error"].values() if v is not None]
@@ -389,9 +393,11 @@ def summary_html(m, study) -> str:
                      f"(worst height) and its last-time profiles within {max(pe):.3g} Q0 (RMS).")
     if study is not None:
         from workflow.predict import predict
+        seen = set()
         for tol in (0.05, 0.01):
             d = predict(study, tol, "x_c", "reference")
-            if d["tier"]:
+            if d["tier"] and d["tier"] not in seen:
+                seen.add(d["tier"])
                 parts.append(f"Cheapest tier within {100 * tol:g} % of the finest continuum model in x_c: "
                              f"{d['tier']} ({d['wall_s']:.2g} s).")
     return "<p><b>Summary.</b> " + html.escape(" ".join(parts)) + "</p>"
@@ -420,9 +426,9 @@ def render_html(run, m, cal, cmp, study, variants, figs) -> str:
              _table([[k, m["x_c_rel_error"][k], m["phi_rel_error"][k], m["profile_l2_error"][k]]
                      for k in m["x_c_rel_error"]], ["height", "x_c rel. error", "phi rel. error",
                                                       "profile RMS / Q0 (last t)"]),
-             f"<p>Peak locus x_c(z) mean relative error: {m['peak_locus_rel_error']}; whole-field RMS / Q0 at the "
-             f"last time: {m['field_l2_error']}. DEM liquid drift (relative): {m['liquid_drift']}; continuum "
-             f"mass drift: {m['continuum_mass_drift']}.</p>",
+             f"<p>Peak locus x_c(z) mean relative error: {_g(m['peak_locus_rel_error'])}; whole-field RMS / Q0 "
+             f"at the last time: {_g(m['field_l2_error'])}. DEM liquid drift (relative): {_g(m['liquid_drift'])}; "
+             f"continuum mass drift: {_g(m['continuum_mass_drift'])}.</p>",
              "<h2>Stage wall times</h2>",
              _table([[k, v] for k, v in m["stage_wall_s"].items()], ["stage", "wall s"])]
     if study is not None:
