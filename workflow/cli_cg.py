@@ -93,6 +93,15 @@ def _run_defaults(args):
     except (OSError, json.JSONDecodeError) as exc:
         raise UserError(f"{layout.run_json(run)}: unreadable ({exc})") from None
     dt = args.dt if args.dt is not None else rj.get("dt")
+    # the DEM runner records the bridge dump's columns; None: no liquid model, no bridge volumes
+    names = rj.get("bridges_columns", "absent")
+    if names is None and args.bridges is None:
+        bridges = None
+    elif isinstance(names, list) and args.bridge_columns is None:
+        alias = {"id_i": "idi", "id_j": "idj", "bridge_volume": "vb"}
+        keys = {alias.get(n, n): k + 1 for k, n in enumerate(names)}
+        args.bridge_columns = ",".join(f"{k}={keys[k]}" for k in
+                                       ("xi", "yi", "zi", "xj", "yj", "zj", "idi", "idj", "vb") if k in keys)
     heights = [float(rj[k]) for k in ("H_bed", "H") if isinstance(rj.get(k), (int, float))]
     d_p = rj.get("d_p")
     ztop = max(heights) + 3.0 * float(d_p) if heights and isinstance(d_p, (int, float)) else None

@@ -225,7 +225,9 @@ def test_run_dir_shortcuts_use_the_run_layout(dumps, tmp_path):
         shutil.copy(f, run / "dem" / "dumps" / f.name)
     for f in dumps.glob("bridges.*.txt.gz"):  # the layout's bridges glob is bridges.*.txt
         (run / "dem" / "dumps" / f.name[:-3]).write_bytes(__import__("gzip").decompress(f.read_bytes()))
-    (run / "dem" / "run.json").write_text(json.dumps({"dt": 2e-5, "d_p": 0.9e-3, "H": 0.008, "H_bed": 0.0085}))
+    names = ["xi", "yi", "zi", "xj", "yj", "zj", "id_i", "id_j", "periodic", "bridge_volume"]
+    (run / "dem" / "run.json").write_text(json.dumps({"dt": 2e-5, "d_p": 0.9e-3, "H": 0.008, "H_bed": 0.0085,
+                                                      "bridges_columns": names}))
     p = cli("cg", run, "--grid", "60,20", "--window", "3", "--json")
     assert p.returncode == 0, p.stderr
     cg = read_fields(run / "cg" / "fields.h5")
@@ -233,6 +235,7 @@ def test_run_dir_shortcuts_use_the_run_layout(dumps, tmp_path):
     np.testing.assert_allclose(cg.t, [1000 * 2e-5, 4000 * 2e-5])          # dt of run.json
     assert cg.attrs["z_hi"] == pytest.approx(0.0085 + 3 * 0.9e-3)          # grid up to H_bed + 3 d_p
     assert len(cg.attrs["bridges_sources"]) == 6
+    assert cg.attrs["bridge_columns"] == "xi=1,yi=2,zi=3,xj=4,yj=5,zj=6,idi=7,idj=8,vb=10"
     np.testing.assert_allclose(cg.integral("Q"), cg.scalars["liquid_in_domain"], rtol=1e-9)
     p = cli("fit", run)
     assert p.returncode == 0, p.stderr
@@ -240,6 +243,12 @@ def test_run_dir_shortcuts_use_the_run_layout(dumps, tmp_path):
     assert fit["z0"] == 0.0 and len(fit["W"]) > 3
     p = cli("fit", tmp_path / "runs" / "nothing")
     assert p.returncode == 2
+    # a run without a liquid model (bridges_columns null): the bridge dumps are not liquid
+    (run / "dem" / "run.json").write_text(json.dumps({"dt": 2e-5, "bridges_columns": None}))
+    p = cli("cg", run, "--grid", "60,20", "--out", tmp_path / "dry.h5")
+    assert p.returncode == 0, p.stderr
+    dry = read_fields(tmp_path / "dry.h5")
+    assert dry.attrs["bridges_sources"] == [] and np.all(dry.scalars["bridge_total"] == 0)
 
 
 def test_streamed_file_equals_in_memory_result(dumps, serial_h5):
