@@ -38,7 +38,7 @@ namespace ContactModels {
 namespace {
 const char *CALLER = "cohesion model liquid/migration";
 const char *EXCH = "liquidMigrationExchange";
-enum { X_FILM = 0, X_RELEASED = 1, X_NWET = 2, X_NFORM = 3, X_N = 4 };
+using namespace liquid_migration_detail;
 }
 
 CohesionModel<COHESION_LIQUID_MIGRATION>::CohesionModel(LAMMPS *lmp, IContactHistorySetup *hsetup,
@@ -222,34 +222,6 @@ void CohesionModel<COHESION_LIQUID_MIGRATION>::connectToProperties(PropertyRegis
 
 // ---------------------------------------------------------------- forces
 
-void CohesionModel<COHESION_LIQUID_MIGRATION>::applyForce(double F, const double en[3], double area_ratio,
-                                                          bool is_wall, ForceData &i_forces,
-                                                          ForceData &j_forces) const
-{
-  // attractive: pulls i towards j (en points from j to i)
-  const double fx = -F * en[0], fy = -F * en[1], fz = -F * en[2];
-  if (is_wall) {
-    i_forces.delta_F[0] += fx * area_ratio;
-    i_forces.delta_F[1] += fy * area_ratio;
-    i_forces.delta_F[2] += fz * area_ratio;
-  } else {
-    i_forces.delta_F[0] += fx;
-    i_forces.delta_F[1] += fy;
-    i_forces.delta_F[2] += fz;
-    j_forces.delta_F[0] -= fx;
-    j_forces.delta_F[1] -= fy;
-    j_forces.delta_F[2] -= fz;
-  }
-}
-
-// Willett et al. (2000), simplified (MODEL.md 3.2): F0 / (1 + 1.05 s^ + 2.5 s^^2), s^ = s sqrt(r/V_b)
-static inline double willett(double F0, double s, double reff, double Vb)
-{
-  if (s <= 0.) return F0;
-  const double sh = s * std::sqrt(reff / Vb);
-  return F0 / (1. + 1.05 * sh + 2.5 * sh * sh);
-}
-
 // ---------------------------------------------------------------- pass hooks (pairs)
 
 void CohesionModel<COHESION_LIQUID_MIGRATION>::ensurePassBuffers()
@@ -265,84 +237,14 @@ void CohesionModel<COHESION_LIQUID_MIGRATION>::beginPass(SurfacesIntersectData &
   pass_active = sidata.computeflag && sidata.shearupdate;
   if (!pass_active) return;
   ensurePassBuffers();
+  // snapshot of the films for this step, identical on every copy of a pair (ghosts are
+  // refreshed here: LIGGGHTS does not communicate fix property/atom at borders)
   double **x = fix_exch->array_atom;
-  const int nall = atom->nlocal + atom->nghost;
+  const double *film = fix_film->vector_atom;
+  const int nlocal = atom->nlocal, nall = nlocal + atom->nghost;
+  for (int p = 0; p < nlocal; p++) x[p][X_FILM] = film[p];
   for (int p = 0; p < nall; p++) x[p][X_RELEASED] = x[p][X_NWET] = x[p][X_NFORM] = 0.;
-}
-
-void CohesionModel<COHESION_LIQUID_MIGRATION>::surfacesIntersect(SurfacesIntersectData &sidata,
-                                                                  ForceData &i_forces, ForceData &j_forces)
-{
-  if (sidata.is_wall) { wallContact(sidata, true, sidata.en, i_forces, j_forces); return; }
-
-  double *h = &sidata.contact_history[history_offset];
-  const double Vb = h[0];
-  const int i = sidata.i, j = sidata.j;
-  const bool own_j = j < atom->nlocal;
-  if (Vb > 0.) {
-    // touching and wet: constant force 2 pi r gamma cos(theta), r = 2 R1 R2/(R1+R2) (3.2)
-    const double reff = 2. * sidata.radi * sidata.radj / (sidata.radi + sidata.radj);
-    const double F0 = reff * forceFactor[sidata.itype * ntab + sidata.jtype];
-    applyForce(F0, sidata.en, 1., false, i_forces, j_forces);
-    if (sidata.contact_flags) *sidata.contact_flags |= CONTACT_COHESION_MODEL;
-    if (pass_active) {
-      wet.push_back({h, sidata.contact_flags, i, j});
-      double **x = fix_exch->array_atom;
-      x[i][X_NWET] += 1.;
-      seen[i] += 0.5 * Vb;
-      if (own_j) { x[j][X_NWET] += 1.; seen[j] += 0.5 * Vb; }
-    }
-  } else if (pass_active) {
-    // dry contact: candidate for formation (3.1), decided in endPass
-    form.push_back({h, sidata.contact_flags, i, j});
-    double **x = fix_exch->array_atom;
-    x[i][X_NFORM] += 1.;
-    if (own_j) x[j][X_NFORM] += 1.;
-  }
-}
-
-void CohesionModel<COHESION_LIQUID_MIGRATION>::surfacesClose(SurfacesCloseData &scdata, ForceData &i_forces,
-                                                              ForceData &j_forces)
-{
-  if (!scdata.contact_history) return;
-  double *h = &scdata.contact_history[history_offset];
-  const double Vb = h[0];
-  if (!(Vb > 0.)) return;  // dry and separated: nothing (the common case: return early)
-  const double r = std::sqrt(scdata.rsq);
-  const double dn = std::sqrt(scdata.delta[0] * scdata.delta[0] + scdata.delta[1] * scdata.delta[1] +
-                              scdata.delta[2] * scdata.delta[2]);
-  const double en[3] = {scdata.delta[0] / dn, scdata.delta[1] / dn, scdata.delta[2] / dn};
-  if (scdata.is_wall) { wallContact(scdata, false, en, i_forces, j_forces); return; }
-  const int i = scdata.i, j = scdata.j;
-  const bool own_j = j < atom->nlocal;
-  const int tt = scdata.itype * ntab + scdata.jtype;
-  const double s = r - scdata.radsum;
-  const double sc = ruptureFactor[tt] * std::cbrt(Vb);  // rupture distance (3.2, Lian et al.)
-  if (s > sc) {
-    // rupture: half to each side, shared out in endPass (3.3)
-    if (pass_active) {
-      h[0] = 0.;
-      if (scdata.contact_flags) *scdata.contact_flags &= ~CONTACT_COHESION_MODEL;
-      double **x = fix_exch->array_atom;
-      x[i][X_RELEASED] += 0.5 * Vb;
-      seen[i] += 0.5 * Vb;
-      fix_events->array_atom[i][1] += 0.5;
-      if (own_j) { x[j][X_RELEASED] += 0.5 * Vb; seen[j] += 0.5 * Vb; fix_events->array_atom[j][1] += 0.5; }
-    }
-    return;
-  }
-  const double reff = 2. * scdata.radi * scdata.radj / scdata.radsum;
-  const double F0 = reff * forceFactor[tt];
-  applyForce(willett(F0, s, reff, Vb), en, 1., false, i_forces, j_forces);
-  scdata.has_force_update = true;
-  if (scdata.contact_flags) *scdata.contact_flags |= CONTACT_COHESION_MODEL;
-  if (pass_active) {
-    wet.push_back({h, scdata.contact_flags, i, j});
-    double **x = fix_exch->array_atom;
-    x[i][X_NWET] += 1.;
-    seen[i] += 0.5 * Vb;
-    if (own_j) { x[j][X_NWET] += 1.; seen[j] += 0.5 * Vb; }
-  }
+  fix_exch->do_forward_comm();
 }
 
 void CohesionModel<COHESION_LIQUID_MIGRATION>::endPass(SurfacesIntersectData &, ForceData &, ForceData &)
@@ -351,10 +253,8 @@ void CohesionModel<COHESION_LIQUID_MIGRATION>::endPass(SurfacesIntersectData &, 
   pass_active = false;
   const int nlocal = atom->nlocal;
   double *film = fix_film->vector_atom;
+  fix_exch->do_forward_comm();  // released, n_wet, n_form of the ghosts (film: beginPass snapshot)
   double **x = fix_exch->array_atom;
-  for (int p = 0; p < nlocal; p++) x[p][X_FILM] = film[p];
-  fix_exch->do_forward_comm();
-  x = fix_exch->array_atom;
 
   credit.assign(nlocal, 0.);
   debit.assign(nlocal, 0.);
@@ -386,7 +286,8 @@ void CohesionModel<COHESION_LIQUID_MIGRATION>::endPass(SurfacesIntersectData &, 
   }
 
   // (3.1) formation on contact: each particle offers (V_f - V_min) / n_form to each of its
-  // formation candidates of this step; the bridge takes all of it up to V_max, beyond
+  // formation candidates of this step (dry touching pairs with V_f > V_min on either side;
+  // n_form of a particle with film thus counts all its dry touching contacts); the bridge takes all of it up to V_max, beyond
   // that V_max with shares proportional to the offers
   for (const BridgeRef &b : form) {
     const bool own_j = b.j < nlocal;
@@ -482,7 +383,7 @@ void CohesionModel<COHESION_LIQUID_MIGRATION>::wallContact(SurfacesCloseData &sc
     }
     return;
   }
-  applyForce(willett(F0, s, reff, Vb), en, scdata.area_ratio, true, i_forces, j_forces);
+  applyForce(liquid_migration_willett(F0, s, reff, Vb), en, scdata.area_ratio, true, i_forces, j_forces);
   scdata.has_force_update = true;
 }
 

@@ -81,4 +81,6 @@ private:
 }  // namespace ContactModels
 }  // namespace LIGGGHTS
 
+#include "cohesion_model_liquid_migration_inline.h"
+
 #endif
