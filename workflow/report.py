@@ -11,6 +11,7 @@ import html
 import json
 import math
 import time
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -111,7 +112,9 @@ def fig_velocity(dem, out: Path, W_used=None):
         xs = dem.raw["x_full_m"] / dem.scales.d_p
         zs = dem.raw["z_m"] / dem.scales.d_p
         sheared = dem.raw["t_all_s"] > dem.raw["t_shear_s"]
-        v = np.nanmean(vy[sheared], axis=0) if sheared.any() else vy[-1]
+        with np.errstate(all="ignore"), warnings.catch_warnings():
+            warnings.simplefilter("ignore", RuntimeWarning)          # rows above the bed are all NaN
+            v = np.nanmean(vy[sheared], axis=0) if sheared.any() else vy[-1]
         v = v / dem.scales.velocity_m_s
         for h in (0.3 * dem.H, 0.55 * dem.H, 0.8 * dem.H):
             r = int(np.argmin(np.abs(zs - h)))
