@@ -19,7 +19,7 @@ import numpy as np
 from workflow import layout
 from workflow.atomic import atomic_path
 from workflow.calibrate import regrid
-from workflow.compare import compare_fields, height_key, row_baseline
+from workflow.compare import compare_fields, height_key
 from workflow.errors import UserError
 from workflow.run_inputs import load, read_json
 from workflow.validation_runs import load_calibration, read_calibrated

@@ -8,7 +8,6 @@ records the scales (workflow.units) as attributes.
 from __future__ import annotations
 
 import json
-import math
 import time
 from pathlib import Path
 
@@ -26,12 +25,6 @@ N_FINE = 49
 
 def calibrated_file(run: Path) -> Path:
     return layout.continuum_dir(run) / "calibrated.h5"
-
-
-def analytic_V(V: float, convention: str) -> float:
-    """V to pass to the paper-convention closed forms: the erf profile V/(sqrt(pi) W) e^-(x/W)^2
-    equals the paper's sqrt(2/pi) V'/W e^-(x/W)^2 with V' = V / sqrt(2) (MODEL.md 2.2)."""
-    return V / math.sqrt(2.0) if convention == "erf" else V
 
 
 def load_calibration(run: Path) -> dict:

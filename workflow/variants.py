@@ -15,7 +15,6 @@ calibration objective) and the max over the comparison heights of the x_c error.
 """
 from __future__ import annotations
 
-import json
 import time
 import warnings
 from pathlib import Path
