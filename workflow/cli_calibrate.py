@@ -25,6 +25,9 @@ def add_arguments(p):
                    help="shear-rate prefactor of (2.2) (default erf: the derivative of the fitted v_y)")
     p.add_argument("--initial", choices=("dem", "uniform"), default="dem",
                    help="continuum initial state: the DEM one (default) or uniform Q0")
+    p.add_argument("--profile", choices=("auto", "fit21", "measured"), default="auto",
+                   help="band width W(z): the (2.1) fit, the erf-fit W(z) of fit.json, or auto (the (2.1) fit "
+                        "when it is sane, default)")
     p.add_argument("--c-range", default="0.01,100", help="search range of C_liq* (default 0.01,100)")
     p.add_argument("--bootstrap", type=int, default=200, help="bootstrap samples over snapshots (default 200)")
     p.add_argument("--json", action="store_true", help="print the result as JSON")
@@ -59,6 +62,7 @@ def run(args) -> int:
     run_dir = resolve_run(args.run, need=layout.fit_file, what="W(z) fit; run `wetshear fit RUN_DIR`")
     dem = load(run_dir)
     cal = calibrate(dem, nx=args.nx, nz=args.nz, convention=args.convention, initial=args.initial,
+                    profile=args.profile,
                     c_lo=lo, c_hi=hi, n_boot=args.bootstrap)
     write_json(layout.calibration_file(run_dir), cal)
     if args.json:

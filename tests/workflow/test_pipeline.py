@@ -69,8 +69,15 @@ def check_metrics(run: Path):
 def test_synthetic_chain(tmp_path):
     root = tmp_path / "runs"
     run = make_run(root / "syn", C_true=1.5, noise=0.003)
-    ws(["calibrate", "syn"], root)
+    ws(["calibrate", "syn", "--profile", "measured"], root)       # the erf-fit W(z) of fit.json ...
+    m_meas = json.loads((run / "calibrate" / "calibration.json").read_text())
+    assert m_meas["profile"] == "measured" and abs(m_meas["C_liq"] - 1.5) / 1.5 < 0.02
+    ws(["calibrate", "syn"], root)                                  # ... and the (2.1) fit (auto)
     ws(["calibrate", "syn", "--continuum"], root)
+    import h5py
+    with h5py.File(run / "continuum" / "calibrated.h5") as f:           # units and scales recorded
+        assert f.attrs["scale_length_scale_m"] == pytest.approx(1e-3)
+        assert f.attrs["scale_time_scale_s"] > 0 and "non-dimensional" in f.attrs["units"]
     shutil.copytree(run, root / "syn2")            # a second 'DEM size' identical to the first
     ws(["study", "syn", "--quick", "--dem-runs", "syn2"], root)
     ws(["calibrate", "syn", "--variants"], root)
