@@ -47,7 +47,7 @@ CohesionModel<COHESION_LIQUID_MIGRATION>::CohesionModel(LAMMPS *lmp, IContactHis
       history_offset(0), is_wall_model(cmb ? cmb->is_wall() : false),
       surfaceTension(0.), maxBridgeVolume(0.), minBridgeVolume(0.), chi(1.), ntab(0), stopOnLost(false),
       fix_film(0), fix_share(0), fix_pairshare(0), fix_wallshare(0), fix_lost(0), fix_events(0), fix_exch(0),
-      pass_active(false)
+      pass_active(false), n_released(0)
 {
   // bridge volume V_b (m^3); symmetric ("0"): both copies of a pair hold the same value
   history_offset = hsetup->add_history_value("liquidBridgeVolume", "0");
@@ -236,6 +236,7 @@ void CohesionModel<COHESION_LIQUID_MIGRATION>::beginPass(SurfacesIntersectData &
 {
   pass_active = sidata.computeflag && sidata.shearupdate;
   if (!pass_active) return;
+  n_released = 0;
   ensurePassBuffers();
   // snapshot of the films for this step, identical on every copy of a pair (ghosts are
   // refreshed here: LIGGGHTS does not communicate fix property/atom at borders)
@@ -253,6 +254,24 @@ void CohesionModel<COHESION_LIQUID_MIGRATION>::endPass(SurfacesIntersectData &, 
   pass_active = false;
   const int nlocal = atom->nlocal;
   double *film = fix_film->vector_atom;
+  double *share = fix_share->vector_atom;
+  double *pairshare = fix_pairshare->vector_atom;
+  double *wallshare = fix_wallshare->vector_atom;
+
+  // quiet step (no rupture and no formation candidate on any rank): bridges, films and
+  // shares are unchanged; only the lost-liquid check runs
+  int events_local = (n_released > 0 || !form.empty()) ? 1 : 0, events = 0;
+  MPI_Allreduce(&events_local, &events, 1, MPI_INT, MPI_MAX, world);
+  n_released = 0;
+  if (!events) {
+    checkLost(nlocal, pairshare);
+    for (int p = 0; p < nlocal; p++) {  // the evaluated bridges are all there is
+      pairshare[p] = seen[p];
+      share[p] = seen[p] + wallshare[p];
+    }
+    return;
+  }
+
   fix_exch->do_forward_comm();  // released, n_wet, n_form of the ghosts (film: beginPass snapshot)
   double **x = fix_exch->array_atom;
 
@@ -306,22 +325,27 @@ void CohesionModel<COHESION_LIQUID_MIGRATION>::endPass(SurfacesIntersectData &, 
     if (own_j) { debit[b.j] += dj; newshare[b.j] += 0.5 * Vb; fix_events->array_atom[b.j][0] += 0.5; }
   }
 
-  // apply to owned atoms; lost liquid = pair-bridge share held at the start of the step
-  // that no evaluated contact accounted for (a wet pair that left the lists unruptured)
-  double *share = fix_share->vector_atom;
-  double *pairshare = fix_pairshare->vector_atom;
-  double *wallshare = fix_wallshare->vector_atom;
+  // apply to owned atoms, then the lost-liquid check against the shares held at the start
+  for (int p = 0; p < nlocal; p++) film[p] += credit[p] - debit[p];
+  checkLost(nlocal, pairshare);
+  for (int p = 0; p < nlocal; p++) {
+    pairshare[p] = newshare[p];
+    share[p] = newshare[p] + wallshare[p];
+  }
+}
+
+// Lost liquid = pair-bridge share held at the start of the step that no evaluated contact
+// accounted for (a wet pair that left LIGGGHTS' evaluation range unruptured).
+void CohesionModel<COHESION_LIQUID_MIGRATION>::checkLost(int nlocal, const double *pairshare)
+{
   double *lost = fix_lost->vector_atom;
   int nlost = 0;
   for (int p = 0; p < nlocal; p++) {
-    film[p] += credit[p] - debit[p];
     const double missing = pairshare[p] - seen[p];
     if (std::fabs(missing) > 1e-9 * std::max(pairshare[p], seen[p])) {
       lost[p] += missing;
       if (missing > 0.) nlost++;
     }
-    pairshare[p] = newshare[p];
-    share[p] = newshare[p] + wallshare[p];
   }
   if (stopOnLost) {
     int nlost_all = 0;

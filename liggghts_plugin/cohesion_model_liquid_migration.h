@@ -45,6 +45,7 @@ private:
   void findPerAtomProperties();
   void readParameters();
   void ensurePassBuffers();
+  void checkLost(int nlocal, const double *pairshare);
   double pairAngle(int itype, int jtype) const;
   void tabulateAngles();
   void applyForce(double F, const double en[3], double area_ratio, bool is_wall,
@@ -74,6 +75,7 @@ private:
 
   // pass state (pair instance only)
   bool pass_active;
+  int n_released;  // ruptures seen by this rank in the current pass
   std::vector<BridgeRef> wet, form;
   std::vector<double> seen, credit, debit, newshare;
 };

@@ -96,6 +96,7 @@ inline void CohesionModel<COHESION_LIQUID_MIGRATION>::surfacesClose(SurfacesClos
   if (s > sc) {
     // rupture: half to each side, shared out in endPass (3.3)
     if (pass_active) {
+      n_released++;
       h[0] = 0.;
       if (scdata.contact_flags) *scdata.contact_flags &= ~CONTACT_COHESION_MODEL;
       double **x = fix_exch->array_atom;
