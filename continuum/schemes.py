@@ -37,21 +37,58 @@ class IntegrationInfo:
 # ----------------------------------------------------------------------------------------
 # theta scheme on tridiagonal operators
 class ThetaTridiag:
-    """One theta step of a tridiagonal operator (lower, diag, upper) at step ``dt``."""
+    """One theta step of a tridiagonal operator (lower, diag, upper) at step ``dt``.
+
+    The implicit matrix A = I - f dt M is solved, when possible, through its symmetric form
+    D A D^-1 (M = C L diag(gdot) is similar to a symmetric matrix; D from the ratios of the
+    off-diagonals, reset at decoupled line breaks) with LAPACK's SPD tridiagonal pttrf/pttrs,
+    about twice as fast as the general gttrs; otherwise (e.g. gdot = 0 somewhere) gttrf/gttrs.
+    """
 
     def __init__(self, lower, diag, upper, dt: float, f: float):
         self.dt, self.f = dt, f
         a = (1.0 - f) * dt
         self.bl, self.bd, self.bu = a * lower, 1.0 + a * diag, a * upper
-        dl, d, du, du2, ipiv, info = lapack.dgttrf(-f * dt * lower, 1.0 - f * dt * diag, -f * dt * upper)
+        al, ad, au = -f * dt * lower, 1.0 - f * dt * diag, -f * dt * upper
+        self._sym = self._symmetrise(al, ad, au)
+        if self._sym is None:
+            dl, d, du, du2, ipiv, info = lapack.dgttrf(al, ad, au)
+            if info != 0:
+                raise np.linalg.LinAlgError(f"tridiagonal factorisation failed (info={info})")
+            self._lu = (dl, d, du, du2, ipiv)
+
+    @staticmethod
+    def _symmetrise(al, ad, au):
+        both_zero = (al == 0.0) & (au == 0.0)
+        same_sign = ((al < 0.0) & (au < 0.0)) | ((al > 0.0) & (au > 0.0))
+        if np.any(~same_sign & ~both_zero) or np.any(ad <= 0.0):
+            return None
+        with np.errstate(divide="ignore", invalid="ignore"):
+            logr = np.where(both_zero, 0.0, 0.5 * (np.log(np.abs(au)) - np.log(np.abs(al))))
+        logd = np.concatenate([[0.0], np.cumsum(logr)])
+        # restart the scaling in every decoupled segment so it cannot overflow
+        start = np.concatenate([[0], np.flatnonzero(both_zero) + 1])
+        seg_start = np.zeros(logd.size, dtype=int)
+        seg_start[start] = start
+        seg_start = np.maximum.accumulate(seg_start)
+        logd = logd - logd[seg_start]
+        if not np.all(np.abs(logd) < 600.0):
+            return None
+        D = np.exp(logd)
+        e = au * D[:-1] / D[1:]
+        dfac, efac, info = lapack.dpttrf(ad.copy(), e.copy())
         if info != 0:
-            raise np.linalg.LinAlgError(f"tridiagonal factorisation failed (info={info})")
-        self._lu = (dl, d, du, du2, ipiv)
+            return None
+        return D, dfac, efac
 
     def step(self, q: np.ndarray) -> np.ndarray:
         rhs = self.bd * q
         rhs[1:] += self.bl * q[:-1]
         rhs[:-1] += self.bu * q[1:]
+        if self._sym is not None:
+            D, dfac, efac = self._sym
+            y, info = lapack.dpttrs(dfac, efac, D * rhs)
+            return y / D
         x, info = lapack.dgttrs(*self._lu, rhs)
         return x
 

@@ -114,3 +114,27 @@ def test_unsplit_theta_scheme_agrees_with_split_and_substeps_on_the_paper_grid()
     assert r.info["positivity_number"] == pytest.approx(1.2445, abs=1e-3) and r.info["substeps"] == 2
     with pytest.raises(ValueError, match="violates positivity"):
         solve_full(times=[1e-4], scheme="paper", split=False, on_violation="refuse")
+
+
+def test_symmetrised_tridiagonal_solve_equals_general_solve():
+    from continuum import grid as fv
+    from continuum.schemes import ThetaTridiag, tridiagonals
+    x = (np.arange(300) + 0.5) * 0.1
+    g = pr.shear_rate(x, 1.5)                    # spans 1e-174 .. 12
+    parts = tridiagonals(fv.operator_1d(g, 3.099, 0.1))
+    sym = ThetaTridiag(*parts, 1e-2, 0.5)
+    assert sym._sym is not None
+    gen = ThetaTridiag(*parts, 1e-2, 0.5)
+    gen._sym = None
+    from scipy.linalg import lapack
+    al, ad, au = -0.5e-2 * parts[0], 1 - 0.5e-2 * parts[1], -0.5e-2 * parts[2]
+    dl, d, du, du2, ipiv, _ = lapack.dgttrf(al, ad, au)
+    gen._lu = (dl, d, du, du2, ipiv)
+    q = Q0 * (1 + np.sin(x))
+    assert np.allclose(sym.step(q.copy()), gen.step(q.copy()), rtol=1e-12, atol=0)
+    # a cell with gdot = 0 cannot be symmetrised: the general solver is used
+    g0 = g.copy()
+    g0[10] = 0.0
+    assert ThetaTridiag(*tridiagonals(fv.operator_1d(g0, 3.099, 0.1)), 1e-2, 0.5)._sym is None
+    r = solve_simplified(times=[1.0], gdot=g0, nx=300, scheme="paper", dt=1e-2)
+    assert rel_mass_drift(r) < 1e-12 and r.Q.min() >= 0
