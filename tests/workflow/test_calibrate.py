@@ -1,11 +1,15 @@
 """C_liq calibration on a synthetic continuum truth (known C_liq) and its uncertainty."""
+import sys
+from pathlib import Path
+
 import numpy as np
 import pytest
 
 from workflow.calibrate import ScaledSolution, calibrate, interp_matrix, regrid
 from workflow.run_inputs import fold_half, load
 
-from wf_synthetic import make_run
+sys.path.insert(0, str(Path(__file__).parent))   # works with any pytest --import-mode
+from wf_synthetic import make_run  # noqa: E402
 
 
 @pytest.mark.parametrize("C_true", [0.7, 2.0])

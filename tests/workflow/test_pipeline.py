@@ -14,7 +14,8 @@ from pathlib import Path
 
 import pytest
 
-from wf_synthetic import make_run
+sys.path.insert(0, str(Path(__file__).parent))   # works with any pytest --import-mode
+from wf_synthetic import make_run  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[2]
 WS = [sys.executable, "-m", "workflow.cli"]
