@@ -6,9 +6,9 @@
  *    periodic pair twice on one rank.  Every evaluation changes per-particle sums only for
  *    its owned atom i, and for j only if j < nlocal (then the pair is evaluated once).
  *  - all changes of V_b are decided in endPass from data that is identical on every copy:
- *    the history value itself and per-atom values forward-communicated in endPass
- *    (film snapshot, liquid released by ruptures, number of surviving wet bridges, number
- *    of formation candidates).
+ *    the history value itself, the film snapshot forward-communicated in beginPass and the
+ *    per-atom sums forward-communicated in endPass (liquid released by ruptures, number of
+ *    surviving wet bridges, number of formation candidates).
  */
 #include "cohesion_model_liquid_migration.h"
 
