@@ -1,6 +1,7 @@
 """`wetshear dem run SCENE [--np N] [--resume] [--force]`: a split-bottom scene on LIGGGHTS."""
 from __future__ import annotations
 
+import signal
 import sys
 
 
@@ -25,6 +26,8 @@ def run(args) -> int:
     from workflow.dem_runner import DemRunError, run_scene
     from workflow.scene import load_scene
 
+    # SIGTERM -> SystemExit, so the runner stops mpirun and its ranks on the way out
+    signal.signal(signal.SIGTERM, lambda *_: sys.exit(143))
     scene = load_scene(args.scene)
     if args.check:
         print(f"{scene.name}: {scene.n_free} free particles, t_c = {scene.collision_time_s:.4g} s, "

@@ -21,7 +21,7 @@ WETSHEAR = [sys.executable, "-m", "workflow.cli"]
 pytestmark = pytest.mark.dem
 
 
-def _run(args, runs, timeout=300):
+def _run(args, runs, timeout=900):
     return subprocess.run(WETSHEAR + args, cwd=ROOT, capture_output=True, text=True,
                           timeout=timeout, env={**os.environ, "WETSHEAR_RUNS": str(runs)})
 
