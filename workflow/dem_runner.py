@@ -163,7 +163,7 @@ def run_chunk(scene: Scene, run: Path, chunk: Chunk, state: dict, cmd: list[str]
     progress.start_chunk(chunk.step0)
     ref = state.get("liquid_reference")
     t0 = time.monotonic()
-    with open(rp.chunk_log(run, chunk.index), "w") as log:
+    with open(rp.chunk_log(run, chunk.index), "w", buffering=1) as log:
         proc = subprocess.Popen(cmd, cwd=dem_dir(run), env=env, stdout=subprocess.PIPE,
                                 stderr=subprocess.STDOUT, text=True, bufsize=1)
         try:

@@ -61,3 +61,29 @@ def test_passive_scene_migrates_liquid_without_force(tmp_path):
     last = atoms(run, info["dump_steps"][-1])
     assert np.std(last[last[:, COL["type"]] == 1, COL["f_liquidFilmVolume"]]) > 0
     assert json.loads(dem_complete(run).read_text())["liquid_drift_max_rel"] <= 1e-9
+
+
+def test_hertz_contact_scene_runs_wet(tmp_path):
+    """contact.model = "hertz" (Hertz-Mindlin + liquid/migration): runs, shears, conserves liquid."""
+    text = (ROOT / "dem_inputs" / "scenes" / "tiny.toml").read_text()
+    text = text.replace("shear_duration_s = 6.0", "shear_duration_s = 1.0")
+    text = text.replace('model = "hooke"', 'model = "hertz"')
+    scene = tmp_path / "tiny_hertz.toml"
+    scene.write_text(text)
+    runs = tmp_path / "runs"
+    res = subprocess.run([sys.executable, "-m", "workflow.cli", "dem", "run", str(scene)],
+                         cwd=ROOT, capture_output=True, text=True, timeout=600,
+                         env={**os.environ, "WETSHEAR_RUNS": str(runs)})
+    assert res.returncode == 0, res.stdout[-2000:] + res.stderr[-2000:]
+    run = runs / "tiny_hertz"
+    assert "pair_style      gran model hertz tangential history cohesion liquid/migration" in \
+        (run / "dem" / "in.liggghts").read_text()
+    info = run_info(run)
+    th = thermo(run)
+    wet = th[:, TCOL["step"]] >= info["shear_start_step"]
+    ref = info["n_free"] * info["film_volume_per_particle"]
+    assert np.max(np.abs(th[wet, TCOL["liquid_total"]] - ref)) / ref <= 1e-9
+    last = atoms(run, info["dump_steps"][-1])
+    top = last[(last[:, COL["type"]] == 1) & (last[:, COL["z"]] > 0.6 * info["H_bed"])]
+    x = top[:, COL["x"]] / info["d_p"]
+    assert top[x < -7, COL["vy"]].mean() < -0.3 * info["V"] < 0.3 * info["V"] < top[x > 7, COL["vy"]].mean()

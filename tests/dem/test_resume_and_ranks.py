@@ -14,7 +14,7 @@ import pytest
 
 from dem_dumps import TCOL, atoms, bridges, run_info, thermo
 from workflow.layout import dem_complete
-from workflow.run_paths import state_file
+from workflow.run_paths import chunk_log, state_file
 
 ROOT = Path(__file__).resolve().parents[2]
 WETSHEAR = [sys.executable, "-m", "workflow.cli"]
@@ -40,7 +40,16 @@ def test_resume_after_sigkill_equals_uninterrupted(tiny_run, tmp_path):
                 break
             assert proc.poll() is None, "the run ended before it could be killed"
             time.sleep(0.1)
-        time.sleep(1.5)  # mid-way through the next chunk
+        # kill mid-way through the running chunk: once its log shows a few thermo rows
+        k = json.loads(state.read_text())["next_chunk"]
+        log = chunk_log(runs / "tiny", k)
+        while time.monotonic() < t_end:
+            rows = [l for l in (log.read_text().splitlines() if log.exists() else [])
+                    if l.split() and l.split()[0].isdigit() and len(l.split()) == 9]
+            if len(rows) >= 4:
+                break
+            assert proc.poll() is None, "the run ended before it could be killed"
+            time.sleep(0.05)
         assert proc.poll() is None
     finally:
         os.killpg(proc.pid, signal.SIGKILL)  # the runner, mpirun and liggghts
