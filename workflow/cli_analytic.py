@@ -11,7 +11,7 @@ import time
 
 import numpy as np
 
-from workflow.cli_continuum import _floats, _num
+from workflow.cli_continuum import _num, _times
 from workflow.errors import UserError
 
 
@@ -44,14 +44,7 @@ def run(a) -> int:
         raise UserError(f"--Q0 must be positive, got {a.Q0}")
     if a.convention not in ("paper", "erf"):
         raise UserError(f"--convention: unknown convention {a.convention!r}")
-    if a.times is not None:
-        times = _floats(a.times, "--times")
-    else:
-        if not (math.isfinite(a.t_end) and a.t_end > 0):
-            raise UserError(f"--t-end must be positive, got {a.t_end}")
-        times = [a.t_end * k / 10 for k in range(1, 11)]
-    if any(t < 0 for t in times) or any(b <= c for c, b in zip(times, times[1:])):
-        raise UserError(f"--times must be >= 0 and strictly increasing, got {times}")
+    times = _times(a)
 
     from continuum import analytic as an
     from continuum.features import accumulated_liquid, peak_location

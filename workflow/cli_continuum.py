@@ -29,6 +29,21 @@ def _floats(text: str, name: str) -> list[float]:
     return vals
 
 
+def _times(a) -> list[float]:
+    """Output times from --times t1,t2,... (>= 0, strictly increasing) or 10 steps to --t-end."""
+    if a.times is not None:
+        times = _floats(a.times, "--times")
+    else:
+        if not (math.isfinite(a.t_end) and a.t_end > 0):
+            raise UserError(f"--t-end must be positive, got {a.t_end}")
+        times = [a.t_end * k / 10 for k in range(1, 11)]
+    if any(t < 0 for t in times):
+        raise UserError(f"--times must be >= 0, got {times}")
+    if any(b <= c for c, b in zip(times, times[1:])):
+        raise UserError(f"--times must be strictly increasing, got {times}")
+    return times
+
+
 def add_arguments(p) -> None:
     p.add_argument("--model", default=None, help="full (default) or simplified (implied by --W)")
     p.add_argument("--scheme", default="fast", help="fast (adaptive TR-BDF2, default) or paper (theta, dt=1e-4)")
@@ -84,16 +99,7 @@ def _validate(a):
             raise UserError(f"--W must be positive, got {a.W}")
         if a.z is not None:
             raise UserError("give either --W or --z for the simplified model, not both")
-    if a.times is not None:
-        times = _floats(a.times, "--times")
-    else:
-        if not (math.isfinite(a.t_end) and a.t_end > 0):
-            raise UserError(f"--t-end must be positive, got {a.t_end}")
-        times = [a.t_end * k / 10 for k in range(1, 11)]
-    if any(t < 0 for t in times):
-        raise UserError(f"--times must be >= 0, got {times}")
-    if any(b <= c for c, b in zip(times, times[1:])):
-        raise UserError(f"--times must be strictly increasing, got {a.times}")
+    times = _times(a)
     zs = _floats(a.z, "--z") if a.z is not None else list(DEFAULT_Z)
     if any(not (0.0 <= z <= a.H) for z in zs):
         raise UserError(f"--z values must lie in [0, H={a.H:g}], got {zs}")

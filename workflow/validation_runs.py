@@ -35,6 +35,14 @@ def load_calibration(run: Path) -> dict:
     return cal
 
 
+def calibrated_setup(dem, cal: dict):
+    """The continuum problem of ``dem`` rebuilt with the settings recorded by the calibration."""
+    st = cal["setup"]
+    return build_setup(dem, nx=int(st["nx"]), nz=int(st["nz"]), W_min=float(st["W_min"]),
+                       convention=st["convention"], initial=st["initial"],
+                       profile=st.get("profile", "auto"))
+
+
 def run_calibrated(run: Path) -> Path:
     """Solve every calibrated continuum tier for ``run`` and write continuum/calibrated.h5."""
     import h5py
@@ -45,10 +53,7 @@ def run_calibrated(run: Path) -> Path:
     run = Path(run)
     dem = load(run)
     cal = load_calibration(run)
-    st = cal["setup"]
-    setup = build_setup(dem, nx=int(st["nx"]), nz=int(st["nz"]), W_min=float(st["W_min"]),
-                        convention=st["convention"], initial=st["initial"],
-                        profile=st.get("profile", "auto"))
+    setup = calibrated_setup(dem, cal)
     C = float(cal["C_liq"])
     t_fine = np.linspace(0.0, float(dem.t[-1]), N_FINE)
     walls = {}

@@ -23,7 +23,7 @@ import numpy as np
 import scipy.sparse as sp
 
 from workflow import layout
-from workflow.calibrate import build_setup, fit_unit_solver, regrid
+from workflow.calibrate import fit_unit_solver, regrid
 from workflow.compare import compare_fields
 from workflow.errors import UserError
 
@@ -131,14 +131,11 @@ def _score(dem, setup, Q_dem_times):
 def run_variants(run: Path, *, n_boot: int = 50) -> dict:
     """Calibrate and score the baseline and the two variants; returns variants.json content."""
     from workflow.run_inputs import load
-    from workflow.validation_runs import load_calibration
+    from workflow.validation_runs import calibrated_setup, load_calibration
 
     dem = load(run)
     cal = load_calibration(run)
-    st = cal["setup"]
-    setup = build_setup(dem, nx=int(st["nx"]), nz=int(st["nz"]), W_min=float(st["W_min"]),
-                        convention=st["convention"], initial=st["initial"],
-                        profile=st.get("profile", "auto"))
+    setup = calibrated_setup(dem, cal)
     dz, dx = setup.H / setup.nz, setup.Lx / setup.nx
     lo, hi = float(cal["C_liq"]) / 10, float(cal["C_liq"]) * 10     # around the baseline calibration
     out = {}
