@@ -45,8 +45,31 @@ $(RUN)/calibrate/calibration.json: $(RUN)/cg/fit.json
 $(RUN)/continuum/calibrated.h5: $(RUN)/calibrate/calibration.json
 	$(call timed,continuum,$(WETSHEAR) calibrate $(RUN) --continuum)
 
-$(RUN)/continuum/study.json: $(RUN)/continuum/calibrated.h5
-	$(call timed,study,$(WETSHEAR) study $(RUN) $(STUDY_FLAGS))
+# Further DEM sizes of the scene, scored as DEM tiers by the study (each gets its own dem, cg and
+# fit stages under $(RUNS_ROOT)/NAME; their wall times land in this run's timings as dem_NAME, ...).
+# Default per scene below; `make validate SCENE=x DEM_SIZES="a b"` overrides, DEM_SIZES= none.
+SIZES_demo  := demo_ly4
+DEM_SIZES   ?= $(SIZES_$(SCENE))
+SIZE_FITS   := $(foreach s,$(DEM_SIZES),$(RUNS_ROOT)/$(s)/cg/fit.json)
+comma       := ,
+empty       :=
+space       := $(empty) $(empty)
+DEM_RUNS_FLAG := $(if $(strip $(DEM_SIZES)),--dem-runs $(subst $(space),$(comma),$(strip $(DEM_SIZES))))
+
+# finished stages of the other sizes are results, not intermediates: make must never delete them
+.PRECIOUS: $(RUNS_ROOT)/%/dem/complete.json $(RUNS_ROOT)/%/cg/fields.h5 $(RUNS_ROOT)/%/cg/fit.json
+
+$(RUNS_ROOT)/%/dem/complete.json:
+	$(call timed,dem_$*,$(WETSHEAR) dem run $* --np $(NP) --resume)
+
+$(RUNS_ROOT)/%/cg/fields.h5: $(RUNS_ROOT)/%/dem/complete.json
+	$(call timed,cg_$*,$(WETSHEAR) cg $(RUNS_ROOT)/$* $(CG_FLAGS))
+
+$(RUNS_ROOT)/%/cg/fit.json: $(RUNS_ROOT)/%/cg/fields.h5
+	$(call timed,fit_$*,$(WETSHEAR) fit $(RUNS_ROOT)/$*)
+
+$(RUN)/continuum/study.json: $(RUN)/continuum/calibrated.h5 $(SIZE_FITS)
+	$(call timed,study,$(WETSHEAR) study $(RUN) $(DEM_RUNS_FLAG) $(STUDY_FLAGS))
 
 $(RUN)/continuum/variants.json: $(RUN)/continuum/calibrated.h5
 	$(call timed,variants,$(WETSHEAR) calibrate $(RUN) --variants)

@@ -35,7 +35,10 @@ def timings_dir(run: Path) -> Path:
 def stage_walls(run: Path, cal: dict, cont: dict, study: dict | None) -> dict:
     """stage -> wall seconds: the pipeline's timings first, else what each output records."""
     out = {}
-    for st in STAGES:
+    # the pipeline's stages in order, then any further recorded ones (dem_NAME, cg_NAME, ... of
+    # the other DEM sizes the study scores)
+    extra = sorted(p.stem for p in timings_dir(run).glob("*.json") if p.stem not in STAGES)
+    for st in (*STAGES, *extra):
         p = timings_dir(run) / f"{st}.json"
         if p.exists():
             try:
