@@ -140,3 +140,12 @@ def test_rendered_input_has_plugin_processors_and_dumps(tmp_path):
     assert "id type x y z vx vy vz radius mass f_liquidFilmVolume f_liquidBridgeShare" in text
     assert "pair/gran/local pos id history" in text
     assert "@" not in text
+
+
+@pytest.mark.parametrize("scene", sorted(p.stem for p in (ROOT / "dem_inputs" / "scenes").glob("*.toml")))
+def test_every_shipped_scene_is_valid(scene):
+    """Each shipped scene loads, validates and plans its chunks (no LIGGGHTS run)."""
+    proc = subprocess.run([sys.executable, "-m", "workflow.cli", "dem", "run", scene, "--check"],
+                          cwd=ROOT, capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 0, proc.stderr
+    assert "free particles" in proc.stdout and "dt =" in proc.stdout
