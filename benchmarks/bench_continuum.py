@@ -108,8 +108,13 @@ def main():
     print(f"drift x_c(t) curve: best of 5 {dw * 1e3:.1f} ms wall ({CPU['drift'] * 1e3:.1f} ms CPU); x_c(72) = {xc[-1]:.4f}")
     ew, xe = best_of(lambda: an.drift_peak_estimate(t, W=3.0), 5)
     print(f"drift estimate x_e(t) curve: best of 5 {ew * 1e3:.2f} ms; x_e(72) = {xe[-1]:.4f}")
-    fw, xd = best_of(lambda: peak_location(x, np.array([an.diffusion_solution(x, tt, W=3.0) for tt in t]), Q0), 1)
-    print(f"diffusion x_c(t) curve: {fw * 1e3:.0f} ms; x_c(72) = {xd[-1]:.4f}")
+    fw, xd = best_of(lambda: peak_location(x, an.diffusion_solution(x, t, W=3.0), Q0), 5, "diff")
+    print(f"diffusion x_c(t) curve (all times in one call): best of 5 {fw * 1e3:.1f} ms wall "
+          f"({CPU['diff'] * 1e3:.1f} ms CPU); x_c(72) = {xd[-1]:.4f}")
+    lw, xl = best_of(lambda: peak_location(x, np.array([an.diffusion_solution(x, tt, W=3.0) for tt in t]), Q0), 3)
+    dw_, xdd = best_of(lambda: peak_location(x, np.array([an.diffusion_solution_direct(x, tt, W=3.0) for tt in t]), Q0), 1)
+    print(f"  one call per time: best of 3 {lw * 1e3:.1f} ms; dense erfc tables (diffusion_solution_direct): "
+          f"{dw_ * 1e3:.0f} ms; x_c(72) = {xl[-1]:.4f}, {xdd[-1]:.4f}")
 
 
 if __name__ == "__main__":

@@ -184,28 +184,165 @@ def drift_peak_estimate(t, *, W, C_liq=pr.C_LIQ, V=pr.V_PAPER, Q0=pr.Q0_PAPER, c
     return W * np.sqrt(ei_inverse(C * t + special.expi(0.5)))
 
 
-def diffusion_solution(x, t, *, W, C_liq=pr.C_LIQ, V=pr.V_PAPER, Q0=pr.Q0_PAPER,
-                       convention="paper", Q_init=None, x_faces=None):
-    """Q of the diffusion-only equation dQ'/dt = d2Q'/dxi2 at time t, on cell centres x.
-
-    The start Q_init (array on the centres, default uniform Q0) is taken piecewise constant
-    on the cells (faces x_faces, default midway, 0 and 2 x[-1] - x_faces[-2] at the ends);
-    Q'(xi) = sum_j Q_j s̄_j int_cell [l(xi - xi') + l(xi + xi')] dxi' with the heat kernel
-    l = (4 pi t)^-1/2 exp(-xi^2/4t) (reflection at xi = 0), s̄_j = dx_j / dxi_j, and
-    Q_i = Q'(xi_i)/s̄_i (the cell value of s, so t -> 0 returns Q_init exactly).  At the outer
-    end the mass that the kernel carries past the last face is reflected as well.
-    """
+def _diffusion_setup(x, W, C_liq, V, Q0, convention, Q_init, x_faces):
+    """Cell data of the kernel solution: faces, start q, xi of faces/centres, sbar = dx/dxi."""
     x = np.asarray(x, dtype=float)
     if x_faces is None:
         mid = 0.5 * (x[1:] + x[:-1])
         x_faces = np.concatenate([[0.0], mid, [x[-1] + (x[-1] - mid[-1])]])
     x_faces = np.asarray(x_faces, dtype=float)
+    if x_faces.shape != (x.size + 1,):
+        raise ValueError(f"x_faces needs {x.size + 1} entries (one more than x), got {x_faces.shape}")
     q = np.full(x.size, float(Q0)) if Q_init is None else np.asarray(Q_init, dtype=float)
-    if t == 0:
-        return q.copy()
+    if q.shape != x.shape:
+        raise ValueError(f"Q_init needs one value per cell ({x.size}), got shape {q.shape}")
     xf = xi_of_x(x_faces, W, C_liq, V, convention)
     xc = xi_of_x(x, W, C_liq, V, convention)
-    sbar = np.diff(x_faces) / np.diff(xf)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        sbar = np.diff(x_faces) / np.diff(xf)
+    return q, xf, xc, sbar
+
+
+def _frozen(q, out, xf, sbar):
+    """Where xi overflows or s underflows the diffusion rate (~ s^2) is nil: Q stays Q_init."""
+    frozen = ~np.isfinite(out) | ~np.isfinite(xf[1:]) | ~(sbar > 1e-300)
+    return np.where(frozen, q, out)
+
+
+# |z| beyond which 0.5 erfc(-z) is 0 or 1 to 0.5 erfc(9) = 2e-37 (below double rounding of any sum)
+_KERNEL_CUTOFF = 9.0
+
+
+def _banded_cdf_sum(alpha, beta, xf, r, dc, P):
+    """S[k, i] = sum_j dc_j F((alpha_i + beta xf_j)/r_k), F(z) = erfc(-z)/2, beta = +-1, xf ascending.
+
+    F is 1 (to 2e-37) for z > K and 0 for z < -K (K = _KERNEL_CUTOFF): those faces form a prefix
+    and a suffix of j, summed exactly from the prefix sums P of dc (P[m] = sum_{j<m} dc_j); erfc
+    is evaluated only on the band |z| < K, flattened over all (time, cell) rows at once.
+    P[m] = c_{m-1} is taken from the cell values (not a cumsum: no rounding from far cells).
+    """
+    nt, nx, nf = r.size, alpha.size, xf.size
+    A, R = alpha[None, :], r[:, None]
+    if beta < 0:    # z decreasing in j: F = 1 below the band
+        lo = np.searchsorted(xf, (A - _KERNEL_CUTOFF * R).ravel(), "left")
+        hi = np.searchsorted(xf, (A + _KERNEL_CUTOFF * R).ravel(), "right")
+        S = P[lo]
+    else:           # z increasing in j: F = 1 above the band
+        lo = np.searchsorted(xf, (-_KERNEL_CUTOFF * R - A).ravel(), "left")
+        hi = np.searchsorted(xf, (_KERNEL_CUTOFF * R - A).ravel(), "right")
+        S = P[-1] - P[hi]
+    counts = hi - lo
+    total = int(counts.sum())
+    if total:
+        rows = np.repeat(np.arange(nt * nx), counts)
+        start = np.cumsum(counts) - counts
+        j = np.arange(total) - np.repeat(start - lo, counts)
+        z = (alpha[rows % nx] + beta * xf[j]) / r[rows // nx]
+        S = S + np.bincount(rows, weights=dc[j] * (0.5 * special.erfc(-z)), minlength=nt * nx)
+    return S.reshape(nt, nx)
+
+
+def _cosine_series(xi_rows, xf, c, times, L):
+    """Q'(xi, t) of the piecewise-constant start c_j on [xf_j, xf_j+1] (cut at L), no flux at 0 and L.
+
+    Even periodic extension: Q' = sum_n A_n exp(-k_n^2 t) cos(k_n xi), k_n = n pi/L, exact
+    for the reflections at 0 and L (all images); A_n from the cell integrals of cos in closed
+    form.  Modes up to k^2 t_min = 40 (tail < e^-40 of the start's scale).  Returns (nt, nrows).
+    """
+    a, b = np.minimum(xf[:-1], L), np.minimum(xf[1:], L)
+    keep = b > a                                       # cells beyond the cut: no mass
+    a, b, c = a[keep], b[keep], c[keep]
+    nmodes = int(np.ceil(np.sqrt(40.0 / times.min()) * L / np.pi)) + 1
+    k = np.arange(nmodes) * (np.pi / L)
+    mid, half = 0.5 * (a + b), 0.5 * (b - a)
+    A = np.empty(nmodes)
+    A[0] = np.dot(c, b - a) / L
+    kk = k[1:, None]
+    A[1:] = (4.0 / L) * ((np.cos(kk * mid) * np.sin(kk * half)) @ c) / k[1:]
+    decay = np.exp(-np.outer(times, k * k)) * A
+    return decay @ np.cos(np.outer(k, xi_rows))
+
+
+def _time_groups(times, ratio=4.0):
+    """Indices of the positive times in groups with t_max <= ratio t_min (sorted)."""
+    order = np.argsort(times)
+    groups, start = [], 0
+    for m in range(1, order.size + 1):
+        if m == order.size or times[order[m]] > ratio * times[order[start]]:
+            groups.append(order[start:m])
+            start = m
+    return groups
+
+
+def diffusion_solution(x, t, *, W, C_liq=pr.C_LIQ, V=pr.V_PAPER, Q0=pr.Q0_PAPER,
+                       convention="paper", Q_init=None, x_faces=None):
+    """Q of the diffusion-only equation dQ'/dt = d2Q'/dxi2 at time(s) t, on cell centres x.
+
+    t a scalar gives (nx,), an array of times gives (nt, nx).
+    The start Q_init (array on the centres, default uniform Q0) is taken piecewise constant
+    on the cells (faces x_faces, default midway, 0 and 2 x[-1] - x_faces[-2] at the ends);
+    Q'(xi) = sum_j Q_j s̄_j int_cell [l(xi - xi') + l(xi + xi')] dxi' with the heat kernel
+    l = (4 pi t)^-1/2 exp(-xi^2/4t) (reflection at xi = 0), s̄_j = dx_j / dxi_j, and
+    Q_i = Q'(xi_i)/s̄_i (the cell value of s, so t -> 0 returns Q_init exactly).  At the outer
+    end xi_L the mass that the kernel carries past the last face is reflected as well.
+
+    Evaluation (same sums as diffusion_solution_direct, to ~1e-12 relative): the times are
+    grouped so that t_max <= 4 t_min, r = sqrt(4 t_max).  Cells with xi <= 18 r (where the xi
+    grid is dense) take the exact cosine series of the problem on [0, 36 r] with the start cut
+    at 27 r (the cut and the reflection at 36 r are > 9 r away: < erfc(9)); if xi_L < 36 r the
+    series on [0, xi_L] is used for all cells (it then reflects at xi_L exactly, all images).
+    The other cells take the erfc sums by parts over the faces, evaluated only where
+    |xi - xi'| < 9 r (elsewhere the kernel's cdf is 0 or 1 to 2e-37).
+    """
+    tt = np.asarray(t, dtype=float)
+    if np.any(~np.isfinite(tt)) or np.any(tt < 0):
+        raise ValueError(f"diffusion_solution needs finite times t >= 0, got {t!r}")
+    q, xf, xc, sbar = _diffusion_setup(x, W, C_liq, V, Q0, convention, Q_init, x_faces)
+    times = np.atleast_1d(tt).ravel()
+    out = np.empty((times.size, q.size))
+    out[times == 0] = q
+    with np.errstate(invalid="ignore", over="ignore"):
+        c = q * sbar                                  # initial density in xi (mass q_j dx_j)
+    c = np.where(np.isfinite(c), c, 0.0)              # cells beyond the xi overflow: none
+    dc = np.diff(c, prepend=0.0, append=0.0)          # dc_j = c_j - c_{j-1} on the faces
+    P = np.concatenate([[0.0], c, [0.0]])            # P[m] = sum_{j<m} dc_j = c_{m-1}, exactly
+    ok = np.isfinite(xc)
+    xe = xf[-1]
+    pos = np.flatnonzero(times > 0)
+    for g in (pos[m] for m in _time_groups(times[pos])):
+        tg = times[g]
+        r = np.sqrt(4.0 * tg)
+        rmax = r.max()
+        S = np.full((g.size, q.size), np.nan)
+        K = _KERNEL_CUTOFF
+        if np.isfinite(xe) and xe <= 4.0 * K * rmax:   # whole domain: exact reflection at xi_L
+            series, L, xfs = ok, xe, xf
+        else:                                            # start cut at 3K r, reflection at 4K r
+            series, L, xfs = ok & (xc <= 2.0 * K * rmax), 4.0 * K * rmax, np.minimum(xf, 3.0 * K * rmax)
+        if series.any():
+            S[:, series] = _cosine_series(xc[series], xfs, c, tg, L)
+        rest = ok & ~series
+        if rest.any():
+            a = xc[rest]
+            Sr = _banded_cdf_sum(a, -1.0, xf, r, dc, P) - _banded_cdf_sum(a, 1.0, xf, r, dc, P)
+            if np.isfinite(xe):                       # image cells [2 xi_L - b_j, 2 xi_L - a_j]
+                Sr -= _banded_cdf_sum(a - 2.0 * xe, 1.0, xf, r, dc, P)
+            S[:, rest] = Sr
+        with np.errstate(invalid="ignore", over="ignore", divide="ignore"):
+            res = S / sbar
+        out[g] = _frozen(q, res, xf, sbar)
+    return out[0] if tt.ndim == 0 else out.reshape(tt.shape + (q.size,))
+
+
+def diffusion_solution_direct(x, t, *, W, C_liq=pr.C_LIQ, V=pr.V_PAPER, Q0=pr.Q0_PAPER,
+                              convention="paper", Q_init=None, x_faces=None):
+    """Reference for diffusion_solution: the same kernel sums as dense (nx, nx + 1) erfc tables.
+
+    One scalar time t; O(nx^2) erfc per time.  Kept to check the banded sums against.
+    """
+    q, xf, xc, sbar = _diffusion_setup(x, W, C_liq, V, Q0, convention, Q_init, x_faces)
+    if t == 0:
+        return q.copy()
     r = np.sqrt(4.0 * t)
 
     def cdf(u):  # int_-inf^u l
@@ -221,12 +358,10 @@ def diffusion_solution(x, t, *, W, C_liq=pr.C_LIQ, V=pr.V_PAPER, Q0=pr.Q0_PAPER,
         image = cdf(XI + xf[None, :])
         w += image[:, 1:] - image[:, :-1]
         if np.isfinite(xe) and np.any((2 * xe - xc[np.isfinite(xc)] - xe) < 40.0 * r):
-            wall = cdf(XI - (2 * xe - xf[None, :]))
-            w += wall[:, :-1] - wall[:, 1:]
+            wall = cdf(XI - (2 * xe - xf[None, :]))  # image of cell j: [2 xe - b_j, 2 xe - a_j]
+            w += wall[:, 1:] - wall[:, :-1]
     # initial density in xi of cell j: q_j sbar_j on [a_j, b_j] (keeps the cell's mass q_j dx_j)
     with np.errstate(invalid="ignore", over="ignore", divide="ignore"):
         Qp = np.nansum(w * (q * sbar)[None, :], axis=1)
         out = Qp / sbar  # back-transform with the same cell value of s (exact at t -> 0)
-    # where xi overflows or s underflows the diffusion rate (~ s^2) is nil: Q stays Q_init
-    frozen = ~np.isfinite(out) | ~np.isfinite(xf[1:]) | ~(sbar > 1e-300)
-    return np.where(frozen, q, out)
+    return _frozen(q, out, xf, sbar)

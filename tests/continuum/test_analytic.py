@@ -128,3 +128,38 @@ def test_additivity_of_peak_velocity_and_accumulated_liquid():
     # over the paper's Delta t = 0.72 the split over-predicts Delta phi
     c72 = additivity(base.x, base.Q[0], W=W, dt=0.72)
     assert c72.dphi["sum"] > c72.dphi["simplified"]
+
+
+@pytest.mark.parametrize("W_, Lx", [(3.0, 30.0), (1.0, 30.0), (8.0, 30.0)])
+def test_diffusion_fast_sums_equal_the_direct_convolution(W_, Lx):
+    """The banded/cosine-series evaluation against the dense erfc tables, times over 5 decades."""
+    g = fv.Grid1D(120, Lx)
+    q = Q0 * (1 + np.exp(-((g.centres - 6.0) / 1.0) ** 2))
+    times = np.array([1e-3, 0.05, 0.72, 7.0, 72.0, 300.0])
+    fast = an.diffusion_solution(g.centres, times, W=W_, Q_init=q)       # all times at once
+    assert fast.shape == (times.size, g.n)
+    for k, t in enumerate(times):
+        direct = an.diffusion_solution_direct(g.centres, t, W=W_, Q_init=q)
+        assert np.allclose(fast[k], direct, rtol=1e-11, atol=0), (t, np.abs(fast[k] / direct - 1).max())
+        # one time alone (its own series domain) gives the same values
+        assert np.allclose(an.diffusion_solution(g.centres, t, W=W_, Q_init=q), fast[k], rtol=1e-12, atol=0)
+    assert np.array_equal(an.diffusion_solution(g.centres, np.array([0.0, 1.0]), W=W_, Q_init=q)[0], q)
+    with pytest.raises(ValueError, match="t >= 0"):
+        an.diffusion_solution(g.centres, -1.0, W=W_)
+
+
+def test_diffusion_kernel_reflects_at_a_near_outer_wall():
+    """Small domain in xi (W >> Lx): once the kernel reaches x = Lx the no-flux wall reflects
+    the liquid (all images); the solution agrees with FV numerics and keeps the mass."""
+    Wb, n, Lx = 30.0, 200, 10.0
+    g = fv.Grid1D(n, Lx)
+    q = Q0 * (1 + np.exp(-((g.centres - 5.0) / 1.0) ** 2))
+    M = fv.diffusion_operator_1d(an.sqrt_cg(g.centres, Wb), an.sqrt_cg(g.faces, Wb), g.h)
+    times = [0.3, 5.0, 72.0]                          # xi_L = 7.4: r = sqrt(4t) = 1.1, 4.5, 17
+    Qn, _ = trbdf2_integrate(M, q, times, rtol=1e-8)
+    Qa = an.diffusion_solution(g.centres, np.array(times), W=Wb, Q_init=q)
+    for k in range(len(times)):
+        assert np.abs(Qa[k] - Qn[k]).max() / Qn[k].max() < 2e-4
+        assert Qa[k].sum() == pytest.approx(q.sum(), rel=1e-6)
+    # at the shortest time a single image at the wall suffices: the direct sums agree
+    assert np.allclose(Qa[0], an.diffusion_solution_direct(g.centres, 0.3, W=Wb, Q_init=q), rtol=1e-10)
