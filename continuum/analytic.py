@@ -286,7 +286,7 @@ def diffusion_solution(x, t, *, W, C_liq=pr.C_LIQ, V=pr.V_PAPER, Q0=pr.Q0_PAPER,
     Q_i = Q'(xi_i)/s̄_i (the cell value of s, so t -> 0 returns Q_init exactly).  At the outer
     end xi_L the mass that the kernel carries past the last face is reflected as well.
 
-    Evaluation (same sums as diffusion_solution_direct, to ~1e-12 relative): the times are
+    Evaluation (same sums as diffusion_solution_direct, to ~1e-13 relative): the times are
     grouped so that t_max <= 4 t_min, r = sqrt(4 t_max).  Cells with xi <= 18 r (where the xi
     grid is dense) take the exact cosine series of the problem on [0, 36 r] with the start cut
     at 27 r (the cut and the reflection at 36 r are > 9 r away: < erfc(9)); if xi_L < 36 r the
