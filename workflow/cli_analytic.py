@@ -56,7 +56,7 @@ def run(a) -> int:
         Q = an.drift_solution(x, np.asarray(times), **kw)
         xe = an.drift_peak_estimate(np.asarray(times), **{k: v for k, v in kw.items()})
     else:
-        Q = np.array([an.diffusion_solution(x, t, **kw) for t in times])
+        Q = an.diffusion_solution(x, np.asarray(times), **kw)
         xe = None
     xc = peak_location(x, Q, a.Q0)
     phi = accumulated_liquid(x, Q, a.Q0)

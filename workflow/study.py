@@ -125,8 +125,8 @@ def tier_analytic(p: Problem, kind: str, nx: int = 400) -> TierOutput:
         parts = []
         for fn in ((drift_solution,) if kind == "drift" else (diffusion_solution,) if kind == "diffusion"
                    else (drift_solution, diffusion_solution)):
-            parts.append(np.array([np.asarray(fn(x, float(tt), W=W, C_liq=p.C, V=p.V, Q0=p.Q0, convention=p.convention), float)
-                                   for tt in p.t]))
+            parts.append(np.asarray(fn(x, np.asarray(p.t, float), W=W, C_liq=p.C, V=p.V, Q0=p.Q0,
+                                       convention=p.convention), float))     # (nt, nx), all times at once
         Q = parts[0] if len(parts) == 1 else parts[0] + parts[1] - p.Q0   # additive split (MODEL.md 2)
         wall += time.perf_counter() - t0
         prof[h] = (x, Q)

@@ -73,13 +73,11 @@ def run_calibrated(run: Path) -> Path:
         walls.setdefault("simplified", 0.0)
         walls["simplified"] += time.perf_counter() - t1
         t1 = time.perf_counter()
-        dr = np.array([np.asarray(drift_solution(setup.x, float(tt), W=W, C_liq=C, V=setup.V, Q0=q0, convention=setup.convention), float)
-                       for tt in t_fine])
+        dr = np.asarray(drift_solution(setup.x, t_fine, W=W, C_liq=C, V=setup.V, Q0=q0, convention=setup.convention), float)
         walls.setdefault("drift", 0.0)
         walls["drift"] += time.perf_counter() - t1
         t1 = time.perf_counter()
-        df = np.array([np.asarray(diffusion_solution(setup.x, float(tt), W=W, C_liq=C, V=setup.V, Q0=q0, convention=setup.convention), float)
-                       for tt in t_fine])
+        df = np.asarray(diffusion_solution(setup.x, t_fine, W=W, C_liq=C, V=setup.V, Q0=q0, convention=setup.convention), float)
         walls.setdefault("diffusion", 0.0)
         walls["diffusion"] += time.perf_counter() - t1
         simp[h], drift[h], diff[h] = (np.asarray(rs.Q, float), W, q0), dr, df
