@@ -39,6 +39,10 @@ public:
   void surfacesClose(SurfacesCloseData &scdata, ForceData &i_forces, ForceData &j_forces);
 
 private:
+  // surfacesClose of a pair with a bridge (V_b > 0); out of line: surfacesClose itself is
+  // inlined into the pair loop, where nearly all its calls are dry pairs that return at once
+  void wetSurfacesClose(SurfacesCloseData &scdata, double Vb, ForceData &i_forces, ForceData &j_forces);
+
   struct BridgeRef { double *hist; int *flags; int i, j; };
 
   void createPerAtomProperties();

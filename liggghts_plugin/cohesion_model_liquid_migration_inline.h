@@ -43,7 +43,9 @@ inline double liquid_migration_willett(double F0, double s, double reff, double 
   return F0 / (1. + 1.05 * sh + 2.5 * sh * sh);
 }
 
-inline void CohesionModel<COHESION_LIQUID_MIGRATION>::surfacesIntersect(SurfacesIntersectData &sidata,
+// always_inline: called for every touching pair; as an out-of-line call its register saves
+// and restores cost about a third of its work (cachegrind)
+inline __attribute__((always_inline)) void CohesionModel<COHESION_LIQUID_MIGRATION>::surfacesIntersect(SurfacesIntersectData &sidata,
                                                                   ForceData &i_forces, ForceData &j_forces)
 {
   if (sidata.is_wall) { wallContact(sidata, true, sidata.en, i_forces, j_forces); return; }
@@ -76,13 +78,21 @@ inline void CohesionModel<COHESION_LIQUID_MIGRATION>::surfacesIntersect(Surfaces
   }
 }
 
-inline void CohesionModel<COHESION_LIQUID_MIGRATION>::surfacesClose(SurfacesCloseData &scdata, ForceData &i_forces,
-                                                              ForceData &j_forces)
+// Called for every pair within the contact_distance_factor range that does not touch: dry
+// pairs (the common case) return here, inlined into the pair loop without a call
+inline __attribute__((always_inline)) void CohesionModel<COHESION_LIQUID_MIGRATION>::surfacesClose(
+    SurfacesCloseData &scdata, ForceData &i_forces, ForceData &j_forces)
 {
   if (!scdata.contact_history) return;
+  const double Vb = scdata.contact_history[history_offset];
+  if (!(Vb > 0.)) return;  // dry and separated: nothing
+  wetSurfacesClose(scdata, Vb, i_forces, j_forces);
+}
+
+inline __attribute__((noinline)) void CohesionModel<COHESION_LIQUID_MIGRATION>::wetSurfacesClose(
+    SurfacesCloseData &scdata, const double Vb, ForceData &i_forces, ForceData &j_forces)
+{
   double *h = &scdata.contact_history[history_offset];
-  const double Vb = h[0];
-  if (!(Vb > 0.)) return;  // dry and separated: nothing (the common case: return early)
   const double r = std::sqrt(scdata.rsq);
   const double dn = std::sqrt(scdata.delta[0] * scdata.delta[0] + scdata.delta[1] * scdata.delta[1] +
                               scdata.delta[2] * scdata.delta[2]);
