@@ -272,8 +272,14 @@ void CohesionModel<COHESION_LIQUID_MIGRATION>::endPass(SurfacesIntersectData &, 
     return;
   }
 
-  fix_exch->do_forward_comm();  // released, n_wet, n_form of the ghosts (film: beginPass snapshot)
+  // n_wet of the owned atoms: one per surviving wet bridge evaluated, counted for i and for an
+  // owned j, as the pair loop counts released and n_form (only needed on steps with events)
   double **x = fix_exch->array_atom;
+  for (const BridgeRef &b : wet) {
+    x[b.i][X_NWET] += 1.;
+    if (b.j < nlocal) x[b.j][X_NWET] += 1.;
+  }
+  fix_exch->do_forward_comm();  // released, n_wet, n_form of the ghosts (film: beginPass snapshot)
 
   credit.assign(nlocal, 0.);
   debit.assign(nlocal, 0.);

@@ -61,11 +61,9 @@ inline __attribute__((always_inline)) void CohesionModel<COHESION_LIQUID_MIGRATI
     applyForce(F0, sidata.en, 1., false, i_forces, j_forces);
     if (sidata.contact_flags) *sidata.contact_flags |= CONTACT_COHESION_MODEL;
     if (pass_active) {
-      wet.push_back({h, sidata.contact_flags, i, j});
-      double **x = fix_exch->array_atom;
-      x[i][liquid_migration_detail::X_NWET] += 1.;
+      wet.push_back({h, sidata.contact_flags, i, j});  // n_wet counted from this list in endPass
       seen[i] += 0.5 * Vb;
-      if (own_j) { x[j][liquid_migration_detail::X_NWET] += 1.; seen[j] += 0.5 * Vb; }
+      if (own_j) seen[j] += 0.5 * Vb;
     }
   } else if (pass_active) {
     // dry contact: candidate for formation (3.1) if either film can give, decided in endPass
@@ -123,11 +121,9 @@ inline __attribute__((noinline)) void CohesionModel<COHESION_LIQUID_MIGRATION>::
   scdata.has_force_update = true;
   if (scdata.contact_flags) *scdata.contact_flags |= CONTACT_COHESION_MODEL;
   if (pass_active) {
-    wet.push_back({h, scdata.contact_flags, i, j});
-    double **x = fix_exch->array_atom;
-    x[i][liquid_migration_detail::X_NWET] += 1.;
+    wet.push_back({h, scdata.contact_flags, i, j});  // n_wet counted from this list in endPass
     seen[i] += 0.5 * Vb;
-    if (own_j) { x[j][liquid_migration_detail::X_NWET] += 1.; seen[j] += 0.5 * Vb; }
+    if (own_j) seen[j] += 0.5 * Vb;
   }
 }
 
