@@ -12,34 +12,9 @@
 #include "fix_wall_gran_base.h"
 #include "granular_pair_style.h"
 #include "granular_wall.h"
-#include "pair_loop_liquid_migration.h"
 
 using namespace LIGGGHTS;
 using namespace LIGGGHTS::ContactModels;
-
-// The pair loop of each registered combination is the plugin's copy of LIGGGHTS' loop with
-// the early skip of out-of-range neighbours (pair_loop_liquid_migration.h).  Explicit
-// specialisations of the member: declared before the styles are instantiated below.
-#define WETSHEAR_PAIR_LOOP(NORMAL, TANGENTIAL, ROLLING)                                              \
-  namespace LIGGGHTS { namespace PairStyles {                                                      \
-  template <>                                                                                      \
-  void Granular<ContactModel<GranStyle<NORMAL, TANGENTIAL, COHESION_LIQUID_MIGRATION, ROLLING,     \
-                                       SURFACE_DEFAULT> > >::compute_force(PairGran *pg, int eflag, \
-                                                                          int vflag, int addflag) \
-  {                                                                                                \
-    liquid_migration_pair_loop(lmp, pg, cmodel, aligned_sidata, aligned_i_forces, aligned_j_forces, \
-                               eflag, vflag, addflag);                                             \
-  }                                                                                                \
-  } }
-WETSHEAR_PAIR_LOOP(HOOKE_STIFFNESS, TANGENTIAL_HISTORY, ROLLING_OFF)
-WETSHEAR_PAIR_LOOP(HOOKE, TANGENTIAL_HISTORY, ROLLING_OFF)
-WETSHEAR_PAIR_LOOP(HERTZ, TANGENTIAL_HISTORY, ROLLING_OFF)
-WETSHEAR_PAIR_LOOP(HERTZ_STIFFNESS, TANGENTIAL_HISTORY, ROLLING_OFF)
-WETSHEAR_PAIR_LOOP(HERTZ, TANGENTIAL_HISTORY, ROLLING_CDT)
-WETSHEAR_PAIR_LOOP(HERTZ, TANGENTIAL_HISTORY, ROLLING_EPSD2)
-WETSHEAR_PAIR_LOOP(HOOKE_STIFFNESS, TANGENTIAL_HISTORY, ROLLING_CDT)
-WETSHEAR_PAIR_LOOP(HOOKE_STIFFNESS, TANGENTIAL_HISTORY, ROLLING_EPSD2)
-#undef WETSHEAR_PAIR_LOOP
 
 namespace {
 
