@@ -185,3 +185,48 @@ def test_dry_primitive_wall_beside_a_wet_mesh_needs_no_large_skin(tmp_path):
     text = text.replace("timestep", "fix side all wall/gran model hertz tangential history primitive type 1 xplane -0.005\ntimestep", 1)
     res = H.run(text, tmp_path, files={"plane.stl": STL})
     assert res.returncode == 0, res.output[-3000:]
+
+
+@pytest.mark.parametrize("np_", [1, 2])
+def test_mesh_wall_bridge_survives_restart(tmp_path, np_):
+    """An STL-mesh-wall bridge written by write_restart while stretched is restored by
+    read_restart (mesh contact history + per-atom properties): same bridge liquid, same
+    Willett force, rupture at the same step, same total liquid afterwards."""
+    procs = "processors 2 1 1\n" if np_ == 2 else ""
+    base = script("mesh", 3e-11, 8e-11).replace("units si\n", "units si\n" + procs)
+    full = base.replace("run 2000", "run 400\nrun 1600")
+    first = base.replace("run 2000", "run 400\nwrite_restart wall.restart")
+    wall = ("fix plane all mesh/surface file plane.stl type 1\n"
+            "fix wall all wall/gran model hertz tangential history cohesion liquid/migration mesh n_meshes 1 meshes plane")
+    resume = ("atom_modify map array\nnewton off\ncommunicate single vel yes\n" + procs + "read_restart wall.restart\n"
+              "neighbor 0.0006 bin\nneigh_modify delay 0\n" + H.materials() + H.liquid(gamma=GAMMA, theta=THETA_DEG, vmax=8e-11)
+              + f"pair_style gran model hertz tangential history cohesion liquid/migration\npair_coeff * *\n{wall}\n"
+              f"timestep {DT}\n"
+              "dump da all custom 1 atoms_b.dump id x y z fx fy fz f_liquidFilmVolume f_liquidBridgeShare\n"
+              'dump_modify da format "%d %.17g %.17g %.17g %.17g %.17g %.17g %.17g %.17g"\n'
+              f"fix mv all move linear 0 0 {V}\nrun 1600\n")
+    files = {"plane.stl": STL}
+    a = H.run(full, tmp_path / "a", np_=np_, files=files)
+    assert a.returncode == 0, a.output[-3000:]
+    b = H.run(first, tmp_path / "b", np_=np_, files=files)
+    assert b.returncode == 0, b.output[-3000:]
+    b2 = H.run(resume, tmp_path / "b", np_=np_, files=files)
+    assert b2.returncode == 0, b2.output[-3000:]
+    ra = {s: r[0] for s, _, r in H.read_dump_custom(tmp_path / "a" / "atoms.dump")}
+    rb = {s: r[0] for s, _, r in H.read_dump_custom(tmp_path / "b" / "atoms_b.dump")}
+    mid = 500
+    assert min(rb) == mid
+    assert ra[mid][3] - R > 0                                                            # stretched, not touching
+    assert ra[mid][8] == pytest.approx(3e-11, rel=1e-15) and rb[mid][8] == ra[mid][8]  # wet at the restart
+    assert rb[mid][7] == ra[mid][7]                                                      # film unchanged
+    assert ra[mid][6] < 0 and rb[mid][6] == pytest.approx(ra[mid][6], rel=1e-12)       # same Willett force
+    common = sorted(set(ra) & set(rb))
+    assert len(common) == 1601
+    np.testing.assert_allclose([rb[s][8] for s in common], [ra[s][8] for s in common], rtol=1e-15, atol=0)
+    np.testing.assert_allclose([rb[s][7] for s in common], [ra[s][7] for s in common], rtol=1e-15, atol=0)
+    rupt_a = min(s for s in ra if s > mid and ra[s][8] == 0.0)
+    rupt_b = min(s for s in rb if s > mid and rb[s][8] == 0.0)
+    assert rupt_a == rupt_b < max(rb)
+    for s in common:                                                                     # total liquid conserved
+        assert rb[s][7] + rb[s][8] == pytest.approx(3e-11, rel=1e-15), s
+    assert rb[max(rb)][7] == pytest.approx(3e-11, rel=1e-15) and rb[max(rb)][8] == 0.0
