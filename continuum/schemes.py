@@ -114,28 +114,35 @@ class SplitOperator:
     parts: list
 
 
-def theta_integrate(split: SplitOperator, q0: np.ndarray, times, dt: float, f: float = 0.5,
-                    on_violation: str = "substep"):
-    """Integrate with the (dimension-split) theta scheme; returns (Q at times, info)."""
+def _theta_substeps(diagonals, dt: float, f: float, on_violation: str, label: str, condition: str):
+    """Check (f, dt), then the positivity number max (1-f) dt |M_PP| of the theta scheme over the
+    given operator diagonals; returns (info, sub-step h).  Above 1 the scheme is refused
+    (on_violation="refuse") or sub-stepped with ceil(number) equal steps, saying so in info.warnings."""
     if not 0.0 <= f <= 1.0:
         raise ValueError(f"theta weight f must be in [0, 1], got {f}")
     if not dt > 0:
         raise ValueError(f"time step dt must be positive, got {dt}")
     info = IntegrationInfo()
-    pos = max(positivity_number(d, dt, f) for (_, d, _, _) in split.parts)
+    pos = max(positivity_number(d, dt, f) for d in diagonals)
     info.extra["positivity_number"] = pos
     nsub = 1
     if pos > 1.0 + 1e-12:
         if on_violation == "refuse":
             raise ValueError(
-                f"theta scheme (f={f}) at dt={dt:g} violates positivity: (1-f) dt C_liq gdot_P n_P/h^2 = "
+                f"{label} at dt={dt:g} violates positivity: {condition} = "
                 f"{pos:.3g} > 1; reduce dt below {dt / pos:.3g} or use on_violation='substep'")
         nsub = int(math.ceil(pos - 1e-12))
-        info.warnings.append(
-            f"theta scheme (f={f}) at dt={dt:g}: positivity number {pos:.3g} > 1, "
-            f"sub-stepping with {nsub} steps of {dt / nsub:.3g}")
+        info.warnings.append(f"{label} at dt={dt:g}: positivity number {pos:.3g} > 1, "
+                             f"sub-stepping with {nsub} steps of {dt / nsub:.3g}")
     info.substeps = nsub
-    h = dt / nsub
+    return info, dt / nsub
+
+
+def theta_integrate(split: SplitOperator, q0: np.ndarray, times, dt: float, f: float = 0.5,
+                    on_violation: str = "substep"):
+    """Integrate with the (dimension-split) theta scheme; returns (Q at times, info)."""
+    info, h = _theta_substeps([d for (_, d, _, _) in split.parts], dt, f, on_violation,
+                              f"theta scheme (f={f})", "(1-f) dt C_liq gdot_P n_P/h^2")
     steppers: dict = {}
 
     def make(hh):
@@ -183,26 +190,10 @@ def theta_integrate(split: SplitOperator, q0: np.ndarray, times, dt: float, f: f
 def theta_integrate_sparse(M: sp.spmatrix, q0: np.ndarray, times, dt: float, f: float = 0.5,
                            on_violation: str = "substep"):
     """Unsplit theta scheme on any conservative sparse M (one sparse LU per step size)."""
-    if not 0.0 <= f <= 1.0:
-        raise ValueError(f"theta weight f must be in [0, 1], got {f}")
-    if not dt > 0:
-        raise ValueError(f"time step dt must be positive, got {dt}")
     M = sp.csr_matrix(M)
     I = sp.identity(M.shape[0], format="csr")
-    info = IntegrationInfo()
-    pos = positivity_number(M.diagonal(), dt, f)
-    info.extra["positivity_number"] = pos
-    nsub = 1
-    if pos > 1.0 + 1e-12:
-        if on_violation == "refuse":
-            raise ValueError(
-                f"theta scheme (f={f}, unsplit) at dt={dt:g} violates positivity: (1-f) dt |M_PP| = "
-                f"{pos:.3g} > 1; reduce dt below {dt / pos:.3g} or use on_violation='substep'")
-        nsub = int(math.ceil(pos - 1e-12))
-        info.warnings.append(f"theta scheme (f={f}, unsplit) at dt={dt:g}: positivity number {pos:.3g} > 1, "
-                             f"sub-stepping with {nsub} steps of {dt / nsub:.3g}")
-    info.substeps = nsub
-    h = dt / nsub
+    info, h = _theta_substeps([M.diagonal()], dt, f, on_violation,
+                              f"theta scheme (f={f}, unsplit)", "(1-f) dt |M_PP|")
     cache: dict = {}
 
     def stepper(hh):
