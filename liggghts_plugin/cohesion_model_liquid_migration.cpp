@@ -11,6 +11,7 @@
  *    surviving wet bridges, number of formation candidates).
  */
 #include "cohesion_model_liquid_migration.h"
+#include "dry_pair_compaction.h"
 
 #include "atom.h"
 #include "comm.h"
@@ -20,7 +21,9 @@
 #include "fix_wall_gran.h"
 #include "force.h"
 #include "modify.h"
+#include "neigh_list.h"
 #include "neighbor.h"
+#include "pair_gran.h"
 #include "update.h"
 #include <mpi.h>
 #include <algorithm>
@@ -45,9 +48,9 @@ CohesionModel<COHESION_LIQUID_MIGRATION>::CohesionModel(LAMMPS *lmp, IContactHis
                                                         ContactModelBase *cmb)
     : CohesionModelBase(lmp, hsetup, cmb),
       history_offset(0), is_wall_model(cmb ? cmb->is_wall() : false),
-      surfaceTension(0.), maxBridgeVolume(0.), minBridgeVolume(0.), chi(1.), ntab(0), stopOnLost(false),
+      surfaceTension(0.), maxBridgeVolume(0.), minBridgeVolume(0.), chi(1.), ntab(0), stopOnLost(false), trimDryPairs(true),
       fix_film(0), fix_share(0), fix_pairshare(0), fix_wallshare(0), fix_lost(0), fix_events(0), fix_exch(0),
-      pass_active(false), n_released(0)
+      pass_active(false), compacted_builds(-1), n_released(0)
 {
   // bridge volume V_b (m^3); symmetric ("0"): both copies of a pair hold the same value
   history_offset = hsetup->add_history_value("liquidBridgeVolume", "0");
@@ -132,6 +135,9 @@ void CohesionModel<COHESION_LIQUID_MIGRATION>::readParameters()
   const double stop = scalar("stopOnLostLiquid", false, 0.);
   if (!(stop == 0. || stop == 1.)) invalid("stopOnLostLiquid", stop, "must be 0 or 1");
   stopOnLost = (stop == 1.);
+  const double trim = scalar("trimDryPairs", false, 1.);
+  if (!(trim == 0. || trim == 1.)) invalid("trimDryPairs", trim, "must be 0 or 1");
+  trimDryPairs = (trim == 1.);
 
   const int ntypes = atom->ntypes;
   Fix *fa = modify->find_fix_property("contactAngle", "property/global", "peratomtype", 0, 0, CALLER, false);
@@ -232,8 +238,21 @@ void CohesionModel<COHESION_LIQUID_MIGRATION>::ensurePassBuffers()
   form.clear();
 }
 
+// Once per neighbour-list build, on the step of the build: drop the dry pairs that only the
+// raised contact_distance_factor put into the list (dry_pair_compaction.cpp).
+void CohesionModel<COHESION_LIQUID_MIGRATION>::compactPairList()
+{
+  if (!trimDryPairs || neighbor->ncalls == compacted_builds) return;
+  compacted_builds = neighbor->ncalls;
+  if (neighbor->ago != 0 || neighbor->lastcall != update->ntimestep) return;  // positions moved since
+  PairGran *pg = dynamic_cast<PairGran *>(force->pair);
+  if (!pg || !pg->list) return;  // e.g. pair_style hybrid: keep the full list
+  wetshear::compact_dry_far_pairs(pg->list, atom->x, atom->radius, neighbor->skin, history_offset);
+}
+
 void CohesionModel<COHESION_LIQUID_MIGRATION>::beginPass(SurfacesIntersectData &sidata, ForceData &, ForceData &)
 {
+  if (!is_wall_model) compactPairList();
   pass_active = sidata.computeflag && sidata.shearupdate;
   if (!pass_active) return;
   n_released = 0;

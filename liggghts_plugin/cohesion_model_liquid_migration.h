@@ -49,6 +49,7 @@ private:
   void findPerAtomProperties();
   void readParameters();
   void ensurePassBuffers();
+  void compactPairList();
   void checkLost(int nlocal, const double *pairshare);
   double pairAngle(int itype, int jtype) const;
   void tabulateAngles();
@@ -67,6 +68,7 @@ private:
   std::vector<double> ruptureFactor;  // [a*ntab+b]: 1 + theta_ab/2
   std::vector<double> forceFactor;    // [a*ntab+b]: 2 pi gamma cos(theta_ab)
   bool stopOnLost;
+  bool trimDryPairs;   // drop dry far pairs from the pair list at each build (dry_pair_compaction.cpp)
 
   // per-atom properties (fix ID = property name)
   FixPropertyAtom *fix_film;       // liquidFilmVolume   (user input, restart)
@@ -79,6 +81,7 @@ private:
 
   // pass state (pair instance only)
   bool pass_active;
+  long long compacted_builds;  // neighbor->ncalls when the pair list was last trimmed
   int n_released;  // ruptures seen by this rank in the current pass
   std::vector<BridgeRef> wet, form;
   std::vector<double> seen, credit, debit, newshare;

@@ -37,7 +37,7 @@ def materials(E=5e6, e=0.9):
     return MATERIALS.format(E=E, e=e)
 
 
-def liquid(gamma=0.072, theta=20.0, vmax=8e-11, vmin=None, chi=None, stop_on_lost=None):
+def liquid(gamma=0.072, theta=20.0, vmax=8e-11, vmin=None, chi=None, stop_on_lost=None, trim=None):
     s = LIQUID.format(gamma=gamma, theta=theta, vmax=vmax)
     if vmin is not None:
         s += f"fix l4 all property/global minBridgeVolume scalar {vmin}\n"
@@ -45,6 +45,8 @@ def liquid(gamma=0.072, theta=20.0, vmax=8e-11, vmin=None, chi=None, stop_on_los
         s += f"fix l5 all property/global distributionCoefficient scalar {chi}\n"
     if stop_on_lost is not None:
         s += f"fix l6 all property/global stopOnLostLiquid scalar {stop_on_lost}\n"
+    if trim is not None:
+        s += f"fix l7 all property/global trimDryPairs scalar {trim}\n"
     return s
 
 

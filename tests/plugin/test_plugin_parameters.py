@@ -40,6 +40,7 @@ CASES = [
     ({"distributionCoefficient": "scalar 1.5"}, "invalid distributionCoefficient = 1.5"),
     ({"distributionCoefficient": "scalar -0.1"}, "invalid distributionCoefficient = -0.1"),
     ({"stopOnLostLiquid": "scalar 2"}, "invalid stopOnLostLiquid = 2"),
+    ({"trimDryPairs": "scalar 0.5"}, "invalid trimDryPairs = 0.5"),
     ({"surfaceTension": None}, "missing fix property/global surfaceTension"),
     ({"contactAngle": None}, "missing fix property/global contactAngle"),
     ({"maxBridgeVolume": None}, "missing fix property/global maxBridgeVolume"),
