@@ -100,6 +100,9 @@ void CohesionModel<COHESION_LIQUID_MIGRATION>::findPerAtomProperties()
   fix_lost = static_cast<FixPropertyAtom *>(modify->find_fix_property("liquidLost", "property/atom", "scalar", 0, 0, CALLER));
   fix_events = static_cast<FixPropertyAtom *>(modify->find_fix_property("liquidBridgeEvents", "property/atom", "vector", 2, 0, CALLER));
   fix_exch = static_cast<FixPropertyAtom *>(modify->find_fix_property(EXCH, "property/atom", "vector", X_N, 0, CALLER));
+  if (fix_film->comm_forward != 1)
+    error->all(FLERR, "liquid/migration: fix liquidFilmVolume must communicate to ghosts "
+               "(fix liquidFilmVolume all property/atom liquidFilmVolume scalar yes yes no 0)");
 }
 
 // ---------------------------------------------------------------- parameters
@@ -257,14 +260,14 @@ void CohesionModel<COHESION_LIQUID_MIGRATION>::beginPass(SurfacesIntersectData &
   if (!pass_active) return;
   n_released = 0;
   ensurePassBuffers();
-  // snapshot of the films for this step, identical on every copy of a pair (ghosts are
-  // refreshed here: LIGGGHTS does not communicate fix property/atom at borders)
+  // the films of the ghosts must be this step's (LIGGGHTS does not communicate fix
+  // property/atom at borders, and owners changed films in the last endPass and wall fixes);
+  // the per-atom sums of the pair loop start from zero for the owned atoms (ghost entries
+  // are never added to: they are filled by the forward communication in endPass)
+  fix_film->do_forward_comm();
   double **x = fix_exch->array_atom;
-  const double *film = fix_film->vector_atom;
-  const int nlocal = atom->nlocal, nall = nlocal + atom->nghost;
-  for (int p = 0; p < nlocal; p++) x[p][X_FILM] = film[p];
-  for (int p = 0; p < nall; p++) x[p][X_RELEASED] = x[p][X_NWET] = x[p][X_NFORM] = 0.;
-  fix_exch->do_forward_comm();
+  const int nlocal = atom->nlocal;
+  for (int p = 0; p < nlocal; p++) x[p][X_RELEASED] = x[p][X_NWET] = x[p][X_NFORM] = 0.;
 }
 
 void CohesionModel<COHESION_LIQUID_MIGRATION>::endPass(SurfacesIntersectData &, ForceData &, ForceData &)
@@ -298,7 +301,7 @@ void CohesionModel<COHESION_LIQUID_MIGRATION>::endPass(SurfacesIntersectData &, 
     x[b.i][X_NWET] += 1.;
     if (b.j < nlocal) x[b.j][X_NWET] += 1.;
   }
-  fix_exch->do_forward_comm();  // released, n_wet, n_form of the ghosts (film: beginPass snapshot)
+  fix_exch->do_forward_comm();  // released, n_wet, n_form of the ghosts (films: beginPass)
 
   credit.assign(nlocal, 0.);
   debit.assign(nlocal, 0.);
@@ -335,8 +338,8 @@ void CohesionModel<COHESION_LIQUID_MIGRATION>::endPass(SurfacesIntersectData &, 
   // that V_max with shares proportional to the offers
   for (const BridgeRef &b : form) {
     const bool own_j = b.j < nlocal;
-    const double ci = std::max(x[b.i][X_FILM] - minBridgeVolume, 0.) / x[b.i][X_NFORM];
-    const double cj = std::max(x[b.j][X_FILM] - minBridgeVolume, 0.) / x[b.j][X_NFORM];
+    const double ci = std::max(film[b.i] - minBridgeVolume, 0.) / x[b.i][X_NFORM];
+    const double cj = std::max(film[b.j] - minBridgeVolume, 0.) / x[b.j][X_NFORM];
     const double avail = ci + cj;
     if (!(avail > minBridgeVolume) || !(avail > 0.)) continue;
     double Vb, di, dj;

@@ -12,7 +12,7 @@ namespace LIGGGHTS {
 namespace ContactModels {
 
 namespace liquid_migration_detail {
-enum { X_FILM = 0, X_RELEASED = 1, X_NWET = 2, X_NFORM = 3, X_N = 4 };
+enum { X_RELEASED = 0, X_NWET = 1, X_NFORM = 2, X_N = 3 };
 }
 
 inline void CohesionModel<COHESION_LIQUID_MIGRATION>::applyForce(double F, const double en[3], double area_ratio,
@@ -67,8 +67,11 @@ inline __attribute__((always_inline)) void CohesionModel<COHESION_LIQUID_MIGRATI
     }
   } else if (pass_active) {
     // dry contact: candidate for formation (3.1) if either film can give, decided in endPass
-    double **x = fix_exch->array_atom;
-    if (x[i][liquid_migration_detail::X_FILM] > minBridgeVolume || x[j][liquid_migration_detail::X_FILM] > minBridgeVolume) {
+    // films of owned atoms and of ghosts (forward-communicated in beginPass): the same
+    // snapshot on every copy of the pair; they change only in endPass and the wall fixes
+    const double *film = fix_film->vector_atom;
+    if (film[i] > minBridgeVolume || film[j] > minBridgeVolume) {
+      double **x = fix_exch->array_atom;
       form.push_back({h, sidata.contact_flags, i, j});
       x[i][liquid_migration_detail::X_NFORM] += 1.;
       if (own_j) x[j][liquid_migration_detail::X_NFORM] += 1.;
