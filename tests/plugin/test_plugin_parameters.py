@@ -64,3 +64,21 @@ def test_good_parameters_run(tmp_path):
     props = dict(GOOD, minBridgeVolume="scalar 0", distributionCoefficient="scalar 0.5")
     res = H.run(script(props), tmp_path, timeout=30)
     assert res.returncode == 0, res.output[-2000:]
+
+
+def test_user_film_fix_without_ghost_communication_is_refused(tmp_path):
+    """Both copies of a pair must see the same films: the film fix must reach the ghosts."""
+    fix = "fix liquidFilmVolume all property/atom liquidFilmVolume scalar yes no no 0\n"
+    text = script(GOOD).replace("pair_style gran", fix + "pair_style gran", 1)
+    res = H.run(text, tmp_path, timeout=30)
+    assert res.returncode != 0
+    assert "fix liquidFilmVolume must communicate to ghosts" in res.output, res.output[-2000:]
+
+
+def test_user_film_fix_with_ghost_communication_is_used(tmp_path):
+    fix = "fix liquidFilmVolume all property/atom liquidFilmVolume scalar yes yes no 3e-11\n"
+    text = script(GOOD).replace("pair_style gran", fix + "pair_style gran", 1)
+    text += "compute f all reduce sum f_liquidFilmVolume\nthermo_style custom step c_f\nrun 0\n"
+    res = H.run(text, tmp_path, timeout=30)
+    assert res.returncode == 0, res.output[-2000:]
+    assert res.thermo()["f"][-1] == pytest.approx(3e-11, rel=1e-12)  # LIGGGHTS drops "c_"
