@@ -145,7 +145,7 @@ def fig_velocity(dem, out: Path, W_used=None):
 def fig_fields(dem, Qc_dem, out: Path):
     import matplotlib.pyplot as plt
 
-    fig, ax = plt.subplots(1, 3, figsize=(13, 3.4), sharey=True)
+    fig, ax = plt.subplots(1, 3, figsize=(13, 3.4), sharey=True, layout="constrained")
     ext = [0, dem.x[-1], dem.z[0], dem.z[-1]]
     qd, qc = dem.Q[-1] / dem.Q0, Qc_dem[-1] / dem.Q0
     lo, hi = np.percentile(np.concatenate([qd.ravel(), qc.ravel()]), [2, 98])
