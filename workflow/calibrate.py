@@ -24,6 +24,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from workflow.cell_problem import CellProblem
 from workflow.errors import UserError
 
 
@@ -56,22 +57,13 @@ def regrid(F: np.ndarray, x_src, z_src, x_dst, z_dst) -> np.ndarray:
 # ---------------------------------------------------------------------------------------
 # the continuum set-up derived from a DEM run
 @dataclass
-class ContinuumSetup:
+class ContinuumSetup(CellProblem):
     """Non-dimensional continuum problem on the half cell matching one DEM run."""
 
     x: np.ndarray          # (nx,) cell centres in [0, Lx]
     z: np.ndarray          # (nz,) cell centres in [0, H]
     gdot: np.ndarray       # (nz, nx) shear rate (MODEL.md 2.2 with W(z) of 2.1)
     Q_init: np.ndarray     # (nz, nx) initial liquid content
-    Q0: float
-    V: float
-    Lx: float
-    H: float
-    W_top: float
-    H_fit: float
-    alpha: float
-    W_min: float
-    convention: str
     initial: str
     profile: str = "fit21"
     W_rows: np.ndarray | None = None

@@ -27,6 +27,7 @@ import numpy as np
 
 from workflow import layout
 from workflow.calibrate import centres, interp_matrix
+from workflow.cell_problem import CellProblem
 from workflow.compare import WALL_MARGIN, default_heights, nearest_rows, row_baseline
 
 QUANTITIES = ("x_c", "phi", "profile")
@@ -37,19 +38,10 @@ def study_file(run: Path) -> Path:
 
 
 @dataclass
-class Problem:
+class Problem(CellProblem):
     """The calibrated, non-dimensional problem every tier solves."""
 
     C: float
-    V: float
-    Q0: float
-    Lx: float
-    H: float
-    W_top: float
-    H_fit: float
-    alpha: float
-    W_min: float
-    convention: str
     heights: list
     t: np.ndarray                   # evaluation times (> 0)
     z_rows: np.ndarray = None       # band width W on rows (calibration's profile), interpolated

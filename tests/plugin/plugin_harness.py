@@ -67,6 +67,45 @@ neigh_modify delay 0
 """
 
 
+
+def stirred_script(kicks: int, film: float, vmax: float = 4e-11, trim=None, extra_atom_cols: str = "") -> str:
+    """343 wet 2 mm particles (phi ~ 0.3) in a fully periodic 16 mm box, kicked every 1000 steps
+    with a deterministic, position-dependent velocity field (so the input is independent of the
+    number of ranks): thousands of bridge formations and ruptures across periodic images and
+    processor boundaries, a list build every few tens of steps.  Every 500 steps: pairs.dump
+    (id_i id_j V_b of compute pair/gran/local) and atoms.dump (id film share lost formed
+    ruptured, then `extra_atom_cols`)."""
+    cols = "id f_liquidFilmVolume f_liquidBridgeShare f_liquidLost f_liquidBridgeEvents[1] f_liquidBridgeEvents[2]"
+    cols = (cols + " " + extra_atom_cols).strip()
+    fmt = " ".join(["%d"] + ["%.17g"] * (len(cols.split()) - 1))
+    return (header(box=0.008, boundary="p p p") + materials() + liquid(vmax=vmax, trim=trim) + f"""
+pair_style gran model hertz tangential history cohesion liquid/migration
+pair_coeff * *
+timestep 5e-6
+lattice sc 0.00228
+create_atoms 1 box
+set atom * diameter 0.002 density 2500
+fix integr all nve/sphere
+run 0
+set group all property/atom liquidFilmVolume {film}
+variable L equal 0.016
+compute pl all pair/gran/local id history
+dump dl all local 500 pairs.dump c_pl[1] c_pl[2] c_pl[4]
+dump_modify dl format "%.17g %.17g %.17g"
+dump da all custom 500 atoms.dump {cols}
+dump_modify da format "{fmt}"
+thermo 1000
+variable k loop {kicks}
+label kick
+variable vx atom 0.5*sin(2*PI*(y+0.37*z)/v_L+v_k)
+variable vy atom 0.5*sin(2*PI*(z+0.53*x)/v_L+1.7*v_k)
+variable vz atom 0.5*sin(2*PI*(x+0.71*y)/v_L+2.3*v_k)
+velocity all set v_vx v_vy v_vz
+run 1000
+next k
+jump SELF kick
+""")
+
 @dataclass
 class Result:
     returncode: int

@@ -25,33 +25,7 @@ FILM = 2e-11
 
 
 def script(trim: int) -> str:
-    return (H.header(box=0.008, boundary="p p p") + H.materials() + H.liquid(vmax=4e-11, trim=trim) + f"""
-pair_style gran model hertz tangential history cohesion liquid/migration
-pair_coeff * *
-timestep 5e-6
-lattice sc 0.00228
-create_atoms 1 box
-set atom * diameter 0.002 density 2500
-fix integr all nve/sphere
-run 0
-set group all property/atom liquidFilmVolume {FILM}
-variable L equal 0.016
-compute pl all pair/gran/local id history
-dump dl all local 500 pairs.dump c_pl[1] c_pl[2] c_pl[4]
-dump_modify dl format "%.17g %.17g %.17g"
-dump da all custom 500 atoms.dump id x y z vx vy vz f_liquidFilmVolume f_liquidBridgeShare f_liquidLost f_liquidBridgeEvents[1] f_liquidBridgeEvents[2]
-dump_modify da format "%d %.17g %.17g %.17g %.17g %.17g %.17g %.17g %.17g %.17g %.17g %.17g"
-thermo 1000
-variable k loop 4
-label kick
-variable vx atom 0.5*sin(2*PI*(y+0.37*z)/v_L+v_k)
-variable vy atom 0.5*sin(2*PI*(z+0.53*x)/v_L+1.7*v_k)
-variable vz atom 0.5*sin(2*PI*(x+0.71*y)/v_L+2.3*v_k)
-velocity all set v_vx v_vy v_vz
-run 1000
-next k
-jump SELF kick
-""")
+    return H.stirred_script(4, FILM, trim=trim, extra_atom_cols="x y z vx vy vz")
 
 
 def run(trim, np_, tmp_path):
