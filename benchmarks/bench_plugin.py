@@ -55,13 +55,7 @@ fix l6 all property/global maxSeparationDistanceRatio scalar 1.1
 }
 
 
-def bed_script(n: int) -> str:
-    """Pour n particles onto the floor of a periodic-x,y box and let them settle."""
-    side = 0.0021 * round((n / 25) ** 0.5)  # ~25 layers
-    nx = round(side / 0.0021)
-    layers = -(-n // (nx * nx))
-    height = 0.0021 * layers + 0.003
-    return f"""\
+HEADER = """\
 atom_style granular
 atom_modify map array
 boundary p p f
@@ -69,7 +63,17 @@ newton off
 communicate single vel yes
 units si
 processors * * 1
-region domain block 0 {side} 0 {side} 0 {height * 1.05} units box
+"""
+
+
+def bed_script(n: int) -> str:
+    """Pour n particles onto the floor of a periodic-x,y box and let them settle."""
+    side = 0.0021 * round((n / 25) ** 0.5)  # ~25 layers
+    nx = round(side / 0.0021)
+    layers = -(-n // (nx * nx))
+    height = 0.0021 * layers + 0.003
+    return f"""\
+{HEADER}region domain block 0 {side} 0 {side} 0 {height * 1.05} units box
 create_box 1 domain
 neighbor 0.0002 bin
 neigh_modify delay 0
@@ -101,14 +105,7 @@ def run_script(cohesion: str, steps: int, film: float) -> str:
     if cohesion == "liquid/migration":
         wet = f"run 0\nset group all property/atom liquidFilmVolume {film}\n"
     return f"""\
-atom_style granular
-atom_modify map array
-boundary p p f
-newton off
-communicate single vel yes
-units si
-processors * * 1
-read_data bed.data
+{HEADER}read_data bed.data
 neighbor 0.0002 bin
 neigh_modify delay 0
 {MATERIALS}{props}

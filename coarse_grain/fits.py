@@ -23,6 +23,8 @@ import numpy as np
 from scipy.optimize import least_squares
 from scipy.special import erf
 
+from continuum.profiles import band_width, shear_rate
+
 
 @dataclass
 class ErfFit:
@@ -109,9 +111,9 @@ def fit_erf_profile(x: np.ndarray, v: np.ndarray, corr_length: float = 0.0, W_gu
 
 
 def band_width_model(z, W_top, H, alpha):
-    """MODEL.md (2.1): W(z) = W_top [1 - (1 - z/H)^2]^alpha (0 where the bracket is <= 0)."""
-    b = 1.0 - (1.0 - np.asarray(z, dtype=float) / H) ** 2
-    return W_top * np.power(np.clip(b, 0.0, None), alpha)
+    """MODEL.md (2.1) as fitted: continuum.profiles.band_width without a floor (0 where the
+    bracket is <= 0)."""
+    return band_width(z, W_top, H, alpha, W_min=0.0)
 
 
 @dataclass
@@ -292,6 +294,4 @@ def fitted_shear_rate(x: np.ndarray, z: np.ndarray, fit: ShearBandFit, V: float 
     W = np.maximum(W, max(W_floor, 1e-300))
     U = float(np.mean(np.abs(fit.U))) if V is None else V
     xc = float(np.mean(fit.xc)) if fit.xc else 0.0
-    pref = 1.0 / math.sqrt(math.pi) if form == "erf" else math.sqrt(2.0 / math.pi)
-    Wc = W[:, None]
-    return pref * U / Wc * np.exp(-(((x[None, :] - xc) / Wc) ** 2))
+    return shear_rate(x[None, :] - xc, W[:, None], V=U, convention=form)

@@ -164,43 +164,39 @@ def run(script: str, workdir: Path, np_: int = 1, timeout: float = 60.0, files: 
     return Result(proc.returncode, proc.stdout + proc.stderr, workdir)
 
 
-def read_dump_local(path: Path) -> list[tuple[int, np.ndarray]]:
-    """`dump local` file -> [(timestep, rows x columns array)]."""
-    out = []
+def _dump_blocks(path: Path, item: str):
+    """Yield (timestep, the `ITEM: <item>` header line, the n row lines) of each dump snapshot."""
     lines = Path(path).read_text().splitlines()
     k = 0
     while k < len(lines):
         if lines[k].startswith("ITEM: TIMESTEP"):
             step = int(lines[k + 1])
             n = int(lines[k + 3])
-            while not lines[k].startswith("ITEM: ENTRIES"):
+            while not lines[k].startswith(f"ITEM: {item}"):
                 k += 1
-            rows = [list(map(float, lines[k + 1 + r].split())) for r in range(n)]
-            out.append((step, np.array(rows).reshape(n, -1) if n else np.zeros((0, 0))))
+            yield step, lines[k], lines[k + 1:k + 1 + n]
             k += 1 + n
         else:
             k += 1
+
+
+def read_dump_local(path: Path) -> list[tuple[int, np.ndarray]]:
+    """`dump local` file -> [(timestep, rows x columns array)]."""
+    out = []
+    for step, _, body in _dump_blocks(path, "ENTRIES"):
+        rows = [list(map(float, line.split())) for line in body]
+        out.append((step, np.array(rows).reshape(len(body), -1) if body else np.zeros((0, 0))))
     return out
 
 
 def read_dump_custom(path: Path) -> list[tuple[int, list[str], np.ndarray]]:
     """`dump custom` file -> [(timestep, column names, rows sorted by the first column)]."""
     out = []
-    lines = Path(path).read_text().splitlines()
-    k = 0
-    while k < len(lines):
-        if lines[k].startswith("ITEM: TIMESTEP"):
-            step = int(lines[k + 1])
-            n = int(lines[k + 3])
-            while not lines[k].startswith("ITEM: ATOMS"):
-                k += 1
-            cols = lines[k].split()[2:]
-            rows = np.array([list(map(float, lines[k + 1 + r].split())) for r in range(n)]).reshape(n, len(cols))
-            rows = rows[np.argsort(rows[:, 0])] if n else rows
-            out.append((step, cols, rows))
-            k += 1 + n
-        else:
-            k += 1
+    for step, head, body in _dump_blocks(path, "ATOMS"):
+        cols = head.split()[2:]
+        rows = np.array([list(map(float, line.split())) for line in body]).reshape(len(body), len(cols))
+        rows = rows[np.argsort(rows[:, 0])] if body else rows
+        out.append((step, cols, rows))
     return out
 
 

@@ -149,19 +149,25 @@ def test_wet_assembly_between_walls_conserves_liquid(tmp_path, np_):
     assert any((w & (zz > 0.003)).any() for w, zz in zip(wall, z))
 
 
+def resume_script(wall: str, procs: str = "") -> str:
+    """Input that resumes the wall scene from wall.restart with the wall fix(es) `wall`
+    (LIGGGHTS restarts hold no pair or wall settings) and runs the last 1600 steps."""
+    return ("atom_modify map array\nnewton off\ncommunicate single vel yes\n" + procs + "read_restart wall.restart\n"
+            "neighbor 0.0006 bin\nneigh_modify delay 0\n" + H.materials() + H.liquid(gamma=GAMMA, theta=THETA_DEG, vmax=8e-11)
+            + f"pair_style gran model hertz tangential history cohesion liquid/migration\npair_coeff * *\n{wall}\n"
+            f"timestep {DT}\n"
+            "dump da all custom 1 atoms_b.dump id x y z fx fy fz f_liquidFilmVolume f_liquidBridgeShare\n"
+            'dump_modify da format "%d %.17g %.17g %.17g %.17g %.17g %.17g %.17g %.17g"\n'
+            f"fix mv all move linear 0 0 {V}\nrun 1600\n")
+
+
 def test_wall_bridge_survives_restart(tmp_path):
     """A primitive-wall bridge written by write_restart while stretched is restored by
     read_restart (wall history + per-atom properties) and ruptures at the same step."""
     full = script("primitive", 3e-11, 8e-11).replace("run 2000", "run 400\nrun 1600")
     first = script("primitive", 3e-11, 8e-11).replace("run 2000", "run 400\nwrite_restart wall.restart")
-    wall = "fix wall all wall/gran model hertz tangential history cohesion liquid/migration primitive type 1 zplane 0.0"
-    resume = ("atom_modify map array\nnewton off\ncommunicate single vel yes\nread_restart wall.restart\n"
-              "neighbor 0.0006 bin\nneigh_modify delay 0\n" + H.materials() + H.liquid(gamma=GAMMA, theta=THETA_DEG, vmax=8e-11)
-              + f"pair_style gran model hertz tangential history cohesion liquid/migration\npair_coeff * *\n{wall}\n"
-              f"timestep {DT}\n"
-              "dump da all custom 1 atoms_b.dump id x y z fx fy fz f_liquidFilmVolume f_liquidBridgeShare\n"
-              'dump_modify da format "%d %.17g %.17g %.17g %.17g %.17g %.17g %.17g %.17g"\n'
-              f"fix mv all move linear 0 0 {V}\nrun 1600\n")
+    resume = resume_script("fix wall all wall/gran model hertz tangential history cohesion liquid/migration "
+                           "primitive type 1 zplane 0.0")
     a = H.run(full, tmp_path / "a")
     assert a.returncode == 0, a.output[-3000:]
     b = H.run(first, tmp_path / "b")
@@ -196,15 +202,9 @@ def test_mesh_wall_bridge_survives_restart(tmp_path, np_):
     base = script("mesh", 3e-11, 8e-11).replace("units si\n", "units si\n" + procs)
     full = base.replace("run 2000", "run 400\nrun 1600")
     first = base.replace("run 2000", "run 400\nwrite_restart wall.restart")
-    wall = ("fix plane all mesh/surface file plane.stl type 1\n"
-            "fix wall all wall/gran model hertz tangential history cohesion liquid/migration mesh n_meshes 1 meshes plane")
-    resume = ("atom_modify map array\nnewton off\ncommunicate single vel yes\n" + procs + "read_restart wall.restart\n"
-              "neighbor 0.0006 bin\nneigh_modify delay 0\n" + H.materials() + H.liquid(gamma=GAMMA, theta=THETA_DEG, vmax=8e-11)
-              + f"pair_style gran model hertz tangential history cohesion liquid/migration\npair_coeff * *\n{wall}\n"
-              f"timestep {DT}\n"
-              "dump da all custom 1 atoms_b.dump id x y z fx fy fz f_liquidFilmVolume f_liquidBridgeShare\n"
-              'dump_modify da format "%d %.17g %.17g %.17g %.17g %.17g %.17g %.17g %.17g"\n'
-              f"fix mv all move linear 0 0 {V}\nrun 1600\n")
+    resume = resume_script("fix plane all mesh/surface file plane.stl type 1\n"
+                           "fix wall all wall/gran model hertz tangential history cohesion liquid/migration "
+                           "mesh n_meshes 1 meshes plane", procs)
     files = {"plane.stl": STL}
     a = H.run(full, tmp_path / "a", np_=np_, files=files)
     assert a.returncode == 0, a.output[-3000:]
