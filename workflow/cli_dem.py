@@ -1,6 +1,7 @@
 """`wetshear dem run SCENE [--np N] [--resume] [--force]`: a split-bottom scene on LIGGGHTS."""
 from __future__ import annotations
 
+import dataclasses
 import signal
 import sys
 
@@ -18,6 +19,9 @@ def add_arguments(parser) -> None:
                    help="continue an interrupted run from its last complete checkpoint")
     g.add_argument("--force", action="store_true",
                    help="delete this scene's DEM outputs (even a finished run) and start over")
+    p.add_argument("--seed", type=int, default=None,
+                   help="random seed of the particle insertion (default: the scene's run.seed); "
+                   "the run goes to runs/SCENE-sN/ so that seed ensembles sit side by side")
     p.add_argument("--check", action="store_true",
                    help="only validate the scene and print its derived values (no run)")
 
@@ -29,6 +33,11 @@ def run(args) -> int:
     # SIGTERM -> SystemExit, so the runner stops mpirun and its ranks on the way out
     signal.signal(signal.SIGTERM, lambda *_: sys.exit(143))
     scene = load_scene(args.scene)
+    if args.seed is not None:
+        if args.seed <= 0:
+            print(f"wetshear dem: error: --seed {args.seed}: must be a positive integer", file=sys.stderr)
+            return 2
+        scene = dataclasses.replace(scene, seed=args.seed, name=f"{scene.name}-s{args.seed}")
     if args.check:
         print(f"{scene.name}: {scene.n_free} free particles, t_c = {scene.collision_time_s:.4g} s, "
               f"dt = {scene.timestep_s:.4g} s, steps: dump {scene.dump_steps}, "

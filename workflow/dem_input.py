@@ -37,7 +37,7 @@ class Chunk:
     """One LIGGGHTS process: steps (step0, step1] of one stage."""
 
     index: int
-    stage: str          # "fill" | "settle" | "shear"
+    stage: str          # "fill" | "settle" | "shear" | "burst" (shear with dense dumps)
     step0: int
     step1: int
     first_of_stage: bool
@@ -56,13 +56,20 @@ def plan_chunks(scene: Scene) -> list[Chunk]:
                         ("shear", scene.shear_duration_s)):
         n = scene.stage_steps(secs)
         end = step + n
-        first = True
-        while step < end:
-            nxt = min(step + scene.checkpoint_steps, end)
-            chunks.append(Chunk(len(chunks), stage, step, nxt, first, nxt == end))
-            first = False
-            step = nxt
+        _append_stage(chunks, stage, step, end, scene.checkpoint_steps)
+        step = end
+    if scene.burst_steps:
+        _append_stage(chunks, "burst", step, step + scene.burst_steps, scene.checkpoint_steps)
     return chunks
+
+
+def _append_stage(chunks: list[Chunk], stage: str, step: int, end: int, length: int) -> None:
+    first = True
+    while step < end:
+        nxt = min(step + length, end)
+        chunks.append(Chunk(len(chunks), stage, step, nxt, first, nxt == end))
+        first = False
+        step = nxt
 
 
 def stage_bounds(chunks: list[Chunk]) -> dict[str, tuple[int, int]]:
@@ -246,15 +253,18 @@ def render_chunk(scene: Scene, chunk: Chunk, *, dem_dir: Path, restart_in: Path 
     text.append(liquid_block if scene.liquid_mode != "off" else render_template("liquid_dry", vals))
     if chunk.index == 0:
         text.append(render_template("fill", vals))
-    if chunk.stage == "shear" and scene.liquid_mode != "off":
+    sheared = chunk.stage in ("shear", "burst")
+    if chunk.stage == "burst":  # the shear continued, dumped densely into dumps/burst/
+        vals.update(dump_steps=scene.burst_dump_steps, dumps_dir=dem_dir / "dumps" / "burst")
+    if sheared and scene.liquid_mode != "off":
         text.append(render_template("bridges_compute", vals))
-    if chunk.stage == "shear":
-        if chunk.first_of_stage and scene.liquid_mode != "off":
+    if sheared:
+        if chunk.stage == "shear" and chunk.first_of_stage and scene.liquid_mode != "off":
             vals.update(film=float(film), q0=float(q0))
             text.append(render_template("wet", vals))
         text.append(render_template("shear", vals))
     text.append(render_template("output", vals))
-    if chunk.stage == "shear":
+    if sheared:
         text.append(render_template("dumps", vals))
         if scene.liquid_mode != "off":
             text.append(render_template("bridges", vals))

@@ -77,7 +77,7 @@ def prepare_run_dir(scene: Scene, *, resume: bool, force: bool) -> tuple[Path, d
     if dem.exists() and any(dem.iterdir()) and not resume:
         raise UserError(f"{dem} holds an unfinished run; use --resume to continue it "
                         "or --force to start over")
-    for d in (dem, dumps_dir(run), rp.chunks_dir(run), rp.logs_dir(run), rp.restarts_dir(run),
+    for d in (dem, dumps_dir(run), dumps_dir(run) / "burst", rp.chunks_dir(run), rp.logs_dir(run), rp.restarts_dir(run),
               rp.thermo_dir(run)):
         d.mkdir(parents=True, exist_ok=True)
     rp.glued_file(run).write_text(glued_file_text(scene))
@@ -344,7 +344,21 @@ def run_record(scene: Scene, run: Path, state: dict, chunks: list[Chunk], bounds
         "bridges_columns": BRIDGE_COLUMNS if scene.liquid_mode != "off" else None,
         "thermo_columns": THERMO_COLUMNS,
         "checkpoint_steps": scene.checkpoint_steps, "seed": scene.seed,
+        "burst": _burst_record(scene, bounds),
     }
+
+
+def _burst_record(scene: Scene, bounds) -> dict | None:
+    """The dense-dump burst after the shear (dumps/burst/), or None."""
+    if "burst" not in bounds:
+        return None
+    b0, b1 = bounds["burst"]
+    s0 = bounds["shear"][0]
+    n = scene.burst_dump_steps
+    steps = list(range(-(-b0 // n) * n, b1 + 1, n))  # LIGGGHTS dumps at multiples of n
+    return {"dump_steps": steps, "dump_interval_steps": scene.burst_dump_steps,
+            "dump_times_since_shear_start": [(s - s0) * scene.timestep_s for s in steps],
+            "dir": "dem/dumps/burst"}
 
 
 def completion_record(scene: Scene, state: dict, chunks: list[Chunk], thermo: np.ndarray) -> dict:
@@ -358,4 +372,13 @@ def completion_record(scene: Scene, state: dict, chunks: list[Chunk], thermo: np
         "chunks": len(chunks), "liquid_reference_m3": state.get("liquid_reference"),
         "liquid_drift_max_rel": state.get("max_liquid_drift"),
         "finished_utc": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
+        "seed": scene.seed, "machine": machine_record(),
     }
+
+
+def machine_record() -> dict:
+    """Where the run finished: host, usable cores and the load they carried (timings depend on it)."""
+    import os
+    import platform
+    return {"host": platform.node(), "cpus": len(os.sched_getaffinity(0)),
+            "load_avg_1_5_15": [round(v, 2) for v in os.getloadavg()]}

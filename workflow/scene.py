@@ -73,6 +73,8 @@ DEFAULTS: dict[str, dict[str, object]] = {
         "thermo_interval_s": None,              # default dump_interval_s / 5
         "dump_interval_s": None,
         "checkpoint_interval_s": None,
+        "burst_duration_s": 0.0,                # dense dumps after the shear (micro estimator)
+        "burst_dump_interval_s": 0.01,
     },
     "run": {
         "seed": 5489,
@@ -128,6 +130,8 @@ class Scene:
     thermo_interval_s: float
     dump_interval_s: float
     checkpoint_interval_s: float
+    burst_duration_s: float
+    burst_dump_interval_s: float
     seed: int
     gravity_m_s2: float
 
@@ -195,6 +199,19 @@ class Scene:
         """Checkpoint (chunk) length, a multiple of the dump interval."""
         d = self.dump_steps
         return d * max(1, int(round(self.checkpoint_interval_s / self.timestep_s / d)))
+
+    @property
+    def burst_dump_steps(self) -> int:
+        """Dump interval of the burst stage (shear continued with dense dumps, dumps/burst/)."""
+        return self.steps(self.burst_dump_interval_s)
+
+    @property
+    def burst_steps(self) -> int:
+        """Burst length, a multiple of its dump interval (0: no burst)."""
+        if self.burst_duration_s <= 0:
+            return 0
+        d = self.burst_dump_steps
+        return d * max(1, math.ceil(self.burst_duration_s / self.timestep_s / d - 1e-9))
 
     def stage_steps(self, seconds: float) -> int:
         """A stage length rounded up to a multiple of the dump interval."""
@@ -375,6 +392,8 @@ def scene_from_dict(raw: dict, name: str = "scene", source: str = "<dict>") -> S
     if thermo_s is None:
         thermo_s = dump_s / 5.0
     ckpt_s = get("time", "checkpoint_interval_s", required=True)
+    burst_s = get("time", "burst_duration_s", allow_zero=True)
+    burst_dump_s = get("time", "burst_dump_interval_s")
 
     seed = raw_value("run", "seed")
     if isinstance(seed, bool) or not isinstance(seed, int) or seed <= 0:
@@ -395,9 +414,16 @@ def scene_from_dict(raw: dict, name: str = "scene", source: str = "<dict>") -> S
         fill_duration_s=get("time", "fill_duration_s"),
         settle_duration_s=get("time", "settle_duration_s"),
         shear_duration_s=shear_s, thermo_interval_s=thermo_s, dump_interval_s=dump_s,
-        checkpoint_interval_s=ckpt_s, seed=seed, gravity_m_s2=g,
+        checkpoint_interval_s=ckpt_s, burst_duration_s=burst_s,
+        burst_dump_interval_s=burst_dump_s, seed=seed, gravity_m_s2=g,
     )
     if scene.dump_interval_s < scene.timestep_s:
         raise UserError(f"{src}: time.dump_interval_s = {dump_s!r} is below the time step "
                         f"{scene.timestep_s:.3g} s")
+    if burst_s > 0 and scene.liquid_mode == "off":
+        raise UserError(f"{src}: time.burst_duration_s = {burst_s!r} needs liquid (the burst "
+                        "dumps bridges); liquid.mode is 'off'")
+    if burst_s > 0 and not scene.timestep_s <= burst_dump_s < burst_s:
+        raise UserError(f"{src}: time.burst_dump_interval_s = {burst_dump_s!r} must lie between "
+                        f"the time step {scene.timestep_s:.3g} s and time.burst_duration_s")
     return scene
