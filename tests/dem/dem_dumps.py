@@ -6,9 +6,9 @@ from pathlib import Path
 
 import numpy as np
 
-from workflow.dem_input import ATOM_COLUMNS, BRIDGE_COLUMNS, THERMO_COLUMNS
+from workflow.dem.deck import ATOM_COLUMNS, BRIDGE_COLUMNS, THERMO_COLUMNS
 from workflow.layout import dumps_dir, run_json
-from workflow.run_paths import thermo_file
+from workflow.layout import thermo_file
 
 COL = {name: k for k, name in enumerate(ATOM_COLUMNS)}
 BCOL = {name: k for k, name in enumerate(BRIDGE_COLUMNS)}

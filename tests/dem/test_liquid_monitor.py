@@ -8,10 +8,10 @@ from __future__ import annotations
 
 import pytest
 
-from workflow import run_paths as rp
-from workflow.dem_input import Chunk
-from workflow.dem_runner import DemRunError, Progress, check_tools, mpirun_command, run_chunk
-from workflow.scene import load_scene
+from workflow import layout as rp
+from workflow.dem.deck import Chunk
+from workflow.dem.runner import DemRunError, Progress, check_tools, mpirun_command, run_chunk
+from workflow.dem.scene import load_scene
 
 pytestmark = pytest.mark.dem
 

@@ -14,7 +14,7 @@ import pytest
 
 from dem_dumps import TCOL, atoms, bridges, run_info, thermo
 from workflow.layout import dem_complete
-from workflow.run_paths import chunk_log, state_file
+from workflow.layout import chunk_log, state_file
 
 ROOT = Path(__file__).resolve().parents[2]
 WETSHEAR = [sys.executable, "-m", "workflow.cli"]

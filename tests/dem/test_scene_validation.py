@@ -10,9 +10,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from workflow.dem_input import glued_positions, film_volume, plan_chunks, render_chunk, Chunk
+from workflow.dem.deck import glued_positions, film_volume, plan_chunks, render_chunk, Chunk
 from workflow.errors import UserError
-from workflow.scene import DEFAULTS, load_scene, scene_from_dict
+from workflow.dem.scene import DEFAULTS, load_scene, scene_from_dict
 
 ROOT = Path(__file__).resolve().parents[2]
 TINY = (ROOT / "dem_inputs" / "scenes" / "tiny.toml").read_text()
@@ -122,16 +122,22 @@ def test_chunks_cover_the_run_once():
     assert chunks[0].step0 == 0 and [c.stage for c in chunks][:1] == ["fill"]
     for a, b in zip(chunks, chunks[1:]):
         assert a.step1 == b.step0
-    assert all(c.nsteps % s.dump_steps == 0 and c.nsteps <= s.checkpoint_steps for c in chunks)
+    main = [c for c in chunks if c.stage != "burst"]
+    assert all(c.nsteps % s.dump_steps == 0 and c.nsteps <= s.checkpoint_steps for c in main)
     shear = [c for c in chunks if c.stage == "shear"]
     assert (shear[-1].step1 - shear[0].step0) * s.timestep_s == pytest.approx(s.shear_duration_s, abs=s.dump_interval_s)
+    # the burst (dense dumps) continues the shear right after it, for burst_duration_s
+    burst = [c for c in chunks if c.stage == "burst"]
+    assert burst and burst[0].step0 == shear[-1].step1 and burst[-1] is chunks[-1]
+    assert all(c.nsteps % s.burst_dump_steps == 0 for c in burst)
+    assert (burst[-1].step1 - burst[0].step0) * s.timestep_s == pytest.approx(s.burst_duration_s, abs=s.burst_dump_interval_s)
 
 
 def test_rendered_input_has_plugin_processors_and_dumps(tmp_path):
     s = load_scene("tiny")
     chunks = plan_chunks(s)
     first_shear = next(c for c in chunks if c.stage == "shear")
-    from workflow.dem_input import liquid_block
+    from workflow.dem.deck import liquid_block
     text = render_chunk(s, first_shear, dem_dir=tmp_path, restart_in=tmp_path / "a",
                         restart_out=tmp_path / "b", film=1e-11, q0=6.9e-3, liquid_block=liquid_block(s))
     assert "processors      * * 1" in text

@@ -12,7 +12,7 @@ import pytest
 
 from dem_dumps import (BCOL, COL, TCOL, atoms, bridges, erf_centre, liquid_per_particle, run_info,
                        shear_profile, thermo)
-from workflow.dem_runner import LIQUID_TOLERANCE
+from workflow.dem.runner import LIQUID_TOLERANCE
 from workflow.layout import dem_complete
 
 ROOT = Path(__file__).resolve().parents[2]

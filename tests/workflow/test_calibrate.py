@@ -5,8 +5,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from workflow.calibrate import ScaledSolution, calibrate, interp_matrix, regrid
-from workflow.run_inputs import fold_half, load
+from workflow.analysis.calibrate import ScaledSolution, calibrate, interp_matrix, regrid
+from workflow.analysis.inputs import fold_half, load
 
 sys.path.insert(0, str(Path(__file__).parent))   # works with any pytest --import-mode
 from wf_synthetic import make_run  # noqa: E402

@@ -6,7 +6,7 @@ import sys
 import pytest
 
 from workflow.errors import UserError
-from workflow.predict import predict
+from workflow.analysis.predict import predict
 
 ROOT = __import__("pathlib").Path(__file__).resolve().parents[2]
 

@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 from workflow.errors import UserError
-from workflow.units import Scales, reference_shear_rate
+from workflow.analysis.units import Scales, reference_shear_rate
 
 
 def test_paper_scales():

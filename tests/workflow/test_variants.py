@@ -3,7 +3,7 @@ import numpy as np
 import pytest
 
 from continuum.grid import operator_2d
-from workflow.variants import _integrate, depth_operator, gravity_operator
+from workflow.analysis.variants import _integrate, depth_operator, gravity_operator
 
 
 @pytest.fixture

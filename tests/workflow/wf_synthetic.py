@@ -15,8 +15,8 @@ import h5py
 import numpy as np
 from scipy.special import erf
 
-from workflow.calibrate import ContinuumSetup, centres, solve_setup
-from workflow.units import Scales
+from workflow.analysis.calibrate import ContinuumSetup, centres, solve_setup
+from workflow.analysis.units import Scales
 
 D_P, V_SI, W_TOP_SI = 1e-3, 0.05, 3e-3
 LX, H, W_TOP, ALPHA = 12.0, 6.0, 3.0, 0.88

@@ -21,13 +21,13 @@ def add_arguments(p):
 
 
 def run(args) -> int:
-    from workflow.predict import predict
+    from workflow.analysis.predict import predict
 
     if args.study:
         path = Path(args.study)
     elif args.run:
-        from workflow.run_arg import resolve_run
-        from workflow.study import study_file
+        from workflow.cli.run_arg import resolve_run
+        from workflow.analysis.study import study_file
         path = study_file(resolve_run(args.run, need=None))
     else:
         raise UserError("give RUN or --study FILE")

@@ -1,6 +1,6 @@
 """Run a scene on LIGGGHTS with mpirun, chunk by chunk, with checkpoints and --resume.
 
-Each chunk (workflow.dem_input.plan_chunks) is one `mpirun -np N liggghts` process that starts
+Each chunk (workflow.dem.deck.plan_chunks) is one `mpirun -np N liggghts` process that starts
 from the previous chunk's restart file and ends with `write_restart` (the command runs the
 contact-history pre_exchange, so the checkpoint holds consistent contact history; a mid-run
 `restart N` would not).  The runner records each finished chunk in state.json; `--resume`
@@ -23,14 +23,14 @@ from pathlib import Path
 
 import numpy as np
 
-from workflow import run_paths as rp
+from workflow import layout as rp
 from workflow.atomic import atomic_path, write_json
-from workflow.dem_input import (ATOM_COLUMNS, BRIDGE_COLUMNS, THERMO_COLUMNS, Chunk,
+from workflow.dem.deck import (ATOM_COLUMNS, BRIDGE_COLUMNS, THERMO_COLUMNS, Chunk,
                                 film_volume, glued_file_text, liquid_block, plan_chunks,
                                 render_chunk, stage_bounds)
 from workflow.errors import UserError
 from workflow.layout import dem_complete, dem_dir, dumps_dir, plugin_library, run_dir, run_json
-from workflow.scene import Scene
+from workflow.dem.scene import Scene
 
 LIQUID_TOLERANCE = 1e-9
 

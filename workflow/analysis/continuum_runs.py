@@ -3,7 +3,7 @@
 Full model (3.1) with the calibrated C_liq at the DEM snapshot times and on a fine time
 series; simplified model (5.1) and the analytical drift / diffusion solutions (MODEL.md 2,
 drift + diffusion split) at the comparison heights.  Everything non-dimensional; the file
-records the scales (workflow.units) as attributes.
+records the scales (workflow.analysis.units) as attributes.
 """
 from __future__ import annotations
 
@@ -15,10 +15,10 @@ import numpy as np
 
 from workflow import layout
 from workflow.atomic import atomic_path
-from workflow.calibrate import build_setup, solve_setup
-from workflow.compare import default_heights, nearest_rows, row_baseline
+from workflow.analysis.calibrate import build_setup, solve_setup
+from workflow.analysis.compare import default_heights, nearest_rows, row_baseline
 from workflow.errors import UserError
-from workflow.run_inputs import load, read_json
+from workflow.analysis.inputs import load, read_json
 
 N_FINE = 49
 

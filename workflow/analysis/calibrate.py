@@ -24,7 +24,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from workflow.cell_problem import CellProblem
+from workflow.analysis.cell_problem import CellProblem
 from workflow.errors import UserError
 
 

@@ -2,7 +2,7 @@
 
 Inputs (SI, see workflow/layout.py): dem/run.json (scene values), cg/fields.h5 (coarse-grained
 fields over the cell), cg/fit.json (erf fits of v_y -> W(z) and the (2.1) parameters).
-Output: a ``DemData`` in the units of MODEL.md 2 (``workflow.units.Scales``), with Q folded onto
+Output: a ``DemData`` in the units of MODEL.md 2 (``workflow.analysis.units.Scales``), with Q folded onto
 the half cell x >= 0 (the cell is mirror symmetric about the slit, MODEL.md 2) and time counted
 from the start of shearing.
 """
@@ -17,7 +17,7 @@ import numpy as np
 
 from workflow import layout
 from workflow.errors import UserError
-from workflow.units import Scales
+from workflow.analysis.units import Scales
 
 # run.json keys (SI) accepted for each quantity, first match wins.  The scene helper's names
 # come first; the others keep the workflow working with hand-written run.json files.

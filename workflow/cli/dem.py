@@ -27,8 +27,8 @@ def add_arguments(parser) -> None:
 
 
 def run(args) -> int:
-    from workflow.dem_runner import DemRunError, run_scene
-    from workflow.scene import load_scene
+    from workflow.dem.runner import DemRunError, run_scene
+    from workflow.dem.scene import load_scene
 
     # SIGTERM -> SystemExit, so the runner stops mpirun and its ranks on the way out
     signal.signal(signal.SIGTERM, lambda *_: sys.exit(143))

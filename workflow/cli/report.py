@@ -10,9 +10,9 @@ def add_arguments(p):
 
 
 def run(args) -> int:
-    from workflow.report import build_report
-    from workflow.run_arg import resolve_run
-    from workflow.validation_runs import calibrated_file
+    from workflow.report.build import build_report
+    from workflow.cli.run_arg import resolve_run
+    from workflow.analysis.continuum_runs import calibrated_file
 
     run_dir = resolve_run(args.run, need=calibrated_file,
                           what="calibrated continuum runs; run `wetshear calibrate RUN` then "

@@ -18,11 +18,11 @@ import numpy as np
 
 from workflow import layout
 from workflow.atomic import atomic_path
-from workflow.calibrate import regrid
-from workflow.compare import compare_fields, height_key
+from workflow.analysis.calibrate import regrid
+from workflow.analysis.compare import compare_fields, height_key
 from workflow.errors import UserError
-from workflow.run_inputs import load, read_json
-from workflow.validation_runs import load_calibration, read_calibrated
+from workflow.analysis.inputs import load, read_json
+from workflow.analysis.continuum_runs import load_calibration, read_calibrated
 
 STAGES = ("dem", "cg", "fit", "calibrate", "continuum", "study", "variants", "report")
 
@@ -310,7 +310,7 @@ def build_report(run: Path) -> Path:
     """Write report/index.html, metrics.json and the PNGs of ``run``; returns index.html."""
     import matplotlib
     matplotlib.use("Agg")
-    from workflow.study import study_file
+    from workflow.analysis.study import study_file
 
     t_start = time.perf_counter()
     run = Path(run)
@@ -398,7 +398,7 @@ def summary_html(m, study) -> str:
         parts.append(f"The calibrated full model follows the DEM peak x_c(t) within {100 * max(xe):.1f} % "
                      f"(worst height) and its last-time profiles within {max(pe):.3g} Q0 (RMS).")
     if study is not None:
-        from workflow.predict import predict
+        from workflow.analysis.predict import predict
         seen = set()
         for tol in (0.05, 0.01):
             d = predict(study, tol, "x_c", "reference")

@@ -23,8 +23,8 @@ import numpy as np
 import scipy.sparse as sp
 
 from workflow import layout
-from workflow.calibrate import fit_unit_solver, regrid
-from workflow.compare import compare_fields
+from workflow.analysis.calibrate import fit_unit_solver, regrid
+from workflow.analysis.compare import compare_fields
 from workflow.errors import UserError
 
 KAPPAS = (0.0, 0.001, 0.005, 0.025, 0.125)
@@ -72,7 +72,7 @@ def contact_numbers(run: Path, z_edges_m: np.ndarray, max_snapshots: int = 8) ->
     """Mean wet-contact number per particle in each z bin (SI edges), over up to
     ``max_snapshots`` sheared snapshots of the DEM dumps; NaN where a bin holds no particle."""
     from coarse_grain.dump_reader import expand_glob, iter_snapshots
-    from workflow.run_inputs import read_json, run_value
+    from workflow.analysis.inputs import read_json, run_value
 
     rj = read_json(layout.run_json(run), "DEM run description")
     cols = rj.get("bridges_columns")
@@ -130,8 +130,8 @@ def _score(dem, setup, Q_dem_times):
 
 def run_variants(run: Path, *, n_boot: int = 50) -> dict:
     """Calibrate and score the baseline and the two variants; returns variants.json content."""
-    from workflow.run_inputs import load
-    from workflow.validation_runs import calibrated_setup, load_calibration
+    from workflow.analysis.inputs import load
+    from workflow.analysis.continuum_runs import calibrated_setup, load_calibration
 
     dem = load(run)
     cal = load_calibration(run)
@@ -198,7 +198,7 @@ def run_variants(run: Path, *, n_boot: int = 50) -> dict:
 
 def write_variants(run: Path) -> Path:
     from workflow.atomic import write_json
-    from workflow.report import _clean
+    from workflow.report.build import _clean
 
     v = run_variants(run)
     write_json(variants_file(run), _clean(v))

@@ -16,15 +16,15 @@ from workflow.errors import UserError
 # command name -> (module, one-line help).  Modules are imported lazily so that
 # `wetshear --help` stays fast and a broken optional part cannot break the others.
 COMMANDS: dict[str, tuple[str, str]] = {
-    "continuum": ("workflow.cli_continuum", "solve the full (2D) or simplified (1D) continuum model"),
-    "analytic": ("workflow.cli_analytic", "analytical drift or diffusion solution of the simplified model"),
-    "dem": ("workflow.cli_dem", "run a split-bottom DEM scene on LIGGGHTS (dem run SCENE)"),
-    "cg": ("workflow.cli_cg", "coarse-grain LIGGGHTS dumps into HDF5 fields"),
-    "fit": ("workflow.cli_fit", "fit v_y(x) by erf -> W(z) and (W_top, H, alpha)"),
-    "calibrate": ("workflow.cli_calibrate", "calibrate C_liq of the continuum model against a DEM run"),
-    "report": ("workflow.cli_report", "write the validation report of a run"),
-    "study": ("workflow.cli_study", "speed-accuracy study of every tier"),
-    "predict": ("workflow.cli_predict", "pick the cheapest tier within a tolerance"),
+    "continuum": ("workflow.cli.continuum", "solve the full (2D) or simplified (1D) continuum model"),
+    "analytic": ("workflow.cli.analytic", "analytical drift or diffusion solution of the simplified model"),
+    "dem": ("workflow.cli.dem", "run a split-bottom DEM scene on LIGGGHTS (dem run SCENE)"),
+    "cg": ("workflow.cli.cg", "coarse-grain LIGGGHTS dumps into HDF5 fields"),
+    "fit": ("workflow.cli.fit", "fit v_y(x) by erf -> W(z) and (W_top, H, alpha)"),
+    "calibrate": ("workflow.cli.calibrate", "calibrate C_liq of the continuum model against a DEM run"),
+    "report": ("workflow.cli.report", "write the validation report of a run"),
+    "study": ("workflow.cli.study", "speed-accuracy study of every tier"),
+    "predict": ("workflow.cli.predict", "pick the cheapest tier within a tolerance"),
 }
 
 

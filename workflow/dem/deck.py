@@ -21,7 +21,7 @@ from pathlib import Path
 import numpy as np
 
 from workflow.layout import templates_dir
-from workflow.scene import Scene
+from workflow.dem.scene import Scene
 
 INSERT_VOLUME_FRACTION = 0.25  # of the insertion region (random sequential insertion)
 FREE_TYPE, LEFT_TYPE, RIGHT_TYPE = 1, 2, 3

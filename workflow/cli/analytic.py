@@ -11,7 +11,7 @@ import time
 
 import numpy as np
 
-from workflow.cli_continuum import _num, _times
+from workflow.cli.continuum import _num, _times
 from workflow.errors import UserError
 
 

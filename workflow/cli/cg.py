@@ -78,7 +78,7 @@ def _mpi_comm():
 def _run_defaults(args):
     """RUN_DIR shortcut: dumps, output, dt and a z range from the run's layout and run.json."""
     from workflow import layout
-    from workflow.run_arg import resolve_run
+    from workflow.cli.run_arg import resolve_run
 
     run = resolve_run(args.run, need=layout.run_json, what="DEM run description")
     atoms = args.atoms or layout.atoms_glob(run)

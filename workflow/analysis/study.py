@@ -26,9 +26,9 @@ from pathlib import Path
 import numpy as np
 
 from workflow import layout
-from workflow.calibrate import centres, interp_matrix
-from workflow.cell_problem import CellProblem
-from workflow.compare import WALL_MARGIN, default_heights, nearest_rows, row_baseline
+from workflow.analysis.calibrate import centres, interp_matrix
+from workflow.analysis.cell_problem import CellProblem
+from workflow.analysis.compare import WALL_MARGIN, default_heights, nearest_rows, row_baseline
 
 QUANTITIES = ("x_c", "phi", "profile")
 
@@ -156,8 +156,8 @@ def errors_against(tier_prof: dict, ref_prof: dict, heights, ref_baseline: dict,
 
 
 def problem_from_run(run: Path, dem=None, cal=None) -> Problem:
-    from workflow.run_inputs import load
-    from workflow.validation_runs import load_calibration
+    from workflow.analysis.inputs import load
+    from workflow.analysis.continuum_runs import load_calibration
 
     dem = dem or load(run)
     cal = cal or load_calibration(run)
@@ -202,7 +202,7 @@ def default_tiers(p: Problem, quick: bool, max_paper_steps: int):
 
 def dem_tier(run: Path, p: Problem) -> dict | None:
     """The DEM run itself as a tier: its cost and its distance from the finest continuum model."""
-    from workflow.run_inputs import read_json
+    from workflow.analysis.inputs import read_json
     c = layout.dem_complete(run)
     if not c.exists():
         return None
@@ -215,7 +215,7 @@ def dem_tier(run: Path, p: Problem) -> dict | None:
 def other_dem_profiles(p: Problem, main_scales, other_run: Path):
     """Profiles of another DEM run (e.g. the same scene at another L_y) at the heights and times
     of ``p`` (in the main run's units; linear in t and z) and its feature baselines."""
-    from workflow.run_inputs import load
+    from workflow.analysis.inputs import load
 
     o = load(other_run)
     t_o = main_scales.time_to_nd(o.scales.time_to_si(o.t))
@@ -237,7 +237,7 @@ def run_study(run: Path, *, quick: bool = False, max_paper_steps: int = 40000, d
               dem_runs=()) -> dict:
     """Run every tier, score it and return the study.json content.  ``dem_runs``: further DEM
     runs of the scene at other sizes, scored as tiers against this run's DEM and the reference."""
-    from workflow.run_inputs import load
+    from workflow.analysis.inputs import load
 
     dem = dem or load(run)
     p = problem_from_run(run, dem=dem, cal=cal)

@@ -43,7 +43,7 @@ def run(args) -> int:
     z0 = args.z0
     if src.is_dir() or not src.suffix:
         from workflow import layout
-        from workflow.run_arg import resolve_run
+        from workflow.cli.run_arg import resolve_run
 
         run_dir = resolve_run(args.source, need=layout.cg_file,
                               what="coarse-grained fields; run `wetshear cg RUN_DIR`")

@@ -9,7 +9,7 @@ import sys
 from workflow import layout
 from workflow.atomic import write_json
 from workflow.errors import UserError
-from workflow.run_arg import resolve_run
+from workflow.cli.run_arg import resolve_run
 
 
 def add_arguments(p):
@@ -35,7 +35,7 @@ def add_arguments(p):
 
 def run(args) -> int:
     if args.variants:
-        from workflow.variants import write_variants
+        from workflow.analysis.variants import write_variants
 
         run_dir = resolve_run(args.run, need=layout.calibration_file, what="calibration")
         out = write_variants(run_dir)
@@ -44,7 +44,7 @@ def run(args) -> int:
         print(out)
         return 0
     if args.continuum:
-        from workflow.validation_runs import run_calibrated
+        from workflow.analysis.continuum_runs import run_calibrated
 
         run_dir = resolve_run(args.run, need=layout.calibration_file, what="calibration")
         out = run_calibrated(run_dir)
@@ -56,8 +56,8 @@ def run(args) -> int:
         raise UserError(f"--c-range: expected two numbers LO,HI, got {args.c_range!r}") from None
     if args.bootstrap < 0:
         raise UserError(f"--bootstrap must be >= 0, got {args.bootstrap}")
-    from workflow.calibrate import calibrate
-    from workflow.run_inputs import load
+    from workflow.analysis.calibrate import calibrate
+    from workflow.analysis.inputs import load
 
     run_dir = resolve_run(args.run, need=layout.fit_file, what="W(z) fit; run `wetshear fit RUN_DIR`")
     dem = load(run_dir)

@@ -17,8 +17,8 @@ def add_arguments(p):
 
 
 def run(args) -> int:
-    from workflow.run_arg import resolve_run
-    from workflow.study import run_study, study_file
+    from workflow.cli.run_arg import resolve_run
+    from workflow.analysis.study import run_study, study_file
 
     if args.max_paper_steps < 0:
         raise UserError(f"--max-paper-steps must be >= 0, got {args.max_paper_steps}")

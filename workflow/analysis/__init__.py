@@ -1,0 +1,1 @@
+"""The analysis of a DEM run: inputs and units, calibration, continuum runs, comparison, study, predict, variants."""

@@ -1,0 +1,4 @@
+"""The `wetshear` command line: dispatch (main.py) and one module per command."""
+from workflow.cli.main import main
+
+__all__ = ["main"]

@@ -1,0 +1,6 @@
+"""`python -m workflow.cli`: the `wetshear` command."""
+import sys
+
+from workflow.cli.main import main
+
+sys.exit(main())

@@ -1,0 +1,1 @@
+"""The DEM side: scenes, LIGGGHTS input decks, the mpirun runner."""

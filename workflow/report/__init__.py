@@ -1,0 +1,1 @@
+"""The validation report: metrics, figures, HTML."""
