@@ -197,9 +197,8 @@ def run_variants(run: Path, *, n_boot: int = 50) -> dict:
 
 
 def write_variants(run: Path) -> Path:
-    from workflow.atomic import write_json
-    from workflow.report.build import _clean
+    from workflow.atomic import json_safe, write_json
 
     v = run_variants(run)
-    write_json(variants_file(run), _clean(v))
+    write_json(variants_file(run), json_safe(v))
     return variants_file(run)

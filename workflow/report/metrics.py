@@ -1,0 +1,90 @@
+"""metrics.json of one run: the report's numbers (keys: docs/workflow.md, "metrics.json").
+
+Everything non-dimensional (MODEL.md 2) unless the key ends in _m2 or _s; NaN and inf are
+written as null (``json_safe``).
+"""
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+
+from workflow import layout
+from workflow.atomic import json_safe
+from workflow.analysis.compare import height_key
+from workflow.analysis.inputs import read_json
+from workflow.report.timings import StageTimes
+
+
+def liquid_drift(run: Path) -> float | None:
+    """The DEM's largest relative drift of the total liquid (complete.json liquid_drift_max_rel)."""
+    c = layout.dem_complete(run)
+    if not c.exists():
+        return None
+    v = read_json(c, "DEM run summary").get("liquid_drift_max_rel")
+    return float(v) if isinstance(v, (int, float)) and not isinstance(v, bool) else None
+
+
+def peclet_at_peaks(cont: dict) -> dict:
+    """height key -> {x_c, Pe}: the local Peclet number Pe = D' xi (MODEL.md 2) at the simplified
+    model's peak x_c at the last time, per comparison height of the calibrated runs."""
+    from continuum.analytic import peclet
+    from continuum.features import peak_location
+
+    out = {}
+    x = cont["x"]
+    for hh in cont["heights"]:
+        xl = float(np.asarray(peak_location(x, hh["Q_simplified"][-1], hh["Q0"]), float))
+        if math.isfinite(xl):
+            pe = np.asarray(peclet(x, hh["W"]), float)
+            out[height_key(hh["z"])] = {"x_c": xl, "Pe": float(np.interp(xl, x, pe))}
+    return out
+
+
+def study_rows(study: dict | None) -> list[dict]:
+    """One row per tier of the speed-accuracy study: errors against the DEM, and *_ref against
+    the finest continuum tier."""
+    if study is None:
+        return []
+    return [{"tier": t["tier"], "family": t["family"], "wall_s": t["wall_s"],
+             "x_c_rel_error": t["error_dem"]["x_c"], "phi_rel_error": t["error_dem"]["phi"],
+             "profile_l2_error": t["error_dem"]["profile"],
+             "x_c_rel_error_ref": t["error_ref"]["x_c"], "phi_rel_error_ref": t["error_ref"]["phi"],
+             "profile_l2_error_ref": t["error_ref"]["profile"]} for t in study["tiers"]]
+
+
+def build_metrics(run: Path, dem, cal: dict, cmp: dict, cont: dict, times: StageTimes,
+                  study: dict | None, variants: dict | None) -> dict:
+    """The metrics.json content (JSON-safe) from the loaded stage outputs of ``run``.
+
+    ``dem``: analysis.inputs.DemData; ``cal``: calibration.json; ``cmp``: compare_fields of the
+    calibrated continuum run against the DEM; ``cont``: read_calibrated; ``times``: stage_walls.
+    """
+    metrics = {
+        "scene": Path(run).name,
+        "C_liq": cal["C_liq"], "C_liq_err": cal["C_liq_err"],
+        "C_liq_m2": cal["C_liq_m2"], "C_liq_err_m2": cal["C_liq_err_m2"],
+        "calibration_rms_residual": cal["fit"]["rms_residual"],
+        "fit": {"W_top": dem.W_top, "H": dem.H_fit, "alpha": dem.alpha, **dem.fit_err,
+                "band_fit_ok": dem.band_fit_ok, "band_fit_note": dem.band_fit_note,
+                "profile_used": cal.get("profile", "fit21")},
+        "Q0": dem.Q0, "V": dem.V,
+        "heights": cmp["heights"],
+        "x_c_rel_error": cmp["x_c_rel_error"], "phi_rel_error": cmp["phi_rel_error"],
+        "profile_l2_error": cmp["profile_l2_error"],
+        "peak_locus_rel_error": cmp["peak_locus"]["rel_error"], "field_l2_error": cmp["field_l2_error"],
+        "continuum_mass_drift": float(np.max(np.abs(cont["mass"] / cont["mass"][0] - 1))),
+        "liquid_drift": liquid_drift(run),
+        "peclet": peclet_at_peaks(cont),
+        "stage_wall_s": times.walls,
+    }
+    if times.unreadable:          # only when there is one: a normal run's metrics keep their keys
+        metrics["stage_wall_unreadable"] = times.unreadable
+    metrics.update({
+        "study": study_rows(study),
+        "variants": variants["variants"] if variants else None,
+        "scales": dem.scales.as_attrs(),
+        "units": "non-dimensional (MODEL.md 2) unless the key ends in _m2/_s",
+    })
+    return json_safe(metrics)
