@@ -2,12 +2,17 @@
 
 runs/SCENE/
   dem/            LIGGGHTS input (in.liggghts), log, thermo, restarts/, complete.json
-  dem/dumps/      atoms.<step>.txt (dump custom), bridges.<step>.txt (dump local)
+  dem/dumps/      atoms.<step>.txt (dump custom), bridges.<step>.txt (dump local); burst/: the
+                  dense dumps after the shear
   dem/run.json    scene values in SI needed downstream (d_p, V, L, L_y, H, Q0, dt, ...)
-  cg/fields.h5    coarse-grained fields (+ fields.xdmf); cg/fit.json: W(z) fit
+  cg/fields.h5    coarse-grained fields (+ fields.xdmf, + the wet-contact numbers N_c(z));
+                  cg/fit.json: W(z) fit
   calibrate/      calibration.json
-  continuum/      *.h5 continuum runs
+  continuum/      calibrated.h5 (calibrated continuum runs), study.json, variants.json
+  timings/        STAGE.json: wall time of each pipeline stage
   report/         index.html, metrics.json, *.png
+
+Every other module asks these functions for a path; none builds one itself.
 """
 from __future__ import annotations
 
@@ -34,6 +39,11 @@ def dumps_dir(run: Path) -> Path:
     return dem_dir(run) / "dumps"
 
 
+def burst_dumps_dir(run: Path) -> Path:
+    """Dense dumps of the burst stage after the shear (same file names as dumps/)."""
+    return dumps_dir(run) / "burst"
+
+
 def atoms_glob(run: Path) -> str:
     return str(dumps_dir(run) / "atoms.*.txt")
 
@@ -50,12 +60,16 @@ def dem_complete(run: Path) -> Path:
     return dem_dir(run) / "complete.json"
 
 
+def cg_dir(run: Path) -> Path:
+    return Path(run) / "cg"
+
+
 def cg_file(run: Path) -> Path:
-    return Path(run) / "cg" / "fields.h5"
+    return cg_dir(run) / "fields.h5"
 
 
 def fit_file(run: Path) -> Path:
-    return Path(run) / "cg" / "fit.json"
+    return cg_dir(run) / "fit.json"
 
 
 def calibration_file(run: Path) -> Path:
@@ -64,6 +78,30 @@ def calibration_file(run: Path) -> Path:
 
 def continuum_dir(run: Path) -> Path:
     return Path(run) / "continuum"
+
+
+def calibrated_file(run: Path) -> Path:
+    """The calibrated continuum runs (full, simplified, drift, diffusion)."""
+    return continuum_dir(run) / "calibrated.h5"
+
+
+def study_file(run: Path) -> Path:
+    """The speed-accuracy study of every modelling tier."""
+    return continuum_dir(run) / "study.json"
+
+
+def variants_file(run: Path) -> Path:
+    """The beyond-the-paper variants (C_liq(depth), gravity flux)."""
+    return continuum_dir(run) / "variants.json"
+
+
+def timings_dir(run: Path) -> Path:
+    """Where the pipeline records each stage's wall time (STAGE.json: {"wall_s": s})."""
+    return Path(run) / "timings"
+
+
+def timing_file(run: Path, stage: str) -> Path:
+    return timings_dir(run) / f"{stage}.json"
 
 
 def report_dir(run: Path) -> Path:
@@ -129,7 +167,13 @@ def state_file(run: Path) -> Path:
     return dem_dir(run) / "state.json"
 
 
+def input_copy(run: Path) -> Path:
+    """A copy of the LIGGGHTS input of the chunk that ran last (dem/in.liggghts)."""
+    return dem_dir(run) / "in.liggghts"
+
+
 def glued_file(run: Path) -> Path:
+    """create_atoms lines of the glued wall particles (included by chunk 0)."""
     return dem_dir(run) / "glued.liggghts"
 
 

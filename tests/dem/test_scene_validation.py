@@ -138,7 +138,7 @@ def test_rendered_input_has_plugin_processors_and_dumps(tmp_path):
     chunks = plan_chunks(s)
     first_shear = next(c for c in chunks if c.stage == "shear")
     from workflow.dem.deck import liquid_block
-    text = render_chunk(s, first_shear, dem_dir=tmp_path, restart_in=tmp_path / "a",
+    text = render_chunk(s, first_shear, run=tmp_path, restart_in=tmp_path / "a",
                         restart_out=tmp_path / "b", film=1e-11, q0=6.9e-3, liquid_block=liquid_block(s))
     assert "processors      * * 1" in text
     assert "cohesion liquid/migration" in text

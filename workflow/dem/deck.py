@@ -20,6 +20,7 @@ from pathlib import Path
 
 import numpy as np
 
+from workflow import layout
 from workflow.layout import templates_dir
 from workflow.dem.scene import Scene
 
@@ -193,6 +194,7 @@ def model_values(scene: Scene) -> dict[str, object]:
         "n_free": scene.n_free, "seed1": _prime_seed(scene.seed, 1),
         "seed2": _prime_seed(scene.seed, 2), "seed3": _prime_seed(scene.seed, 3),
         "vminus": -0.5 * scene.shear_velocity_m_s, "vplus": 0.5 * scene.shear_velocity_m_s,
+        "free_type": FREE_TYPE, "left_type": LEFT_TYPE, "right_type": RIGHT_TYPE,
     }
     vals.update(box_bounds(scene))
     return vals
@@ -230,21 +232,22 @@ def liquid_block(scene: Scene) -> str:
 
 def glued_file_text(scene: Scene) -> str:
     pos, typ = glued_positions(scene)
-    lines = [f"# {len(pos)} glued wall particles (type 2: x < 0, type 3: x > 0)"]
+    lines = [f"# {len(pos)} glued wall particles (type {LEFT_TYPE}: x < 0, type {RIGHT_TYPE}: x > 0)"]
     lines += [f"create_atoms {t} single {x:.17g} {y:.17g} {z:.17g} units box"
               for (x, y, z), t in zip(pos, typ)]
     return "\n".join(lines) + "\n"
 
 
-def render_chunk(scene: Scene, chunk: Chunk, *, dem_dir: Path, restart_in: Path | None,
+def render_chunk(scene: Scene, chunk: Chunk, *, run: Path, restart_in: Path | None,
                  restart_out: Path, film: float | None = None, q0: float | None = None,
                  liquid_block: str = "") -> str:
-    """The complete LIGGGHTS input of one chunk (paths absolute)."""
+    """The complete LIGGGHTS input of one chunk of the run in ``run`` (give it absolute: the
+    input names its files by the layout's paths under it)."""
     vals = model_values(scene)
     vals.update(chunk=chunk.index, stage=chunk.stage, step0=chunk.step0, step1=chunk.step1,
-                nsteps=chunk.nsteps, glued_file=dem_dir / "glued.liggghts",
+                nsteps=chunk.nsteps, glued_file=layout.glued_file(run),
                 restart_in=restart_in, restart_out=restart_out,
-                dumps_dir=dem_dir / "dumps", settled_file=dem_dir / "settled.txt")
+                dumps_dir=layout.dumps_dir(run), settled_file=layout.settled_file(run))
     parts = ["header"]
     parts.append("box_create" if chunk.index == 0 else "box_restart")
     parts.append("model_hooke" if scene.contact_model == "hooke" else "model_hertz")
@@ -255,7 +258,7 @@ def render_chunk(scene: Scene, chunk: Chunk, *, dem_dir: Path, restart_in: Path 
         text.append(render_template("fill", vals))
     sheared = chunk.stage in ("shear", "burst")
     if chunk.stage == "burst":  # the shear continued, dumped densely into dumps/burst/
-        vals.update(dump_steps=scene.burst_dump_steps, dumps_dir=dem_dir / "dumps" / "burst")
+        vals.update(dump_steps=scene.burst_dump_steps, dumps_dir=layout.burst_dumps_dir(run))
     if sheared and scene.liquid_mode != "off":
         text.append(render_template("bridges_compute", vals))
     if sheared:

@@ -25,9 +25,9 @@ import numpy as np
 
 from workflow import layout as rp
 from workflow.atomic import atomic_path, write_json
-from workflow.dem.deck import (ATOM_COLUMNS, BRIDGE_COLUMNS, THERMO_COLUMNS, Chunk,
-                                film_volume, glued_file_text, liquid_block, plan_chunks,
-                                render_chunk, stage_bounds)
+from workflow.dem.deck import (ATOM_COLUMNS, BRIDGE_COLUMNS, FREE_TYPE, LEFT_TYPE, RIGHT_TYPE,
+                                THERMO_COLUMNS, Chunk, film_volume, glued_file_text, liquid_block,
+                                plan_chunks, render_chunk, stage_bounds)
 from workflow.errors import UserError
 from workflow.layout import dem_complete, dem_dir, dumps_dir, plugin_library, run_dir, run_json
 from workflow.dem.scene import Scene
@@ -77,8 +77,8 @@ def prepare_run_dir(scene: Scene, *, resume: bool, force: bool) -> tuple[Path, d
     if dem.exists() and any(dem.iterdir()) and not resume:
         raise UserError(f"{dem} holds an unfinished run; use --resume to continue it "
                         "or --force to start over")
-    for d in (dem, dumps_dir(run), dumps_dir(run) / "burst", rp.chunks_dir(run), rp.logs_dir(run), rp.restarts_dir(run),
-              rp.thermo_dir(run)):
+    for d in (dem, dumps_dir(run), rp.burst_dumps_dir(run), rp.chunks_dir(run), rp.logs_dir(run),
+              rp.restarts_dir(run), rp.thermo_dir(run)):
         d.mkdir(parents=True, exist_ok=True)
     rp.glued_file(run).write_text(glued_file_text(scene))
     state = {"scene": scene.name, "scene_digest": scene.digest(), "next_chunk": 0,
@@ -253,7 +253,7 @@ def run_scene(scene: Scene, *, ranks: int = 1, resume: bool = False, force: bool
             _set_films(scene, run, state)
             write_json(run_json(run), run_record(scene, run, state, chunks, bounds))
         restart_in = rp.chunk_restart(run, chunk.index - 1) if chunk.index else None
-        text = render_chunk(scene, chunk, dem_dir=dem_dir(run).resolve(),
+        text = render_chunk(scene, chunk, run=run.resolve(),
                             restart_in=restart_in.resolve() if restart_in else None,
                             restart_out=rp.chunk_restart(run, chunk.index).resolve(),
                             film=state.get("film_volume_m3"), q0=state.get("Q0"),
@@ -261,7 +261,7 @@ def run_scene(scene: Scene, *, ranks: int = 1, resume: bool = False, force: bool
         inp = rp.chunk_input(run, chunk.index)
         with atomic_path(inp) as tmp:
             tmp.write_text(text)
-        shutil.copyfile(inp, dem_dir(run) / "in.liggghts")
+        shutil.copyfile(inp, rp.input_copy(run))
         cmd = mpirun_command(mpirun, liggghts, lib, ranks, inp.resolve())
         rows = run_chunk(scene, run, chunk, state, cmd, progress)
         with atomic_path(rp.chunk_thermo(run, chunk.index)) as tmp:
@@ -282,7 +282,7 @@ def run_scene(scene: Scene, *, ranks: int = 1, resume: bool = False, force: bool
 
 def _set_films(scene: Scene, run: Path, state: dict):
     settled = np.loadtxt(rp.settled_file(run), skiprows=9, ndmin=2)
-    z = settled[settled[:, 1] == 1, 4]
+    z = settled[settled[:, 1] == FREE_TYPE, 4]
     state["n_free"] = int(len(z))
     if scene.liquid_mode == "off":
         state["H_bed_m"] = 2.0 * float(np.mean(z))
@@ -324,8 +324,8 @@ def run_record(scene: Scene, run: Path, state: dict, chunks: list[Chunk], bounds
         "timestep_fraction_tc": scene.timestep_fraction_tc,
         "geometry": {"x": "across the slit, slit at x = 0, free cell |x| < L/2",
                      "y": "periodic, [0, L_y)", "z": "up, plate top at z = 0",
-                     "types": {"1": "free", "2": "glued, x < 0, v_y = -V/2",
-                               "3": "glued, x > 0, v_y = +V/2"}},
+                     "types": {str(FREE_TYPE): "free", str(LEFT_TYPE): "glued, x < 0, v_y = -V/2",
+                               str(RIGHT_TYPE): "glued, x > 0, v_y = +V/2"}},
         "contact": {"model": scene.contact_model, "kn": scene.normal_stiffness_N_m,
                     "kt": scene.normal_stiffness_N_m * scene.tangential_stiffness_ratio,
                     "gamman": scene.gamman_per_s, "restitution": scene.restitution,
@@ -344,12 +344,12 @@ def run_record(scene: Scene, run: Path, state: dict, chunks: list[Chunk], bounds
         "bridges_columns": BRIDGE_COLUMNS if scene.liquid_mode != "off" else None,
         "thermo_columns": THERMO_COLUMNS,
         "checkpoint_steps": scene.checkpoint_steps, "seed": scene.seed,
-        "burst": _burst_record(scene, bounds),
+        "burst": _burst_record(scene, run, bounds),
     }
 
 
-def _burst_record(scene: Scene, bounds) -> dict | None:
-    """The dense-dump burst after the shear (dumps/burst/), or None."""
+def _burst_record(scene: Scene, run: Path, bounds) -> dict | None:
+    """The dense-dump burst after the shear (layout.burst_dumps_dir), or None."""
     if "burst" not in bounds:
         return None
     b0, b1 = bounds["burst"]
@@ -358,7 +358,7 @@ def _burst_record(scene: Scene, bounds) -> dict | None:
     steps = list(range(-(-b0 // n) * n, b1 + 1, n))  # LIGGGHTS dumps at multiples of n
     return {"dump_steps": steps, "dump_interval_steps": scene.burst_dump_steps,
             "dump_times_since_shear_start": [(s - s0) * scene.timestep_s for s in steps],
-            "dir": "dem/dumps/burst"}
+            "dir": str(rp.burst_dumps_dir(run).relative_to(run))}
 
 
 def completion_record(scene: Scene, state: dict, chunks: list[Chunk], thermo: np.ndarray) -> dict:
