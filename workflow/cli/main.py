@@ -25,6 +25,7 @@ COMMANDS: dict[str, tuple[str, str]] = {
     "report": ("workflow.cli.report", "write the validation report of a run"),
     "study": ("workflow.cli.study", "speed-accuracy study of every tier"),
     "predict": ("workflow.cli.predict", "pick the cheapest tier within a tolerance"),
+    "render": ("workflow.cli.render", "picture (PNG) or movie of the DEM snapshots, rendered with OVITO"),
 }
 
 

@@ -1,0 +1,63 @@
+"""`wetshear render RUN`: a picture of one DEM snapshot (PNG), or with --movie the shear as a GIF/MP4,
+rendered headless with OVITO (optional extra: `make viz` or `pip install .[viz]`).
+
+Particles coloured by v_y, liquid bridges as bonds (width and colour from their volume), glued
+wall particles grey; workflow/report/render_dem.py says exactly what is drawn.
+"""
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+from workflow import layout
+from workflow.errors import UserError
+
+
+def add_arguments(p):
+    p.add_argument("run", metavar="RUN", help="run directory (runs/SCENE) or scene name")
+    p.add_argument("--time", type=float, default=None, metavar="T",
+                   help="render the main dump nearest to T seconds since shear start (default: the last)")
+    p.add_argument("--out", type=Path, default=None, metavar="FILE",
+                   help="output file (default RUN/report/dem_<step>.png, or RUN/report/dem_shear.gif "
+                        "with --movie; a movie may end in .gif or .mp4)")
+    p.add_argument("--movie", action="store_true", help="render all main dumps (see --stride) as a movie")
+    p.add_argument("--stride", type=int, default=1, metavar="N", help="with --movie: every N-th dump (default 1)")
+    p.add_argument("--fps", type=int, default=6, help="with --movie: frames per second (default 6)")
+    p.add_argument("--ao", action="store_true",
+                   help="ambient occlusion: softer depth cues at about 5x the render time")
+
+
+def run(args) -> int:
+    from workflow.cli.run_arg import resolve_run
+    from workflow.report import render_dem
+
+    reason = render_dem.ovito_missing_reason()
+    if reason:                       # before anything else: one line, exit 2
+        print(f"wetshear render: error: {reason}", file=sys.stderr)
+        return 2
+    run_dir = resolve_run(args.run, need=layout.run_json,
+                          what="a DEM run; run `wetshear dem run SCENE`")
+    if args.fps < 1:
+        raise UserError(f"--fps: must be >= 1, got {args.fps}")
+    render_dem.AMBIENT_OCCLUSION = bool(args.ao)
+    if args.movie:
+        if args.time is not None:
+            raise UserError("--time: not with --movie (a movie shows every --stride-th dump)")
+        out = args.out or layout.report_dir(run_dir) / "dem_shear.gif"
+
+        def progress(k, n):
+            print(f"\rrender: frame {k}/{n}", end="", file=sys.stderr, flush=True)
+
+        out, n, wall = render_dem.render_movie(run_dir, out, stride=args.stride, fps=args.fps,
+                                               progress=progress)
+        print(file=sys.stderr)
+        print(f"{out}  ({n} frames, {wall:.1f} s)")
+        return 0
+    if args.out is not None and args.out.suffix.lower() != ".png":
+        raise UserError(f"--out {args.out}: a snapshot is written as .png (use --movie for .gif/.mp4)")
+    if args.out is None:
+        dumps = render_dem.main_dumps(run_dir)
+        args.out = layout.report_dir(run_dir) / f"dem_{render_dem.nearest_dump(dumps, args.time).step}.png"
+    out, dump, wall = render_dem.render_png(run_dir, args.out, t_s=args.time)
+    print(f"{out}  (step {dump.step}, t = {dump.t_s:.2f} s of shear, {wall:.1f} s)")
+    return 0
