@@ -10,6 +10,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from coarse_grain.checks import check_bridge_values
 from coarse_grain.dump_reader import DumpFormatError, Snapshot
 
 KEYS = ("xi", "yi", "zi", "xj", "yj", "zj", "idi", "idj", "vb")
@@ -67,15 +68,18 @@ class Bridges:
     volume: np.ndarray
 
 
-def read_bridges(snap: Snapshot, cols: BridgeColumns) -> Bridges:
+def read_bridges(snap: Snapshot, cols: BridgeColumns, pos_tol: float | None = None) -> Bridges:
     """Bridges of a `dump local` snapshot, branch vectors taken the short way across
-    every periodic boundary of the snapshot's box."""
+    every periodic boundary of the snapshot's box.  Every mapped value is checked first
+    (coarse_grain.checks): positions finite and, with ``pos_tol`` (m), inside the box up
+    to the periodic wrap; ids integers; V_b finite and >= 0."""
     ncol = len(snap.columns)
     if snap.kind != "entries":
         raise DumpFormatError(f"{snap.where()}: a per-atom dump (ITEM: ATOMS), not a `dump local` of bridges")
     if cols.max_column() > ncol:
         raise DumpFormatError(f"{snap.where()}: bridge column map needs column {cols.max_column()} "
                               f"but the dump has {ncol} columns ({' '.join(snap.columns)})")
+    check_bridge_values(snap, {k: getattr(cols, k) - 1 for k in KEYS}, pos_tol)
     d = snap.data
     get = lambda key: d[:, getattr(cols, key) - 1]  # noqa: E731
     pos_i = np.stack([get("xi"), get("yi"), get("zi")], axis=1)

@@ -11,8 +11,9 @@ A dump file holds one or many snapshots, each::
     <n rows>
 
 Files may be plain text or gzip (``.gz``).  Snapshots are yielded one at a time, so memory
-does not grow with the length of the run.  A snapshot cut short by the end of its file
-(a dump still being written) is skipped with a warning; any other defect is a
+does not grow with the length of the run.  A snapshot cut short by the end of the *last*
+file of a sequence (a dump still being written) is skipped with a warning; an empty file,
+a file cut short with later files after it, and any other defect are a
 :class:`DumpFormatError` naming the file, the snapshot's timestep and the line.
 """
 from __future__ import annotations
@@ -71,6 +72,12 @@ class Snapshot:
 
     def where(self) -> str:
         return f"{self.path}: snapshot at timestep {self.step} (line {self.line})"
+
+    def row_where(self, row: int) -> str:
+        """Where row ``row`` (0-based) is: its line in the file (or its row number for a
+        snapshot made in memory, which has no line numbers)."""
+        at = f"line {self._first + row}" if self._first else f"row {row + 1}"
+        return f"{self.path}: snapshot at timestep {self.step}, {at}"
 
     def has(self, name: str) -> bool:
         return name in self._index
@@ -228,31 +235,42 @@ def _read_snapshot(lines: _Lines, path: str) -> Snapshot | None:
                     kind=kind, line=start, first_row_line=first)
 
 
-def iter_file(path: str) -> Iterator[Snapshot]:
-    """Snapshots of one file in order (a truncated last one is skipped with a warning)."""
+def iter_file(path: str, last: bool = True) -> Iterator[Snapshot]:
+    """Snapshots of one file in order.
+
+    An empty file is an error.  A snapshot cut short by the end of the file is skipped
+    with a warning when ``last`` (the newest file of a dump still being written), else it
+    is an error (later files follow: the dump was damaged, not unfinished)."""
     with _open_text(path) as fh:
         lines = _Lines(fh)
         while True:
             try:
                 snap = _read_snapshot(lines, path)
             except _Truncated:
-                warnings.warn(f"{path}: last snapshot (from line {lines.lineno}) is truncated: skipped",
-                              TruncatedSnapshotWarning, stacklevel=2)
+                _cut_short(path, f"last snapshot (from line {lines.lineno}) is truncated", last)
                 return
             except (OSError, EOFError) as exc:  # e.g. a gzip stream cut short
-                warnings.warn(f"{path}: unreadable after line {lines.lineno} ({exc}): rest skipped",
-                              TruncatedSnapshotWarning, stacklevel=2)
+                _cut_short(path, f"unreadable after line {lines.lineno} ({exc})", last)
                 return
             if snap is None:
+                if lines.lineno == 0:
+                    raise DumpFormatError(f"{path}: empty dump file (no snapshot)")
                 return
             yield snap
 
 
+def _cut_short(path: str, what: str, last: bool) -> None:
+    if not last:
+        raise DumpFormatError(f"{path}: {what}, and later dump files follow it (damaged dump)")
+    warnings.warn(f"{path}: {what}: skipped", TruncatedSnapshotWarning, stacklevel=3)
+
+
 def iter_snapshots(paths: Sequence[str]) -> Iterator[Snapshot]:
-    """Snapshots of many files (in the given order), one at a time; timesteps must increase."""
+    """Snapshots of many files (in the given order), one at a time; timesteps must increase.
+    Only the last file may end in a truncated snapshot (see :func:`iter_file`)."""
     last = None
-    for path in paths:
-        for snap in iter_file(path):
+    for k, path in enumerate(paths):
+        for snap in iter_file(path, last=k == len(paths) - 1):
             if last is not None and snap.step <= last[0]:
                 raise DumpFormatError(f"{snap.where()}: timestep does not come after "
                                       f"timestep {last[0]} of {last[1]}")

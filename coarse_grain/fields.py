@@ -5,12 +5,14 @@ kg/(m^2 s), v_y = p_y / rho in m/s, shear rate dv_y/dx in 1/s.
 """
 from __future__ import annotations
 
+import math
 import warnings
 from dataclasses import dataclass, field
 
 import numpy as np
 
 from coarse_grain.bridges import BridgeColumns, Bridges, gauss_legendre_points, read_bridges
+from coarse_grain.checks import check_atom_values, check_positions, coordinate_column, position_tolerance
 from coarse_grain.dump_reader import DumpFormatError, Snapshot
 from coarse_grain.grid import Grid
 from coarse_grain.kernel import DEFAULT_CUT, cell_counts, deposit
@@ -60,29 +62,43 @@ class CGConfig:
             raise ValueError(f"--wall must be mirror or renormalise, got {self.wall!r}")
         if self.nx < 2 or self.nz < 2:
             raise ValueError(f"--grid must be at least 2,2, got {self.nx},{self.nz}")
+        if self.width is not None and not math.isfinite(self.width):
+            raise ValueError(f"--width must be finite, got {self.width}")
+        if self.dt is not None and not (math.isfinite(self.dt) and self.dt > 0):
+            raise ValueError(f"--dt must be finite and > 0, got {self.dt}")
+        for opt, lim in (("--xlim", self.xlim), ("--zlim", self.zlim)):
+            if lim is not None and not all(math.isfinite(v) for v in lim):
+                raise ValueError(f"{opt} must be two finite numbers, got {lim[0]},{lim[1]}")
 
 
 @dataclass(frozen=True)
 class Setup:
-    """What the first snapshot fixes for the whole run: grid, kernel width, x symmetry centre."""
+    """What the first snapshot fixes for the whole run: grid, kernel width, x symmetry centre,
+    how far outside the box a centre may lie (pos_tol, m: coarse_grain.checks) and which
+    liquid columns the dumps have (every snapshot must have the same ones)."""
 
     grid: Grid
     width: float
     x_mid: float
+    pos_tol: float = 0.0
+    liquid_columns: tuple[str, ...] = ()
 
 
 def _coords(snap: Snapshot, axis: int) -> np.ndarray:
-    """Positions along ``axis`` from x/y/z, xu/yu/zu (wrapped here) or xs/ys/zs (scaled)."""
-    name = "xyz"[axis]
+    """Positions along ``axis`` from x/y/z, xu/yu/zu or xs/ys/zs (scaled), wrapped into the
+    box along a periodic axis (those outside it only: the others are left bit for bit)."""
+    name = coordinate_column(snap, axis)
     lo, hi = snap.box[axis]
-    if snap.has(name):
-        return snap.column(name)
-    if snap.has(name + "u"):
-        c = snap.column(name + "u")
-        return lo + np.mod(c - lo, hi - lo) if snap.periodic[axis] else c
-    if snap.has(name + "s"):
-        return lo + snap.column(name + "s") * (hi - lo)
-    return snap.column(name)  # raises: missing column
+    if name is None:
+        return snap.column("xyz"[axis])  # raises: missing column
+    c = snap.column(name)
+    if name.endswith("s"):
+        c = lo + c * (hi - lo)
+    if snap.periodic[axis]:
+        out = (c < lo) | (c >= hi)
+        if out.any():
+            c = np.where(out, lo + np.mod(c - lo, hi - lo), c)
+    return c
 
 
 def _radius(snap: Snapshot) -> np.ndarray:
@@ -115,10 +131,40 @@ def check_atoms(snap: Snapshot) -> None:
     snap.column("vy")
 
 
-def make_setup(snap: Snapshot, cfg: CGConfig) -> Setup:
-    """Grid and kernel width from the first atoms snapshot and the configuration."""
+def _value_rules(snap: Snapshot, cfg: CGConfig, liquid_columns) -> dict[str, str]:
+    """The per-atom columns the fields use -> "finite" / "nonneg" (coarse_grain.checks)."""
+    rules = {"vy": "finite"}
+    rules["radius" if snap.has("radius") or not snap.has("diameter") else "diameter"] = "nonneg"
+    rules["mass" if snap.has("mass") or not snap.has("density") else "density"] = "nonneg"
+    for name in (cfg.film_column, cfg.share_column):
+        if snap.has(name) != (name in liquid_columns):
+            state = "has" if snap.has(name) else "lacks"
+            raise DumpFormatError(f"{snap.where()}: {state} the liquid column '{name}' but the first "
+                                  "snapshot does not (every snapshot needs the same liquid columns)")
+        if name in liquid_columns:
+            rules[name] = "nonneg"
+    return rules
+
+
+def check_snapshot(snap: Snapshot, setup: Setup, cfg: CGConfig, with_bridges: bool) -> None:
+    """Every per-atom value the fields use, checked (coarse_grain.checks): an error names the
+    file, timestep, line and column of the first bad one."""
     check_atoms(snap)
+    ints = (("id",) if with_bridges and snap.has("id") else ()) + (("type",) if cfg.types is not None else ())
+    check_atom_values(snap, _value_rules(snap, cfg, setup.liquid_columns), ints)
+    check_positions(snap, setup.pos_tol)
+
+
+def make_setup(snap: Snapshot, cfg: CGConfig) -> Setup:
+    """Grid and kernel width from the first atoms snapshot (checked: coarse_grain.checks)
+    and the configuration; an error if no particle of that snapshot lies in the grid."""
+    check_atoms(snap)
+    liquid = tuple(c for c in (cfg.film_column, cfg.share_column) if snap.has(c))
+    ints = ("type",) if cfg.types is not None else ()
+    check_atom_values(snap, _value_rules(snap, cfg, liquid), ints)
     radius = _radius(snap)
+    pos_tol = position_tolerance(radius)
+    check_positions(snap, pos_tol)
     width = cfg.width
     if width is None:
         if radius.size == 0:
@@ -138,7 +184,29 @@ def make_setup(snap: Snapshot, cfg: CGConfig) -> Setup:
         if cfg.cut * width > grid.z_hi - grid.z_lo - grid.dz:
             raise ValueError(f"kernel reach {cfg.cut:g} x width {width:g} exceeds the z extent "
                              f"{grid.z_hi - grid.z_lo:g} of the grid: use a smaller --width or a taller --zlim")
-    return Setup(grid=grid, width=width, x_mid=x_mid)
+    setup = Setup(grid=grid, width=width, x_mid=x_mid, pos_tol=pos_tol, liquid_columns=liquid)
+    _in_grid(snap if cfg.types is None else select_types(snap, cfg.types), setup, cfg)
+    return setup
+
+
+def _in_grid(atoms: Snapshot, setup: Setup, cfg: CGConfig):
+    """(x, z, sign, ok): centres (folded onto x >= x_mid with --half, sign = -1 for the folded
+    ones) and the mask of those in the grid; an error if there are none."""
+    grid = setup.grid
+    if atoms.n == 0:
+        raise DumpFormatError(f"{atoms.where()}: no atom of types {','.join(map(str, cfg.types))} in this snapshot")
+    x = _coords(atoms, 0)
+    z = _coords(atoms, 2)
+    sign = np.ones(atoms.n)
+    if cfg.half:  # fold x -> x_mid + |x - x_mid|, v_y antisymmetric
+        sign = np.where(x < setup.x_mid, -1.0, 1.0)
+        x = setup.x_mid + np.abs(x - setup.x_mid)
+    ok = _inside(grid, x, z)
+    if not ok.any():
+        raise DumpFormatError(f"{atoms.where()}: no particle centre lies in the grid x [{grid.x_lo:g}, "
+                              f"{grid.x_hi:g}], z [{grid.z_lo:g}, {grid.z_hi:g}] (the {atoms.n} centres span "
+                              f"x [{x.min():g}, {x.max():g}], z [{z.min():g}, {z.max():g}]): check --xlim / --zlim")
+    return x, z, sign, ok
 
 
 def _inside(grid: Grid, x: np.ndarray, z: np.ndarray) -> np.ndarray:
@@ -191,16 +259,16 @@ def snapshot_sums(atoms: Snapshot, bridges: Snapshot | None, setup: Setup, cfg: 
     when every particle is inside the domain.
     """
     grid = setup.grid
+    check_snapshot(atoms, setup, cfg, bridges is not None)
     if cfg.types is not None:
         atoms = select_types(atoms, cfg.types)
-    x = _coords(atoms, 0)
-    z = _coords(atoms, 2)
+    x, z, sign, ok = _in_grid(atoms, setup, cfg)
     radius = _radius(atoms)
     mass = _mass(atoms, radius)
     vy = atoms.column("vy")
     n = atoms.n
-    film = atoms.column(cfg.film_column) if atoms.has(cfg.film_column) else np.zeros(n)
-    share = atoms.column(cfg.share_column) if atoms.has(cfg.share_column) else None
+    film = atoms.column(cfg.film_column) if cfg.film_column in setup.liquid_columns else np.zeros(n)
+    share = atoms.column(cfg.share_column) if cfg.share_column in setup.liquid_columns else None
     centre_bridge = np.zeros(n) if share is None else share.copy()
     scal = dict.fromkeys(SCALARS, 0.0)
     scal["n_atoms"] = float(n)
@@ -210,7 +278,7 @@ def snapshot_sums(atoms: Snapshot, bridges: Snapshot | None, setup: Setup, cfg: 
     bpts = np.zeros((0, 3))
     bvol = np.zeros(0)
     if bridges is not None:
-        br = read_bridges(bridges, cfg.bridge_columns)
+        br = read_bridges(bridges, cfg.bridge_columns, pos_tol=setup.pos_tol)
         keep = br.volume != 0.0
         if share is not None and keep.any():
             keep &= _subtract_pair_bridges(centre_bridge, atoms, bridges, br, keep, strict=cfg.types is None)
@@ -225,13 +293,9 @@ def snapshot_sums(atoms: Snapshot, bridges: Snapshot | None, setup: Setup, cfg: 
     liquid = film + centre_bridge
     scal["liquid_total"] = float(liquid.sum() + bvol.sum())
 
-    sign = np.ones(n)
     bx, bz = bpts[:, 0], bpts[:, 2]
-    if cfg.half:  # fold x -> x_mid + |x - x_mid|, v_y antisymmetric
-        sign = np.where(x < setup.x_mid, -1.0, 1.0)
-        x = setup.x_mid + np.abs(x - setup.x_mid)
+    if cfg.half:  # the same fold as the centres' (_in_grid)
         bx = setup.x_mid + np.abs(bx - setup.x_mid)
-    ok = _inside(grid, x, z)
     bok = _inside(grid, bx, bz)
     x, z = _clip_edges(grid, x[ok], z[ok])
     bx, bz = _clip_edges(grid, bx[bok], bz[bok])

@@ -15,6 +15,7 @@ from pathlib import Path
 import h5py
 import numpy as np
 
+from coarse_grain.checks import conservation_error
 from coarse_grain.result import FIELD_UNITS, CGFields
 
 SCHEMA = "wetshear-cg/1"
@@ -43,7 +44,7 @@ class FieldWriter:
         self.opts = dict(compression="gzip", compression_opts=1, shuffle=True) if compress else {}
         self.nt = 0
         self.names: list[str] = []
-        self.max_rel_error = 0.0  # max over windows of |int Q - liquid_in_domain| / liquid_in_domain
+        self.max_rel_error = 0.0  # max over windows of |int Q - liquid_in_domain| / liquid_in_domain (0 if dry)
         for name in ("t", "step"):
             self.h5.create_dataset(name, shape=(0,), maxshape=(None,), dtype=float, chunks=(1024,))
         self.h5.create_group("scalars")
@@ -53,6 +54,10 @@ class FieldWriter:
 
     def append(self, fields: dict, scalars: dict, t_step: tuple[float, float]) -> None:
         h5, n = self.h5, self.nt
+        if "Q" in fields and "liquid_in_domain" in scalars:  # an error if not conserved (or NaN)
+            rel = conservation_error(float(np.sum(fields["Q"])) * self.cell_volume,
+                                     float(scalars["liquid_in_domain"]), f"{self.path}: window {n}")
+            self.max_rel_error = max(self.max_rel_error, rel)
         if not self.names:
             self.names = list(fields)
             for name in self.names:
@@ -71,10 +76,6 @@ class FieldWriter:
         for name, val in zip(("t", "step"), t_step):
             h5[name].resize(n + 1, axis=0)
             h5[name][n] = val
-        liquid = float(scalars.get("liquid_in_domain", 0.0))
-        if liquid > 0 and "Q" in fields:
-            rel = abs(float(np.sum(fields["Q"])) * self.cell_volume - liquid) / liquid
-            self.max_rel_error = max(self.max_rel_error, rel)
         self.nt = n + 1
 
     def close(self, x: np.ndarray, z: np.ndarray, attrs: dict, xdmf: bool = True) -> Path:

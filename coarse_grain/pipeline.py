@@ -7,7 +7,8 @@ same code as in serial (with one BLAS thread: coarse_grain.blas); windows go in 
 ``size`` (one per rank), gathered on rank 0 at the end of each round and handed to a sink
 in order, so results are bitwise identical for any number of ranks and memory does not
 grow with the run.  Every rank streams all files but parses only the rows of its
-snapshots.
+snapshots.  Every snapshot is checked as it is parsed (coarse_grain.checks), and every
+window's integral of Q against the dumps' liquid in the grid.
 """
 from __future__ import annotations
 
@@ -17,7 +18,9 @@ from collections.abc import Sequence
 import numpy as np
 
 from coarse_grain.blas import single_thread
-from coarse_grain.dump_reader import DumpFormatError, Snapshot, iter_file, iter_snapshots
+from coarse_grain.bridges import read_bridges
+from coarse_grain.checks import conservation_error
+from coarse_grain.dump_reader import DumpFormatError, Snapshot, iter_snapshots
 from coarse_grain.fields import COUNT_FIELD, SCALARS, SUM_FIELDS, CGConfig, Setup, make_setup, snapshot_sums
 from coarse_grain.progress import Progress
 from coarse_grain.result import FIELD_UNITS, CGFields
@@ -26,10 +29,19 @@ VY_RHO_FLOOR = 1e-6  # v_y is NaN where rho < this fraction of the window's max 
 
 
 def first_snapshot(paths: Sequence[str]) -> Snapshot:
-    for path in paths:
-        for snap in iter_file(path):
-            return snap
+    """The first complete snapshot of the files (an empty file is an error)."""
+    for snap in iter_snapshots(paths):
+        return snap
     raise DumpFormatError(f"no complete snapshot in {paths[0]}" + (" ..." if len(paths) > 1 else ""))
+
+
+def preflight(atoms_paths: Sequence[str], bridges_paths: Sequence[str] | None, cfg: CGConfig) -> Setup:
+    """What can be checked before the long work: the first atoms snapshot (columns, values,
+    a grid that holds particles) and the first bridges snapshot (column map, values)."""
+    setup = make_setup(first_snapshot(atoms_paths), cfg)
+    if bridges_paths:
+        read_bridges(first_snapshot(bridges_paths), cfg.bridge_columns, pos_tol=setup.pos_tol)
+    return setup
 
 
 def finish_window(sums: dict[str, np.ndarray], nsnap: int, dx: float, periodic_x: bool) -> dict[str, np.ndarray]:
@@ -90,7 +102,7 @@ def coarse_grain(atoms_paths: Sequence[str], bridges_paths: Sequence[str] | None
     rank, size = (comm.Get_rank(), comm.Get_size()) if comm is not None else (0, 1)
     if rank != 0:
         warnings.simplefilter("ignore")  # rank 0 reports reader warnings once
-    setup = make_setup(first_snapshot(atoms_paths), cfg)
+    setup = preflight(atoms_paths, bridges_paths, cfg)
     grid = setup.grid
     collect = sink is None
     sink = _Collect() if collect else sink
@@ -103,7 +115,12 @@ def coarse_grain(atoms_paths: Sequence[str], bridges_paths: Sequence[str] | None
         if state["acc"] is not None:
             if state["error"] is None:
                 k = state["acc"][0]
-                state["done"][k] = _close(state["acc"], grid)
+                try:
+                    state["done"][k] = _close(state["acc"], grid)
+                except DumpFormatError as exc:
+                    if comm is None:
+                        raise
+                    state["error"] = exc.args[0]
             state["acc"] = None
         mine, state["done"] = state["done"], {}
         if comm is not None:
@@ -141,7 +158,7 @@ def coarse_grain(atoms_paths: Sequence[str], bridges_paths: Sequence[str] | None
             acc = state["acc"]
             if acc is None:
                 acc = state["acc"] = [k, {name: np.zeros((grid.nz, grid.nx)) for name in SUM_FIELDS + (COUNT_FIELD,)},
-                                      dict.fromkeys(SCALARS, 0.0), []]
+                                      dict.fromkeys(SCALARS, 0.0), [], snap.path]
             for name, arr in fields.items():
                 acc[1][name] += arr
             for name, val in scal.items():
@@ -168,11 +185,15 @@ def window_time(steps, cfg: CGConfig) -> tuple[float, float]:
 
 
 def _close(acc, grid):
-    k, sums, scal, steps = acc
+    """Window means; its integral of Q checked against the dumps' liquid in the grid."""
+    k, sums, scal, steps, path = acc
     n = len(steps)
     fields = finish_window(sums, n, grid.dx, grid.periodic_x)
     scal = {name: val / n for name, val in scal.items()}
     scal["n_snapshots"] = float(n)
+    scal["Q_integral"] = float(np.sum(fields["Q"])) * grid.cell_volume
+    conservation_error(scal["Q_integral"], scal["liquid_in_domain"],
+                       f"{path}: window {k} (timesteps {steps[0]}-{steps[-1]})", total=scal["liquid_total"])
     return fields, scal, steps
 
 
@@ -203,6 +224,7 @@ def run_attrs(setup: Setup, cfg: CGConfig, atoms_paths, bridges_paths, nranks) -
         "film_column": cfg.film_column, "share_column": cfg.share_column,
         "bridge_columns": ",".join(f"{k}={getattr(cfg.bridge_columns, k)}" for k in
                                    ("xi", "yi", "zi", "xj", "yj", "zj", "idi", "idj", "vb")),
+        "liquid_columns": list(setup.liquid_columns),
         "atoms_sources": list(atoms_paths), "bridges_sources": list(bridges_paths or []),
         "field_units": {k: v for k, v in FIELD_UNITS.items()}, "mpi_ranks": nranks,
     }
