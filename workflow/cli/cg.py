@@ -143,13 +143,14 @@ def run(args) -> int:
 def _run(args, comm, rank) -> int:
     import numpy as np
 
-    from coarse_grain.dump_reader import expand_glob, iter_file
-    from coarse_grain.fields import make_setup
+    from coarse_grain.dump_reader import expand_glob
     from coarse_grain.hdf5 import FieldWriter
-    from coarse_grain.pipeline import coarse_grain, first_snapshot, window_time
+    from coarse_grain.pipeline import coarse_grain, first_snapshot, preflight, window_time
 
     ztop = None
     dt = args.dt
+    if args.run and (args.atoms or args.bridges):
+        raise UserError(f"give RUN_DIR ({args.run}) or --atoms/--bridges, not both: the run names its own dumps")
     if args.run:
         atoms_glob, bridges_glob, out, dt, ztop = _run_defaults(args)
     else:
@@ -163,18 +164,12 @@ def _run(args, comm, rank) -> int:
         raise UserError(f"--out: expected a .h5 file name, got '{out}'")
     atoms = expand_glob(atoms_glob, "atoms dump")
     bridges = expand_glob(bridges_glob, "bridges dump") if bridges_glob else None
-    # validate before the long work: columns of the first snapshots, the grid
-    first = first_snapshot(atoms)
     if ztop is not None and cfg.zlim is None:
         from dataclasses import replace
+        first = first_snapshot(atoms)
         cfg = replace(cfg, zlim=(float(first.box[2, 0]), min(float(first.box[2, 1]), ztop)))
-    setup = make_setup(first, cfg)
-    if bridges:
-        from coarse_grain.bridges import read_bridges
-        for snap in iter_file(bridges[0]):
-            read_bridges(snap, cfg.bridge_columns)
-            break
-    grid = setup.grid
+    # before the long work: columns and values of the first snapshots, a grid holding particles
+    grid = preflight(atoms, bridges, cfg).grid
     writer = None
     if rank == 0:  # windows are written as they come: memory independent of the run length
         writer = FieldWriter(out, grid.nz, grid.nx, grid.cell_volume,
@@ -195,17 +190,27 @@ def _run(args, comm, rank) -> int:
     with h5py.File(out, "r") as h5:
         sc = {k: h5["scalars"][k][()] for k in ("liquid_total", "liquid_in_domain", "n_snapshots")}
     rel = writer.max_rel_error
+    total = float(np.sum(sc["liquid_total"] * sc["n_snapshots"]))
+    in_grid = float(np.sum(sc["liquid_in_domain"] * sc["n_snapshots"])) / total if total else None
     summary = {"out": str(out), "windows": int(nt), "grid": [grid.nx, grid.nz],
                "kernel_width": attrs["kernel_width"], "snapshots": int(sc["n_snapshots"].sum()),
                "liquid_total": float(np.mean(sc["liquid_total"])),
                "liquid_in_domain": float(np.mean(sc["liquid_in_domain"])), "Q_integral_rel_error": rel,
+               "liquid_columns": attrs["liquid_columns"], "liquid_in_grid_fraction": in_grid,
                "mpi_ranks": comm.Get_size() if comm is not None else 1}
+    if not attrs["liquid_columns"] and not bridges:
+        liquid = f"no liquid columns ({cfg.film_column}, {cfg.share_column} absent): Q = 0"
+    elif not total:
+        liquid = "the dumps hold no liquid: Q = 0"
+    else:
+        liquid = (f"|int Q - liquid| / liquid = {rel:.2e} (liquid from the dumps' "
+                  f"{', '.join(attrs['liquid_columns'] + (['bridges'] if bridges else []))}; "
+                  f"{100 * in_grid:.1f} % of it in the grid)")
     if args.json:
         print(json.dumps({k: (None if isinstance(v, float) and not math.isfinite(v) else v)
                           for k, v in summary.items()}))
     else:
         print(f"wetshear cg: wrote {out}: {nt} windows of {cfg.window} snapshots, "
-              f"{grid.nx} x {grid.nz} cells, w = {summary['kernel_width']:.4g}, "
-              f"|int Q - liquid| / liquid = {rel:.2e}")
+              f"{grid.nx} x {grid.nz} cells, w = {summary['kernel_width']:.4g}, {liquid}")
     sys.stdout.flush()
     return 0
