@@ -41,11 +41,6 @@ def peak_velocity(t, x_c):
     return np.gradient(x_c, t, axis=0)
 
 
-def initial_peak_location(W):
-    """x_c^0 = sqrt(1.5) W, the argmax of d2gdot/dx2 (where the first peak forms)."""
-    return np.sqrt(1.5) * np.asarray(W, dtype=float)
-
-
 def eta(phi_split_after, phi_before):
     """eta = (phi_split(t + Dt) - phi_simp(t)) / phi_simp(t) (drift: > 0; diffusion: can be < 0)."""
     phi_before = np.asarray(phi_before, dtype=float)

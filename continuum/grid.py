@@ -1,4 +1,5 @@
-"""Cell-centred finite-volume grids and the conservative operator of (3.1)/(5.1).
+"""Cell-centred finite-volume grids, linear interpolation between grids, and the
+conservative operator of (3.1)/(5.1).
 
 The discrete operator is M = C_liq L diag(gdot): L is the no-flux (Neumann) Laplacian whose
 face fluxes are C_liq [(gdot Q)_E - (gdot Q)_P] / dx.  Every column of L sums to zero, so
@@ -10,6 +11,36 @@ from dataclasses import dataclass
 
 import numpy as np
 import scipy.sparse as sp
+
+
+def centres(n: int, length: float) -> np.ndarray:
+    """Centres (i + 1/2) h, h = length / n, of n equal cells on [0, length]."""
+    return (np.arange(n) + 0.5) * (length / n)
+
+
+def interp_matrix(src: np.ndarray, dst: np.ndarray) -> np.ndarray:
+    """(len(dst), len(src)) matrix of 1D linear interpolation from the ascending points ``src``
+    to ``dst`` (clamped to the end values outside ``src``; rows sum to 1)."""
+    src = np.asarray(src, float)
+    dst = np.clip(np.asarray(dst, float), src[0], src[-1])
+    j = np.clip(np.searchsorted(src, dst) - 1, 0, src.size - 2) if src.size > 1 else np.zeros(dst.size, int)
+    M = np.zeros((dst.size, src.size))
+    if src.size == 1:
+        M[:, 0] = 1.0
+        return M
+    w = (dst - src[j]) / (src[j + 1] - src[j])
+    rows = np.arange(dst.size)
+    M[rows, j] = 1.0 - w
+    M[rows, j + 1] += w
+    return M
+
+
+def regrid(F: np.ndarray, x_src, z_src, x_dst, z_dst) -> np.ndarray:
+    """Bilinear regridding of F(..., z, x) from the tensor grid (z_src, x_src) to (z_dst, x_dst)
+    (separable: Iz F Ix^T, clamped outside the source grid)."""
+    Ix = interp_matrix(x_src, x_dst)
+    Iz = interp_matrix(z_src, z_dst)
+    return np.matmul(np.matmul(Iz, F), Ix.T)          # two GEMMs (a 3-operand einsum is O(n^5))
 
 
 @dataclass(frozen=True)
@@ -30,7 +61,7 @@ class Grid1D:
 
     @property
     def centres(self) -> np.ndarray:
-        return (np.arange(self.n) + 0.5) * self.h
+        return centres(self.n, self.length)
 
     @property
     def faces(self) -> np.ndarray:

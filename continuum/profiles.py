@@ -15,6 +15,8 @@ W_MIN = 1.5
 HALF_WIDTH = 30.0
 C_LIQ = 3.099
 Q0_PAPER = 6.9e-3
+#: the paper's comparison heights z = 3.6 and 5.4 (MODEL.md 5) as fractions of its fill height H_FILL
+COMPARISON_HEIGHT_FRACTIONS = (0.45, 0.675)
 
 #: prefactor k of gdot = k (V/W) exp(-(x/W)^2) for each convention (2.2)
 PREFACTORS = {
@@ -63,7 +65,8 @@ def gdot_max(W_min: float = W_MIN, V: float = V_PAPER, convention: str = "paper"
 
 
 def reference_shear_rate(V_si: float, W_top_si: float) -> float:
-    """Time scale gdot_c^s = sqrt(2/pi) (V/W_top) exp(-3/2) in 1/s (SI inputs, MODEL.md 2).
+    """Time scale gdot_c^s = sqrt(2/pi) (V/W_top) exp(-3/2) in 1/s (SI inputs, MODEL.md 2;
+    0.360 1/s for V = 0.018 m/s, W_top = 8.9 mm).
 
     This is the shear rate at x_c^0 = sqrt(1.5) W_top (the initial peak near the surface).
     """

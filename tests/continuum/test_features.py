@@ -45,7 +45,7 @@ def test_peak_velocity_by_differencing():
 
 
 def test_x_c0_and_eta():
-    assert ft.initial_peak_location(3.0) == pytest.approx(np.sqrt(1.5) * 3.0)
+    assert pr.initial_peak_location(3.0) == pytest.approx(np.sqrt(1.5) * 3.0)
     assert ft.eta(1.2, 1.0) == pytest.approx(0.2) and ft.eta(0.9, 1.0) == pytest.approx(-0.1)
 
 
