@@ -1,11 +1,16 @@
 /* wetshear: cohesion model "liquid/migration" for LIGGGHTS 3.8 (built out of tree).
  *
- * Physics: MODEL.md section 3 (docs/plugin.md is the user reference):
- *   3.1 bridge formation on contact from the two films, capped at V_max,
- *   3.2 Willett's simplified capillary force, rupture at s_c = (1 + theta/2) V_b^(1/3),
- *   3.3 rupture redistribution to the neighbouring wet bridges, in a deterministic
- *       two-pass form (accumulate per particle in the pair loop, forward-communicate,
- *       share out in endPass) that is independent of the domain decomposition.
+ * Physics: MODEL.md section 3 (docs/plugin.md is the user reference and lists which file
+ * holds which rule).  This class only wires the units into LIGGGHTS' contact-model hooks:
+ *   liquid_parameters.h    the fix property/global parameters, per-type-pair tables, type check
+ *   bridge_law.h           Willett's force and Lian's rupture distance (3.2), pure functions
+ *   bridge_force.h         the bridge force into LIGGGHTS' force accumulators
+ *   bridge_life_cycle.h    pair bridges: formation on contact (3.1), rupture and redistribution
+ *                          (3.3) in the two-pass form that is independent of the decomposition
+ *   wall_bridges.h         particle-wall bridges
+ *   liquid_exchange.h      per-particle properties, ghost communication, lost-liquid bookkeeping
+ *   rupture_range.h        the contact_distance_factor that keeps wet pairs evaluated to rupture
+ *   dry_pair_compaction.h  trimming of the dry far pairs from the pair list at each build
  * Per contact: one history value, the bridge volume V_b (m^3), first value of the model.
  * Per particle: fix property/atom liquidFilmVolume, liquidBridgeShare, liquidLost (+ internal).
  */
@@ -14,9 +19,10 @@
 
 #include "contact_models.h"
 #include "cohesion_model_base.h"
-#include <vector>
-
-namespace LAMMPS_NS { class FixPropertyAtom; }
+#include "bridge_life_cycle.h"
+#include "dry_pair_compaction.h"
+#include "liquid_exchange.h"
+#include "liquid_parameters.h"
 
 namespace LIGGGHTS {
 namespace ContactModels {
@@ -43,48 +49,12 @@ private:
   // inlined into the pair loop, where nearly all its calls are dry pairs that return at once
   void wetSurfacesClose(SurfacesCloseData &scdata, double Vb, ForceData &i_forces, ForceData &j_forces);
 
-  struct BridgeRef { double *hist; int *flags; int i, j; };
-
-  void createPerAtomProperties();
-  void findPerAtomProperties();
-  void readParameters();
-  void ensurePassBuffers();
-  void compactPairList();
-  void checkLost(int nlocal, const double *pairshare);
-  double pairAngle(int itype, int jtype) const;
-  void tabulateAngles();
-  void applyForce(double F, const double en[3], double area_ratio, bool is_wall,
-                  ForceData &i_forces, ForceData &j_forces) const;
-  void wallContact(SurfacesCloseData &scdata, bool touching, const double en[3],
-                   ForceData &i_forces, ForceData &j_forces);
-
   int history_offset;
-  bool is_wall_model;
-
-  // parameters (SI; angles in radians)
-  double surfaceTension, maxBridgeVolume, minBridgeVolume, chi;
-  std::vector<double> contactAngle;   // per atom type, index 1..ntypes
-  int ntab;                           // ntypes + 1
-  std::vector<double> ruptureFactor;  // [a*ntab+b]: 1 + theta_ab/2
-  std::vector<double> forceFactor;    // [a*ntab+b]: 2 pi gamma cos(theta_ab)
-  bool stopOnLost;
-  bool trimDryPairs;   // drop dry far pairs from the pair list at each build (dry_pair_compaction.cpp)
-
-  // per-atom properties (fix ID = property name)
-  FixPropertyAtom *fix_film;       // liquidFilmVolume   (user input, restart)
-  FixPropertyAtom *fix_share;      // liquidBridgeShare  (half of each pair bridge + all wall bridges)
-  FixPropertyAtom *fix_pairshare;  // liquidPairShare    (internal: half of each pair bridge)
-  FixPropertyAtom *fix_wallshare;  // liquidWallBridge   (internal: all wall bridges)
-  FixPropertyAtom *fix_lost;       // liquidLost         (liquid of wet pairs that vanished unruptured)
-  FixPropertyAtom *fix_events;     // liquidBridgeEvents [formations, ruptures]: 1/2 per pair side, 1 per wall bridge
-  FixPropertyAtom *fix_exch;       // liquidMigrationExchange (internal, ghost comm: film, released, n_wet, n_form)
-
-  // pass state (pair instance only)
-  bool pass_active;
-  long long compacted_builds;  // neighbor->ncalls when the pair list was last trimmed
-  int n_released;  // ruptures seen by this rank in the current pass
-  std::vector<BridgeRef> wet, form;
-  std::vector<double> seen, credit, debit, newshare;
+  bool is_wall_model;                   // instance of a fix wall/gran (else of the pair style)
+  wetshear::LiquidParameters params;    // read at every init
+  wetshear::LiquidExchange liquid;      // per-particle state and its communication
+  wetshear::PairBridgeLifeCycle pairs;  // pass state of the pair loop (pair instance only)
+  wetshear::DryPairTrimmer trimmer;     // pair instance only
 };
 
 }  // namespace ContactModels

@@ -16,8 +16,13 @@
  */
 #include "dry_pair_compaction.h"
 
+#include "atom.h"
+#include "force.h"
+#include "lammps.h"
 #include "neigh_list.h"
 #include "neighbor.h"
+#include "pair_gran.h"
+#include "update.h"
 
 namespace wetshear {
 
@@ -54,6 +59,17 @@ long compact_dry_far_pairs(LAMMPS_NS::NeighList *list, double **x, const double 
     list->numneigh[i] = kept;
   }
   return removed;
+}
+
+void DryPairTrimmer::atBuild(LAMMPS_NS::LAMMPS *lmp, bool enabled, int vb_offset)
+{
+  LAMMPS_NS::Neighbor *neighbor = lmp->neighbor;
+  if (!enabled || neighbor->ncalls == trimmed_build) return;
+  trimmed_build = neighbor->ncalls;
+  if (neighbor->ago != 0 || neighbor->lastcall != lmp->update->ntimestep) return;  // positions moved since
+  LAMMPS_NS::PairGran *pg = dynamic_cast<LAMMPS_NS::PairGran *>(lmp->force->pair);
+  if (!pg || !pg->list) return;  // e.g. pair_style hybrid: keep the full list
+  compact_dry_far_pairs(pg->list, lmp->atom->x, lmp->atom->radius, neighbor->skin, vb_offset);
 }
 
 }  // namespace wetshear

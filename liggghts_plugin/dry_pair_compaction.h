@@ -3,7 +3,7 @@
 #ifndef WETSHEAR_DRY_PAIR_COMPACTION_H
 #define WETSHEAR_DRY_PAIR_COMPACTION_H
 
-namespace LAMMPS_NS { class NeighList; }
+namespace LAMMPS_NS { class LAMMPS; class NeighList; }
 
 namespace wetshear {
 
@@ -13,6 +13,17 @@ namespace wetshear {
 // (positions as they were at the build).  Returns the number of entries removed.
 long compact_dry_far_pairs(LAMMPS_NS::NeighList *list, double **x, const double *radius,
                            double skin, int vb_offset);
+
+// Calls compact_dry_far_pairs once per neighbour-list build, on the step of the build, on the
+// list of pair_style gran (not hybrid: that list is kept in full).
+class DryPairTrimmer {
+public:
+  // from beginPass of the pair instance, every force pass; enabled = trimDryPairs
+  void atBuild(LAMMPS_NS::LAMMPS *lmp, bool enabled, int vb_offset);
+
+private:
+  long long trimmed_build = -1;  // neighbor->ncalls when the pair list was last trimmed
+};
 
 }  // namespace wetshear
 
