@@ -37,6 +37,7 @@ void CohesionModel<COHESION_LIQUID_MIGRATION>::postSettings(IContactHistorySetup
 void CohesionModel<COHESION_LIQUID_MIGRATION>::connectToProperties(PropertyRegistry &registry)
 {
   wetshear::read_liquid_parameters(lmp, params);
+  wetshear::check_atom_types(lmp, params);
   liquid.createPerAtomProperties();
   liquid.findPerAtomProperties();
   wetshear::register_rupture_range(lmp, registry, params, is_wall_model);

@@ -99,4 +99,23 @@ void read_liquid_parameters(LAMMPS *lmp, LiquidParameters &p)
   tabulate_type_pairs(p);
 }
 
+void check_atom_types(LAMMPS *lmp, const LiquidParameters &p)
+{
+  // every fix that brings atom types into the run (walls, meshes, insertions) reports them
+  // through Fix::min_type/max_type (0: none); the tables cover 1..ntab-1 = 1..ntypes
+  const int ntypes = p.ntab - 1;
+  Modify *modify = lmp->modify;
+  for (int k = 0; k < modify->nfix; k++) {
+    Fix *f = modify->fix[k];
+    const int tmin = f->min_type(), tmax = f->max_type();
+    const int bad = (tmax > ntypes) ? tmax : (tmin < 0) ? tmin : 0;
+    if (bad == 0) continue;
+    char msg[512];
+    snprintf(msg, sizeof msg, "liquid/migration: fix %s (%s) uses atom type %d, but contactAngle and the "
+             "other per-type parameters cover atom types 1..%d only (create_box): raise the number of "
+             "types in create_box and give contactAngle one value per type", f->id, f->style, bad, ntypes);
+    lmp->error->all(FLERR, msg);
+  }
+}
+
 }  // namespace wetshear

@@ -22,7 +22,7 @@ struct LiquidParameters {
   bool trimDryPairs = true;     // drop dry far pairs from the pair list at each build (dry_pair_compaction.h)
   std::vector<double> contactAngle;  // theta per atom type (radians), index 1..ntypes
 
-  // per type pair [a * ntab + b], a, b in 1..ntypes
+  // per type pair [a * ntab + b], a, b in 1..ntypes: every type a run can use (checkTypes)
   int ntab = 0;                       // ntypes + 1
   std::vector<double> ruptureFactor;  // 1 + theta_ab / 2
   std::vector<double> forceFactor;    // 2 pi gamma cos(theta_ab), N/m
@@ -34,6 +34,11 @@ struct LiquidParameters {
 // Reads and checks every parameter and tabulates the type-pair factors (error->all on a missing
 // or invalid value, naming it).  Collective only through error->all.
 void read_liquid_parameters(LAMMPS_NS::LAMMPS *lmp, LiquidParameters &p);
+
+// Stops the run (error->all, once at init) if a fix uses an atom type outside 1..ntypes, the
+// range the per-type tables cover: the pair loop then indexes them without a check.  Particle
+// types are in that range by construction (LAMMPS checks create_atoms, read_data, set type).
+void check_atom_types(LAMMPS_NS::LAMMPS *lmp, const LiquidParameters &p);
 
 }  // namespace wetshear
 

@@ -19,8 +19,8 @@ void wall_bridge_contact(LIGGGHTS::ContactModels::SurfacesCloseData &scdata, boo
   const double Vb = h[0];
   const int i = scdata.i;
   const bool mutate = scdata.computeflag && scdata.shearupdate;
-  const int ntype = p.ntab - 1;
-  const int tt = p.pairIndex(std::min(std::max(scdata.itype, 1), ntype), std::min(std::max(scdata.jtype, 1), ntype));
+  // jtype = the wall's atom type, within the tables (check_atom_types at init)
+  const int tt = p.pairIndex(scdata.itype, scdata.jtype);
   const double reff = bridge_law::wall_effective_radius(scdata.radi);
   const double F0 = bridge_law::contact_force(reff, p.forceFactor[tt]);
   if (touching) {

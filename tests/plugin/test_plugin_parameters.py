@@ -82,3 +82,18 @@ def test_user_film_fix_with_ghost_communication_is_used(tmp_path):
     res = H.run(text, tmp_path, timeout=30)
     assert res.returncode == 0, res.output[-2000:]
     assert res.thermo()["f"][-1] == pytest.approx(3e-11, rel=1e-12)  # LIGGGHTS drops "c_"
+
+
+def test_wall_type_beyond_the_per_type_parameters_is_refused(tmp_path):
+    """contactAngle has one value per create_box type: a mesh wall of type 2 in a 1-type box
+    must stop at init (LIGGGHTS' or the model's check), never index past the type tables."""
+    stl = ("solid p\nfacet normal 0 0 1\nouter loop\nvertex -0.005 -0.005 0\nvertex 0.005 -0.005 0\n"
+           "vertex 0.005 0.005 0\nendloop\nendfacet\nendsolid p\n")
+    wall = ("fix plane all mesh/surface file plane.stl type 2\n"
+            "fix wall all wall/gran model hooke/stiffness tangential history cohesion liquid/migration "
+            "mesh n_meshes 1 meshes plane\n")
+    text = script(GOOD).replace("timestep 1e-6", wall + "timestep 1e-6", 1)
+    res = H.run(text, tmp_path, files={"plane.stl": stl}, timeout=30)
+    assert res.returncode != 0
+    assert "ERROR" in res.output and "atom type" in res.output, res.output[-2000:]
+    assert "Loop time" not in res.output, res.output[-2000:]
