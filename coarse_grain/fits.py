@@ -4,7 +4,7 @@ fitted shear rate gdot(x, z) on the grid for the continuum solver.
 
 Profile at one height:  v_y(x) = v0 + (U/2) erf((x - x_c)/W),
 so dv_y/dx = U / (sqrt(pi) W) exp(-((x - x_c)/W)^2)   (the "erf-consistent" gdot of
-MODEL.md eq. 2.2; the "paper" form has prefactor sqrt(2/pi) instead of 1/sqrt(pi)).
+MODEL.md eq. 2.2; the "paper" convention has prefactor sqrt(2/pi) instead of 1/sqrt(pi)).
 
 Robust least squares: a soft-L1 fit (scale: the MAD of the residuals of a first plain fit)
 flags outliers (|r| > 4 robust sigma); the final plain least-squares fit on the inliers
@@ -270,19 +270,19 @@ def fit_shear_band(cg, t_min: float | None = None, t_max: float | None = None, z
 
 
 def fitted_shear_rate(x: np.ndarray, z: np.ndarray, fit: ShearBandFit, V: float | None = None,
-                      form: str = "erf", W_floor: float = 0.0, use_model: bool = True) -> np.ndarray:
+                      convention: str = "erf", W_floor: float = 0.0, use_model: bool = True) -> np.ndarray:
     """gdot(x, z) on the grid (len(z), len(x)) from a ShearBandFit, in 1/(time unit of v).
 
     z measured from fit.z0.  use_model: W(z) from the (2.1) fit (else interpolated per-height
     fits); W_floor: lower bound of W (MODEL.md: the paper implies W >= 1.5 d_p); V: velocity
-    difference of the two halves (default: mean fitted U); form "erf" (dv/dx of the erf
+    difference of the two halves (default: mean fitted U); convention "erf" (dv/dx of the erf
     profile) or "paper" (sqrt(2/pi) V/W exp(-(x/W)^2), MODEL.md eq. 2.2); x_c from the mean
     fitted centre.
     """
     x = np.asarray(x, dtype=float)
     z = np.asarray(z, dtype=float)
-    if form not in ("erf", "paper"):
-        raise ValueError(f"form must be 'erf' or 'paper', got {form!r}")
+    if convention not in ("erf", "paper"):
+        raise ValueError(f"convention must be 'erf' or 'paper', got {convention!r}")
     if use_model:
         if not fit.band.ok:
             raise ValueError(f"the W(z) fit failed ({fit.band.reason}): use use_model=False")
@@ -294,4 +294,4 @@ def fitted_shear_rate(x: np.ndarray, z: np.ndarray, fit: ShearBandFit, V: float 
     W = np.maximum(W, max(W_floor, 1e-300))
     U = float(np.mean(np.abs(fit.U))) if V is None else V
     xc = float(np.mean(fit.xc)) if fit.xc else 0.0
-    return shear_rate(x[None, :] - xc, W[:, None], V=U, convention=form)
+    return shear_rate(x[None, :] - xc, W[:, None], V=U, convention=convention)

@@ -4,7 +4,9 @@
 timesteps; /NAME (nt, nz, nx) for the fields Q, Q_film, Q_bridge, solid_fraction, rho, py,
 vy, shear_rate, count (each with a "units" attribute); /scalars/NAME (nt) per-window
 totals; root attributes: schema, kernel_width, window, units, sources, grid, ... (lists and
-dicts stored as JSON strings; "fields" lists the field datasets).
+dicts stored as JSON strings; "fields" lists the field datasets).  Optional /contacts group:
+the wet-contact numbers per height of coarse_grain.contacts (z_edges (nb + 1), n_particles,
+n_wet_ends, N_c (nb), steps; attribute "types").
 """
 from __future__ import annotations
 
@@ -15,6 +17,7 @@ from pathlib import Path
 import h5py
 import numpy as np
 
+from coarse_grain.contacts import ContactProfile
 from coarse_grain.checks import conservation_error
 from coarse_grain.result import FIELD_UNITS, CGFields
 
@@ -77,6 +80,10 @@ class FieldWriter:
             h5[name].resize(n + 1, axis=0)
             h5[name][n] = val
         self.nt = n + 1
+
+    def add_contacts(self, prof: ContactProfile) -> None:
+        """Store the wet-contact numbers per height (/contacts) with the fields."""
+        write_contacts(self.h5, prof)
 
     def close(self, x: np.ndarray, z: np.ndarray, attrs: dict, xdmf: bool = True) -> Path:
         h5 = self.h5
@@ -156,6 +163,37 @@ def read_fields(path: str | os.PathLike) -> CGFields:
         scalars = {name: ds[()] for name, ds in h5["scalars"].items()}
         return CGFields(x=h5["x"][()], z=h5["z"][()], t=h5["t"][()], step=h5["step"][()],
                         fields=fields, scalars=scalars, attrs=attrs)
+
+
+CONTACTS = "contacts"
+
+
+def write_contacts(h5: h5py.File, prof: ContactProfile) -> None:
+    """The /contacts group of an open CG file (see the module docstring)."""
+    g = h5.create_group(CONTACTS)
+    g.create_dataset("z_edges", data=prof.z_edges).attrs["units"] = "m (the dump's length unit)"
+    g["n_particles"], g["n_wet_ends"] = prof.n_particles, prof.n_wet_ends
+    g.create_dataset("N_c", data=prof.contact_number).attrs["units"] = "bridges per particle"
+    g["steps"] = np.asarray(prof.steps, dtype=np.int64)
+    g.attrs["types"] = json.dumps(list(prof.types))
+    g.attrs["definition"] = ("N_c = n_wet_ends / n_particles per z slab, summed over the snapshots `steps`: "
+                             "each bridge with V_b > 0 counts at both particles' heights, particles of "
+                             "the atom types `types` only")
+
+
+def read_contacts(path: str | os.PathLike) -> ContactProfile | None:
+    """The /contacts group of a CG file, or None when the file has none (a dry run, or fields
+    coarse-grained without the run's layout)."""
+    with h5py.File(path, "r") as h5:
+        if CONTACTS not in h5:
+            return None
+        g = h5[CONTACTS]
+        missing = [k for k in ("z_edges", "n_particles", "n_wet_ends", "steps") if k not in g]
+        if missing or "types" not in g.attrs:
+            raise ValueError(f"{path}: group /{CONTACTS} lacks {', '.join(missing) or 'the types attribute'}")
+        return ContactProfile(z_edges=g["z_edges"][()], n_particles=g["n_particles"][()],
+                              n_wet_ends=g["n_wet_ends"][()], steps=[int(s) for s in g["steps"][()]],
+                              types=tuple(json.loads(g.attrs["types"])))
 
 
 def write_xdmf(h5_path: str | os.PathLike, cg: CGFields) -> Path:

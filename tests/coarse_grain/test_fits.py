@@ -97,7 +97,7 @@ def test_fitted_shear_rate_forms():
                        band=BandFit(True, 4.0, 8.0, 0.88), z0=0.0, kernel_width=1.0, deconvolved=False)
     x = np.linspace(-5, 5, 101)
     g_erf = fitted_shear_rate(x, np.array([8.0]), fit, V=1.0)
-    g_pap = fitted_shear_rate(x, np.array([8.0]), fit, V=1.0, form="paper")
+    g_pap = fitted_shear_rate(x, np.array([8.0]), fit, V=1.0, convention="paper")
     assert g_erf[0, 50] == pytest.approx(1.0 / (math.sqrt(math.pi) * 4.0))
     assert g_pap[0, 50] / g_erf[0, 50] == pytest.approx(math.sqrt(2.0))
     # the erf form integrates to V over x (wide domain)

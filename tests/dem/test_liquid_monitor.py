@@ -10,7 +10,8 @@ import pytest
 
 from workflow import layout as rp
 from workflow.dem.deck import Chunk
-from workflow.dem.runner import DemRunError, Progress, check_tools, mpirun_command, run_chunk
+from coarse_grain.progress import Progress
+from workflow.dem.runner import DemRunError, check_tools, mpirun_command, run_chunk
 from workflow.dem.scene import load_scene
 
 pytestmark = pytest.mark.dem
@@ -71,7 +72,7 @@ def test_runner_stops_on_liquid_drift_or_loss(tmp_path, change, words):
              "max_liquid_drift": 0.0, "chunk_wall_s": {}}
     chunk = Chunk(index=0, stage="shear", step0=0, step1=100, first_of_stage=True, last_of_stage=True)
     with pytest.raises(DemRunError) as err:
-        run_chunk(scene, run, chunk, state, cmd, Progress(scene, 100))
+        run_chunk(scene, run, chunk, state, cmd, Progress(100, enabled=False))
     for w in words:
         assert w in str(err.value), str(err.value)
     assert state["liquid_reference"] == 1e-10
@@ -90,5 +91,5 @@ def test_unchanged_liquid_passes(tmp_path):
              "max_liquid_drift": 0.0, "chunk_wall_s": {}}
     chunk = Chunk(index=0, stage="shear", step0=0, step1=100, first_of_stage=True, last_of_stage=True)
     rows = run_chunk(scene, run, chunk, state, mpirun_command(mpirun, liggghts, None, 1, inp),
-                     Progress(scene, 100))
+                     Progress(100, enabled=False))
     assert int(rows[-1][0]) == 100 and state["max_liquid_drift"] == 0.0

@@ -86,7 +86,7 @@ def _write_gdot(path: Path, cg, fit, form: str) -> None:
         raise UserError(f"--gdot: the W(z) fit failed ({fit.band.reason}); no shear rate to write")
     z = cg.z - fit.z0
     rows = z >= 0
-    gdot = fitted_shear_rate(cg.x, z[rows], fit, form=form)
+    gdot = fitted_shear_rate(cg.x, z[rows], fit, convention=form)
     with atomic_path(path) as tmp:
         with h5py.File(tmp, "w") as h5:
             h5.create_dataset("x", data=cg.x).attrs["units"] = "m"

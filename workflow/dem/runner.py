@@ -23,6 +23,7 @@ from pathlib import Path
 
 import numpy as np
 
+from coarse_grain.progress import Progress
 from workflow import layout as rp
 from workflow.atomic import atomic_path, write_json
 from workflow.dem.deck import (ATOM_COLUMNS, BRIDGE_COLUMNS, FREE_TYPE, LEFT_TYPE, RIGHT_TYPE,
@@ -99,31 +100,9 @@ def _parse_thermo(line: str) -> list[float] | None:
         return None
 
 
-class Progress:
-    """Prints simulated time, steps/s and expected time left, at most every `every` s."""
-
-    def __init__(self, scene: Scene, total_steps: int, out=sys.stdout, every: float = 2.0):
-        self.scene, self.total, self.out, self.every = scene, total_steps, out, every
-        self.t_last = 0.0
-        self.rate = None
-        self._mark = None
-
-    def start_chunk(self, step: int):
-        self._mark = (time.monotonic(), step)
-
-    def update(self, stage: str, step: int, force: bool = False):
-        now = time.monotonic()
-        t0, s0 = self._mark
-        if now > t0 and step > s0:
-            self.rate = (step - s0) / (now - t0)
-        if not force and now - self.t_last < self.every:
-            return
-        self.t_last = now
-        rate = f"{self.rate:8.0f}" if self.rate else "       ?"
-        left = f"{(self.total - step) / self.rate:6.0f}" if self.rate else "     ?"
-        print(f"dem {self.scene.name}: {stage:6s} t = {step * self.scene.timestep_s:8.4f} s  "
-              f"step {step:>8d}/{self.total}  {rate} steps/s  ETA {left} s",
-              file=self.out, flush=True)
+def _sim_time(scene: Scene, chunk: Chunk, step: int) -> str:
+    """The progress note: stage and simulated time at ``step``."""
+    return f"{chunk.stage:6s} t = {step * scene.timestep_s:8.4f} s"
 
 
 def _stop(proc: subprocess.Popen):
@@ -160,7 +139,7 @@ def run_chunk(scene: Scene, run: Path, chunk: Chunk, state: dict, cmd: list[str]
         env.setdefault("OMPI_ALLOW_RUN_AS_ROOT_CONFIRM", "1")
     rows: list[list[float]] = []
     errors: list[str] = []
-    progress.start_chunk(chunk.step0)
+    progress.mark(chunk.step0)
     ref = state.get("liquid_reference")
     t0 = time.monotonic()
     with open(rp.chunk_log(run, chunk.index), "w", buffering=1) as log:
@@ -196,7 +175,7 @@ def run_chunk(scene: Scene, run: Path, chunk: Chunk, state: dict, cmd: list[str]
                             f"{liquid:.17g} m^3 vs {ref:.17g} m^3 at the start, relative drift "
                             f"{drift:.3g} (limit {LIQUID_TOLERANCE:g}); lost {lost:.3g} m^3, min film "
                             f"{fmin:.3g}, min bridge share {smin:.3g}; log {rp.chunk_log(run, chunk.index)}")
-                progress.update(chunk.stage, step)
+                progress.update(step, _sim_time(scene, chunk, step))
             rc = proc.wait()
         except BaseException:
             _stop(proc)
@@ -243,7 +222,7 @@ def run_scene(scene: Scene, *, ranks: int = 1, resume: bool = False, force: bool
               f"{state['ranks']} (the result will not be bit-identical)", file=out)
     state["ranks"] = ranks
     state["n_chunks"] = len(chunks)
-    progress = Progress(scene, total, out=out)
+    progress = Progress(total, f"dem {scene.name}", enabled=True, stream=out, every=2.0, unit="steps")
     first = state["next_chunk"]
     if first > 0:
         print(f"dem {scene.name}: resuming after chunk {first - 1} "
@@ -268,10 +247,11 @@ def run_scene(scene: Scene, *, ranks: int = 1, resume: bool = False, force: bool
             np.savetxt(tmp, np.array(rows), fmt="%.17g", header=" ".join(THERMO_COLUMNS))
         state["next_chunk"] = chunk.index + 1
         write_json(rp.state_file(run), state)
-        progress.update(chunk.stage, chunk.step1, force=True)
+        progress.update(chunk.step1, _sim_time(scene, chunk, chunk.step1), force=True)
         old = rp.chunk_restart(run, chunk.index - 1)
         if chunk.index >= 1 and old.exists():
             old.unlink()  # keep only the last checkpoint
+    progress.close()
     thermo = merge_thermo(run, len(chunks))
     write_json(run_json(run), run_record(scene, run, state, chunks, bounds))
     write_json(dem_complete(run), completion_record(scene, state, chunks, thermo))
