@@ -5,7 +5,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from workflow.analysis.calibrate import ScaledSolution, calibrate, interp_matrix, regrid
+from continuum.grid import interp_matrix, regrid
+from workflow.analysis.calibrate import ScaledSolution, calibrate
 from workflow.analysis.inputs import fold_half, load
 
 sys.path.insert(0, str(Path(__file__).parent))   # works with any pytest --import-mode
@@ -17,21 +18,21 @@ def test_recovers_c_liq_within_1_percent(tmp_path, C_true):
     run = make_run(tmp_path / "syn", C_true=C_true, noise=0.003)
     dem = load(run)
     cal = calibrate(dem, nx=60, nz=24)
-    assert abs(cal["C_liq"] - C_true) / C_true < 0.01
+    assert abs(cal.C_liq - C_true) / C_true < 0.01
     # a real uncertainty: positive, small, and covering the truth within 5 sigma
-    assert 0 < cal["C_liq_err"] < 0.05 * C_true
-    assert abs(cal["C_liq"] - C_true) < 5 * cal["C_liq_err"] + 1e-3 * C_true
-    assert cal["C_liq_m2"] == pytest.approx(cal["C_liq"] * 1e-6)
-    assert cal["scales"]["time_scale_s"] > 0 and not cal["fit"]["at_bound"]
+    assert 0 < cal.C_liq_err < 0.05 * C_true
+    assert abs(cal.C_liq - C_true) < 5 * cal.C_liq_err + 1e-3 * C_true
+    assert cal.C_liq_m2 == pytest.approx(cal.C_liq * 1e-6)
+    assert cal.scales["time_scale_s"] > 0 and not cal.fit.at_bound
 
 
 def test_noise_raises_the_uncertainty(tmp_path):
     # the Gauss-Newton error grows with the noise (~ linearly); the reported error is never below it
     lo = calibrate(load(make_run(tmp_path / "a", noise=0.01)), nx=60, nz=24)
     hi = calibrate(load(make_run(tmp_path / "b", noise=0.05)), nx=60, nz=24)
-    assert hi["C_liq_err_jacobian"] > 3 * lo["C_liq_err_jacobian"]
+    assert hi.C_liq_err_jacobian > 3 * lo.C_liq_err_jacobian
     for c in (lo, hi):
-        assert c["C_liq_err"] >= c["C_liq_err_jacobian"] and c["C_liq_err_bootstrap"] > 0
+        assert c.C_liq_err >= c.C_liq_err_jacobian and c.C_liq_err_bootstrap > 0
 
 
 def test_scaled_time_identity():

@@ -4,8 +4,9 @@ import math
 import numpy as np
 import pytest
 
+from continuum.profiles import reference_shear_rate
+from workflow.analysis.units import Scales
 from workflow.errors import UserError
-from workflow.analysis.units import Scales, reference_shear_rate
 
 
 def test_paper_scales():

@@ -15,7 +15,8 @@ import h5py
 import numpy as np
 from scipy.special import erf
 
-from workflow.analysis.calibrate import ContinuumSetup, centres, solve_setup
+from continuum.grid import centres
+from workflow.analysis.calibrate import ContinuumSetup, solve_setup
 from workflow.analysis.units import Scales
 
 D_P, V_SI, W_TOP_SI = 1e-3, 0.05, 3e-3
@@ -49,7 +50,7 @@ def make_run(run: Path, *, C_true: float = 2.0, noise: float = 0.002, nx: int = 
     (run / "cg").mkdir(parents=True, exist_ok=True)
     (run / "dem" / "run.json").write_text(json.dumps({
         "scene": run.name, "units": "SI", "d_p": D_P, "V": V_SI, "L": 2 * LX * D_P, "H": H * D_P,
-        "H_bed": H * D_P, "Q0": Q0, "dt": 1e-5, "shear_start_time": t_shear}))
+        "H_bed": H * D_P, "Q0": Q0, "dt": 1e-5, "shear_start_time": t_shear, "bridges_columns": None}))
     (run / "dem" / "complete.json").write_text(json.dumps({"wall_time_s": 12.5, "atoms": 1000,
                                                             "liquid_drift_max_rel": 1e-13}))
     with h5py.File(run / "cg" / "fields.h5", "w") as f:

@@ -24,34 +24,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from continuum.grid import centres, regrid
+from continuum.profiles import W_MIN
 from workflow.analysis.cell_problem import CellProblem
+from workflow.analysis.compare import SURFACE_MARGIN
+from workflow.analysis.records import CalibrationRecord, FitResult, SetupRecord
 from workflow.errors import UserError
-
-
-# ---------------------------------------------------------------------------------------
-# grids
-def interp_matrix(src: np.ndarray, dst: np.ndarray) -> np.ndarray:
-    """(len(dst), len(src)) matrix of 1D linear interpolation from ``src`` points to ``dst``
-    (clamped to the end values outside ``src``)."""
-    src = np.asarray(src, float)
-    dst = np.clip(np.asarray(dst, float), src[0], src[-1])
-    j = np.clip(np.searchsorted(src, dst) - 1, 0, src.size - 2) if src.size > 1 else np.zeros(dst.size, int)
-    M = np.zeros((dst.size, src.size))
-    if src.size == 1:
-        M[:, 0] = 1.0
-        return M
-    w = (dst - src[j]) / (src[j + 1] - src[j])
-    rows = np.arange(dst.size)
-    M[rows, j] = 1.0 - w
-    M[rows, j + 1] += w
-    return M
-
-
-def regrid(F: np.ndarray, x_src, z_src, x_dst, z_dst) -> np.ndarray:
-    """Bilinear regridding of F(..., z, x) (separable: Iz F Ix^T)."""
-    Ix = interp_matrix(x_src, x_dst)
-    Iz = interp_matrix(z_src, z_dst)
-    return np.matmul(np.matmul(Iz, F), Ix.T)          # two GEMMs (a 3-operand einsum is O(n^5))
 
 
 # ---------------------------------------------------------------------------------------
@@ -80,14 +58,11 @@ class ContinuumSetup(CellProblem):
     def nz(self) -> int:
         return self.z.size
 
-    def describe(self) -> dict:
-        return {"nx": self.nx, "nz": self.nz, "Lx": self.Lx, "H": self.H, "V": self.V, "Q0": self.Q0,
-                "W_top": self.W_top, "H_fit": self.H_fit, "alpha": self.alpha, "W_min": self.W_min,
-                "convention": self.convention, "initial": self.initial, "profile": self.profile}
-
-
-def centres(n: int, length: float) -> np.ndarray:
-    return (np.arange(n) + 0.5) * (length / n)
+    def record(self) -> SetupRecord:
+        """The settings that rebuild this set-up from the same DEM run (calibration.json "setup")."""
+        return SetupRecord(nx=self.nx, nz=self.nz, Lx=self.Lx, H=self.H, V=self.V, Q0=self.Q0,
+                           W_top=self.W_top, H_fit=self.H_fit, alpha=self.alpha, W_min=self.W_min,
+                           convention=self.convention, initial=self.initial, profile=self.profile)
 
 
 def band_rows(dem, z, W_min: float, profile: str = "auto") -> tuple[np.ndarray, str]:
@@ -109,11 +84,12 @@ def band_rows(dem, z, W_min: float, profile: str = "auto") -> tuple[np.ndarray, 
     return W, profile
 
 
-def build_setup(dem, *, nx: int = 120, nz: int = 48, W_min: float = 1.5, convention: str = "erf",
+def build_setup(dem, *, nx: int = 120, nz: int = 48, W_min: float = W_MIN, convention: str = "erf",
                 initial: str = "dem", profile: str = "auto") -> ContinuumSetup:
-    """Continuum problem for ``dem`` (a run_inputs.DemData).
+    """Continuum problem for ``dem`` (a workflow.analysis.inputs.DemData).
 
-    gdot(x, z): (2.2) with W(z) of the fitted (2.1) (W_top, H_fit, alpha), floored at W_min.
+    gdot(x, z): (2.2) with W(z) of the fitted (2.1) (W_top, H_fit, alpha), floored at W_min
+    (default continuum.profiles.W_MIN, MODEL.md 2.1).
     convention "erf" (default) is the derivative of the erf profile the CG fit uses for v_y,
     so gdot is the DEM's own shear rate; "paper" is the paper's prefactor (MODEL.md 2.2).
     initial "dem": Q_init is the DEM initial state regridded (its wall and surface structure
@@ -179,23 +155,6 @@ def scaled_time_grid(t_data, c_lo: float, c_hi: float, n: int = 320) -> np.ndarr
 
 
 # ---------------------------------------------------------------------------------------
-@dataclass
-class FitResult:
-    C: float
-    C_err: float
-    C_err_jacobian: float
-    C_err_bootstrap: float
-    rss: float
-    n_points: int
-    n_snapshots: int
-    rms_residual: float
-    at_bound: bool
-    bootstrap_samples: int
-
-    def as_dict(self) -> dict:
-        return {k: (float(v) if isinstance(v, (float, np.floating)) else v) for k, v in self.__dict__.items()}
-
-
 def sse_per_snapshot(model: ScaledSolution, t, data, C) -> np.ndarray:
     """(nC, nt) sums of squared residuals; model.F is (ns, m) observations, data (nt, m)."""
     C = np.atleast_1d(np.asarray(C, float))
@@ -258,8 +217,8 @@ def fit_c_liq(model: ScaledSolution, t, data, *, c_lo: float, c_hi: float, n_boo
 
 
 # ---------------------------------------------------------------------------------------
-def observation_mask(dem, margin: float = 1.0) -> np.ndarray:
-    """Rows of the DEM grid used in the fit: 1 d_p (``margin``) away from the plate and the surface."""
+def observation_mask(dem, margin: float = SURFACE_MARGIN) -> np.ndarray:
+    """Rows of the DEM grid used in the fit: ``margin`` (d_p) away from the plate and the surface."""
     rows = (dem.z >= margin) & (dem.z <= dem.H - margin)
     if rows.sum() < 2:
         rows = np.ones_like(dem.z, bool)
@@ -267,7 +226,7 @@ def observation_mask(dem, margin: float = 1.0) -> np.ndarray:
 
 
 def fit_unit_solver(dem, setup: ContinuumSetup, unit_solve, *, c_lo: float, c_hi: float, n_s: int = 320,
-                    n_boot: int = 200, margin: float = 1.0):
+                    n_boot: int = 200, margin: float = SURFACE_MARGIN):
     """Fit C of dQ/dt = C M Q given ``unit_solve(s) -> (Q (ns, nz, nx) at C = 1, info)`` on the
     grid of ``setup``.  Returns (FitResult, forward wall s, info, upper bound used)."""
     rows = observation_mask(dem, margin)
@@ -288,10 +247,11 @@ def fit_unit_solver(dem, setup: ContinuumSetup, unit_solve, *, c_lo: float, c_hi
     return fit, forward_wall, info, hi
 
 
-def calibrate(dem, *, nx: int = 120, nz: int = 48, W_min: float = 1.5, convention: str = "erf",
+def calibrate(dem, *, nx: int = 120, nz: int = 48, W_min: float = W_MIN, convention: str = "erf",
               initial: str = "dem", profile: str = "auto", c_lo: float = 1e-2, c_hi: float = 1e2, n_s: int = 320,
-              n_boot: int = 200, margin: float = 1.0) -> dict:
-    """Calibrate C_liq of ``dem`` (run_inputs.DemData); returns the calibration.json content."""
+              n_boot: int = 200, margin: float = SURFACE_MARGIN) -> CalibrationRecord:
+    """Calibrate C_liq of ``dem`` (workflow.analysis.inputs.DemData); returns the calibration
+    record (``.to_json()``: the calibration.json content)."""
     if not (0 < c_lo < c_hi):
         raise UserError(f"C_liq bounds must satisfy 0 < lo < hi, got {c_lo}, {c_hi}")
     t0 = time.perf_counter()
@@ -305,29 +265,17 @@ def calibrate(dem, *, nx: int = 120, nz: int = 48, W_min: float = 1.5, conventio
     fit, forward_wall, info, hi = fit_unit_solver(dem, setup, unit_solve, c_lo=c_lo, c_hi=c_hi, n_s=n_s,
                                                   n_boot=n_boot, margin=margin)
     sc = dem.scales
-    return {
-        "C_liq": fit.C,
-        "C_liq_err": fit.C_err,
-        "C_liq_err_jacobian": fit.C_err_jacobian,
-        "C_liq_err_bootstrap": fit.C_err_bootstrap,
-        "C_liq_m2": sc.c_liq_to_si(fit.C),
-        "C_liq_err_m2": sc.c_liq_to_si(fit.C_err),
-        "units": "C_liq non-dimensional (C_liq/d_p^2); *_m2 in m^2",
-        "objective": "least squares of Q/Q0, continuum vs DEM, every CG point with "
-                     f"{margin} <= z <= H-{margin} (d_p), every snapshot after shear start",
-        "fit": fit.as_dict(),
-        "bounds": [c_lo, hi],
-        "setup": setup.describe(),
-        "margin": margin,
-        "t": dem.t.tolist(),
-        "Q0": dem.Q0,
-        "V": dem.V,
-        "W_top": dem.W_top, "H_fit": dem.H_fit, "alpha": dem.alpha, **dem.fit_err,
-        "band_fit_ok": dem.band_fit_ok, "band_fit_note": dem.band_fit_note, "profile": setup.profile,
-        "W_rows": setup.W_rows.tolist(), "z_rows": setup.z.tolist(),
-        "scales": sc.as_attrs(),
-        "forward_solve_wall_s": forward_wall,
-        "forward_solve_info": {k: v for k, v in info.items() if isinstance(v, (int, float, str, bool))},
-        "wall_s": time.perf_counter() - t0,
-        "inputs": dem.paths,
-    }
+    return CalibrationRecord(
+        C_liq=fit.C, C_liq_err=fit.C_err, C_liq_err_jacobian=fit.C_err_jacobian,
+        C_liq_err_bootstrap=fit.C_err_bootstrap,
+        C_liq_m2=sc.c_liq_to_si(fit.C), C_liq_err_m2=sc.c_liq_to_si(fit.C_err),
+        units="C_liq non-dimensional (C_liq/d_p^2); *_m2 in m^2",
+        objective="least squares of Q/Q0, continuum vs DEM, every CG point with "
+                  f"{margin} <= z <= H-{margin} (d_p), every snapshot after shear start",
+        fit=fit, bounds=[c_lo, hi], setup=setup.record(), margin=margin, t=dem.t.tolist(),
+        Q0=dem.Q0, V=dem.V, W_top=dem.W_top, H_fit=dem.H_fit, alpha=dem.alpha, **dem.fit_err,
+        band_fit_ok=dem.band_fit_ok, band_fit_note=dem.band_fit_note, profile=setup.profile,
+        W_rows=setup.W_rows.tolist(), z_rows=setup.z.tolist(), scales=sc.as_attrs(),
+        forward_solve_wall_s=forward_wall,
+        forward_solve_info={k: v for k, v in info.items() if isinstance(v, (int, float, str, bool))},
+        wall_s=time.perf_counter() - t0, inputs=dem.paths)

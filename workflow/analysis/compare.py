@@ -19,11 +19,15 @@ from __future__ import annotations
 import numpy as np
 
 from continuum.features import accumulated_liquid, peak_location
+from continuum.profiles import COMPARISON_HEIGHT_FRACTIONS
+
+WALL_MARGIN = 3.0     # d_p: the glued wall layer plus the kernel's reach (3 w, w = 1 d_p)
+SURFACE_MARGIN = 1.0  # d_p: the bulk rows keep this far from the bottom plate and the free surface
 
 
 def default_heights(H: float) -> list[float]:
     """The paper's comparison heights 3.6 and 5.4 of H = 8, scaled to the bed height H."""
-    return [0.45 * H, 0.675 * H]
+    return [f * H for f in COMPARISON_HEIGHT_FRACTIONS]
 
 
 def nearest_rows(z: np.ndarray, heights) -> list[int]:
@@ -34,9 +38,6 @@ def nearest_rows(z: np.ndarray, heights) -> list[int]:
 def height_key(z: float) -> str:
     """Stable metrics.json key of a height (non-dimensional, 2 decimals): 'z=3.60'."""
     return f"z={z:.2f}"
-
-
-WALL_MARGIN = 3.0   # d_p: the glued wall layer plus the kernel's reach (3 w, w = 1 d_p)
 
 
 def row_baseline(x: np.ndarray, Q_init_row: np.ndarray, Lx: float) -> tuple[float, float]:
@@ -50,7 +51,8 @@ def row_baseline(x: np.ndarray, Q_init_row: np.ndarray, Lx: float) -> tuple[floa
     return q0, eps
 
 
-def _rel(a, b):
+def mean_relative_error(a, b) -> float:
+    """Mean of |a - b| / |b| over the entries where both are finite and b != 0 (NaN if none)."""
     a, b = np.asarray(a, float), np.asarray(b, float)
     ok = np.isfinite(a) & np.isfinite(b) & (np.abs(b) > 0)
     if not ok.any():
@@ -80,8 +82,8 @@ def compare_fields(x, z, t, Q_dem, Q_con, Lx, heights=None, H=None) -> dict:
         b = x <= Lx - WALL_MARGIN if (x <= Lx - WALL_MARGIN).sum() >= 2 else np.ones_like(x, bool)
         l2 = float(np.sqrt(np.mean((Q_con[-1, r, b] - Q_dem[-1, r, b]) ** 2)) / q0)
         out["heights"].append(float(z[r]))
-        out["x_c_rel_error"][key] = _rel(xc[1:], xd[1:])
-        out["phi_rel_error"][key] = _rel(pc[1:], pd[1:])
+        out["x_c_rel_error"][key] = mean_relative_error(xc[1:], xd[1:])
+        out["phi_rel_error"][key] = mean_relative_error(pc[1:], pd[1:])
         out["profile_l2_error"][key] = l2
         out["per_height"][key] = {"z": float(z[r]), "row": r, "Q0": q0, "eps": eps, "t": t.tolist(),
                                   "x_c_dem": xd.tolist(), "x_c_cont": xc.tolist(),
@@ -93,14 +95,8 @@ def compare_fields(x, z, t, Q_dem, Q_con, Lx, heights=None, H=None) -> dict:
         loc_d.append(float(features(x, Q_dem[-1, r], q0, eps)[0]) if q0 > 0 else float("nan"))
         loc_c.append(float(features(x, Q_con[-1, r], q0, eps)[0]) if q0 > 0 else float("nan"))
     out["peak_locus"] = {"z": z.tolist(), "x_c_dem": loc_d, "x_c_cont": loc_c,
-                         "rel_error": _rel(loc_c, loc_d)}
+                         "rel_error": mean_relative_error(loc_c, loc_d)}
     diff = Q_con[-1] - Q_dem[-1]
     q0all = float(np.mean(Q_dem[0]))
     out["field_l2_error"] = float(np.sqrt(np.mean(diff ** 2)) / q0all) if q0all > 0 else float("nan")
     return out
-
-
-def finite_or_none(v):
-    """JSON-safe float: NaN/inf -> None."""
-    v = float(v)
-    return v if np.isfinite(v) else None

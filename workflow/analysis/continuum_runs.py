@@ -9,38 +9,33 @@ from __future__ import annotations
 
 import json
 import time
+from dataclasses import asdict
 from pathlib import Path
 
 import numpy as np
 
 from workflow import layout
-from workflow.atomic import atomic_path
 from workflow.analysis.calibrate import build_setup, solve_setup
 from workflow.analysis.compare import default_heights, nearest_rows, row_baseline
+from workflow.analysis.inputs import load
+from workflow.analysis.records import CalibrationRecord
+from workflow.atomic import atomic_path
 from workflow.errors import UserError
-from workflow.analysis.inputs import load, read_json
 
 N_FINE = 49
 
 
-def calibrated_file(run: Path) -> Path:
-    return layout.continuum_dir(run) / "calibrated.h5"
+def load_calibration(run: Path) -> CalibrationRecord:
+    """calibrate/calibration.json of ``run`` (UserError naming the file and field if it is not
+    what `wetshear calibrate` writes)."""
+    return CalibrationRecord.from_json(layout.calibration_file(run))
 
 
-def load_calibration(run: Path) -> dict:
-    cal = read_json(layout.calibration_file(run), "calibration; run `wetshear calibrate RUN_DIR`")
-    for k in ("C_liq", "setup"):
-        if k not in cal:
-            raise UserError(f"{layout.calibration_file(run)}: missing field {k!r}")
-    return cal
-
-
-def calibrated_setup(dem, cal: dict):
+def calibrated_setup(dem, cal: CalibrationRecord):
     """The continuum problem of ``dem`` rebuilt with the settings recorded by the calibration."""
-    st = cal["setup"]
-    return build_setup(dem, nx=int(st["nx"]), nz=int(st["nz"]), W_min=float(st["W_min"]),
-                       convention=st["convention"], initial=st["initial"],
-                       profile=st.get("profile", "auto"))
+    st = cal.setup
+    return build_setup(dem, nx=st.nx, nz=st.nz, W_min=st.W_min, convention=st.convention,
+                       initial=st.initial, profile=st.profile)
 
 
 def run_calibrated(run: Path) -> Path:
@@ -54,7 +49,7 @@ def run_calibrated(run: Path) -> Path:
     dem = load(run)
     cal = load_calibration(run)
     setup = calibrated_setup(dem, cal)
-    C = float(cal["C_liq"])
+    C = cal.C_liq
     t_fine = np.linspace(0.0, float(dem.t[-1]), N_FINE)
     walls = {}
     t0 = time.perf_counter()
@@ -82,7 +77,7 @@ def run_calibrated(run: Path) -> Path:
         walls["diffusion"] += time.perf_counter() - t1
         simp[h], drift[h], diff[h] = (np.asarray(rs.Q, float), W, q0), dr, df
 
-    out = calibrated_file(run)
+    out = layout.calibrated_file(run)
     with atomic_path(out) as tmp:
         with h5py.File(tmp, "w") as f:
             f["x"], f["z"] = setup.x, setup.z
@@ -99,7 +94,7 @@ def run_calibrated(run: Path) -> Path:
             f.attrs["scales"] = json.dumps(dem.scales.as_attrs())
             for k, v in dem.scales.as_attrs().items():
                 f.attrs[f"scale_{k}"] = v
-            f.attrs["setup"] = json.dumps(setup.describe())
+            f.attrs["setup"] = json.dumps(asdict(setup.record()))
             f.attrs["wall_s"] = json.dumps(walls)
             f.attrs["scheme"] = str(getattr(res_dem, "scheme", "fast"))
     return out
@@ -109,9 +104,9 @@ def read_calibrated(run: Path) -> dict:
     """calibrated.h5 as a dict of arrays (+ 'heights': list of dicts, 'attrs')."""
     import h5py
 
-    path = calibrated_file(run)
+    path = layout.calibrated_file(run)
     if not path.exists():
-        raise UserError(f"{path}: missing (calibrated continuum runs); run `wetshear calibrate RUN_DIR --continuum`")
+        raise UserError(f"{path}: missing (calibrated continuum runs); run `wetshear continuum RUN_DIR`")
     with h5py.File(path, "r") as f:
         d = {k: f[k][()] for k in ("x", "z", "t", "t_fine", "Q", "Q_fine", "gdot", "Q_init", "mass")}
         d["heights"] = []

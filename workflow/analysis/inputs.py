@@ -8,63 +8,22 @@ from the start of shearing.
 """
 from __future__ import annotations
 
-import json
-import math
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
 from workflow import layout
-from workflow.errors import UserError
+from workflow.analysis.compare import SURFACE_MARGIN, WALL_MARGIN
+from workflow.analysis.records import RunRecord, read_json
 from workflow.analysis.units import Scales
-
-# run.json keys (SI) accepted for each quantity, first match wins.  The scene helper's names
-# come first; the others keep the workflow working with hand-written run.json files.
-RUN_KEYS = {
-    "d_p": ("d_p", "d_p_m", "diameter_m", "particle_diameter_m"),
-    "V": ("V", "V_m_s", "shear_velocity_m_s"),
-    "L": ("L", "L_m", "cell_width_m"),
-    "H": ("H_bed", "H", "H_m", "filling_height_m", "bed_height_m"),
-    "Q0": ("Q0", "q0"),
-    "dt": ("dt", "dt_s", "timestep_s"),
-    "t_shear": ("shear_start_time", "shear_start_s", "t_shear_start", "shear_start_time_s", "t_shear", "shear_start"),
-}
+from workflow.errors import UserError
 
 
 def _need(path: Path, what: str) -> Path:
     if not path.exists():
         raise UserError(f"{path}: missing ({what}); run the earlier pipeline stage first")
     return path
-
-
-def read_json(path: Path, what: str) -> dict:
-    _need(path, what)
-    try:
-        return json.loads(path.read_text())
-    except json.JSONDecodeError as exc:
-        raise UserError(f"{path}: not valid JSON ({exc})") from None
-
-
-def run_value(run: dict, name: str, path: Path, default=None) -> float:
-    """One SI number of run.json by any of its accepted keys (RUN_KEYS), searched also in sub-tables."""
-    flat = dict(run)
-    for v in run.values():
-        if isinstance(v, dict):
-            for k, vv in v.items():
-                flat.setdefault(k, vv)
-    for key in RUN_KEYS[name]:
-        if key in flat and flat[key] is not None:
-            try:
-                val = float(flat[key])
-            except (TypeError, ValueError):
-                raise UserError(f"{path}: field {key!r} must be a number, got {flat[key]!r}") from None
-            if not math.isfinite(val):
-                raise UserError(f"{path}: field {key!r} is not finite")
-            return val
-    if default is not None:
-        return default
-    raise UserError(f"{path}: missing field {RUN_KEYS[name][0]!r} (also tried {', '.join(RUN_KEYS[name][1:])})")
 
 
 @dataclass
@@ -125,16 +84,12 @@ def load(run: Path) -> DemData:
 
     run = Path(run)
     rj_path = layout.run_json(run)
-    rj = read_json(rj_path, "DEM run description; run `wetshear dem run SCENE`")
+    rj = RunRecord.from_json(rj_path)
     fit_path = layout.fit_file(run)
     fit = read_json(fit_path, "W(z) fit; run `wetshear fit RUN_DIR`")
     cg_path = _need(layout.cg_file(run), "coarse-grained fields; run `wetshear cg RUN_DIR`")
 
-    d_p = run_value(rj, "d_p", rj_path)
-    V = run_value(rj, "V", rj_path)
-    L = run_value(rj, "L", rj_path)
-    H = run_value(rj, "H", rj_path)
-    t_shear = run_value(rj, "t_shear", rj_path, default=0.0)
+    d_p, V, L, H, t_shear = rj.d_p, rj.V, rj.L, rj.H_bed, rj.shear_start_time
     for k in ("W_top", "H", "alpha"):
         if k not in fit or fit[k] is None or not np.isfinite(float(fit[k])):
             raise UserError(f"{fit_path}: missing or non-finite field {k!r}")
@@ -166,7 +121,7 @@ def load(run: Path) -> DemData:
     except OSError as exc:
         raise UserError(f"{cg_path}: cannot read HDF5 ({exc})") from None
     if t_unit == "timestep":             # CG written without dt: convert with the run's time step
-        t_all = t_all * run_value(rj, "dt", rj_path)
+        t_all = t_all * rj.dt
     if Q_all.shape != (t_all.size, z_all.size, x_full.size):
         raise UserError(f"{cg_path}: dataset Q has shape {Q_all.shape}, expected (nt, nz, nx) = "
                         f"{(t_all.size, z_all.size, x_full.size)}")
@@ -194,11 +149,11 @@ def load(run: Path) -> DemData:
     x_nd = scales.length_to_nd(xh)
     z_nd = scales.length_to_nd(z_all[rows])
 
-    # Q0: mean of the initial state in the bulk (1 d_p from plate and surface, 3 d_p from the side wall:
-    # the glued wall layer plus the kernel reach, as compare.WALL_MARGIN)
+    # Q0: mean of the initial state in the bulk (SURFACE_MARGIN from plate and surface, WALL_MARGIN
+    # from the side wall: the glued wall layer plus the kernel reach)
     Hn, Lxn = scales.length_to_nd(H), scales.length_to_nd(L / 2)
-    bz = (z_nd >= 1.0) & (z_nd <= Hn - 1.0)
-    bx = x_nd <= Lxn - 3.0
+    bz = (z_nd >= SURFACE_MARGIN) & (z_nd <= Hn - SURFACE_MARGIN)
+    bx = x_nd <= Lxn - WALL_MARGIN
     if not bz.any() or not bx.any():
         bz, bx = np.ones_like(z_nd, bool), np.ones_like(x_nd, bool)
     Q0 = float(Qh[0][np.ix_(bz, bx)].mean())

@@ -1,12 +1,12 @@
 """Pick the cheapest modelling tier whose measured error is within a tolerance ("model only
-what a scene requires").  Works on a study.json (workflow/study.py)."""
+what a scene requires").  Works on a study.json (workflow.analysis.study)."""
 from __future__ import annotations
 
 import math
 
+from workflow.analysis.study import QUANTITIES
 from workflow.errors import UserError
 
-QUANTITIES = ("x_c", "phi", "profile")
 AGAINST = {"reference": "error_ref", "dem": "error_dem"}
 
 
@@ -57,3 +57,11 @@ def predict(study: dict, tolerance: float, quantity: str = "x_c", against: str =
                       + (f"; cheaper tiers miss it: " + ", ".join(f"{r['tier']} ({r['why']})" for r in cheaper)
                          if cheaper else "; no cheaper tier was measured"))
     return out
+
+
+def predict_dem_setting(doc: dict, tolerance: float, quantity: str = "C_liq", where: str = "dem-settings") -> dict:
+    """The cheapest DEM setting of a dem_settings.json (workflow.analysis.dem_settings) whose
+    estimated relative difference in ``quantity`` from the finest settings is <= tolerance."""
+    from workflow.analysis.dem_settings import choose, validate
+
+    return choose(validate(doc, where), tolerance, quantity)

@@ -25,16 +25,14 @@ from pathlib import Path
 
 import numpy as np
 
+from continuum.grid import centres, interp_matrix
 from workflow import layout
-from workflow.analysis.calibrate import centres, interp_matrix
 from workflow.analysis.cell_problem import CellProblem
-from workflow.analysis.compare import WALL_MARGIN, default_heights, nearest_rows, row_baseline
+from workflow.analysis.compare import (WALL_MARGIN, default_heights, features, mean_relative_error,
+                                       nearest_rows, row_baseline)
 
+#: the error measures of every tier (study.json "error_ref" / "error_dem" keys)
 QUANTITIES = ("x_c", "phi", "profile")
-
-
-def study_file(run: Path) -> Path:
-    return layout.continuum_dir(run) / "study.json"
 
 
 @dataclass
@@ -126,16 +124,6 @@ def tier_analytic(p: Problem, kind: str, nx: int = 400) -> TierOutput:
 
 
 # ---------------------------------------------------------------------------------------
-def _feat(x, Q, q0, eps):
-    from continuum.features import accumulated_liquid, peak_location
-    return np.asarray(peak_location(x, Q, q0, eps), float), np.asarray(accumulated_liquid(x, Q, q0, eps), float)
-
-
-def _mean_rel(a, b):
-    ok = np.isfinite(a) & np.isfinite(b) & (np.abs(b) > 0)
-    return float(np.mean(np.abs(a[ok] - b[ok]) / np.abs(b[ok]))) if ok.any() else float("nan")
-
-
 def errors_against(tier_prof: dict, ref_prof: dict, heights, ref_baseline: dict, tier_baseline: dict,
                    x_bulk: float = np.inf) -> dict:
     """Max over heights of the x_c, phi and profile errors of a tier vs a reference.
@@ -146,10 +134,10 @@ def errors_against(tier_prof: dict, ref_prof: dict, heights, ref_baseline: dict,
     for h in heights:
         (xt, Qt), (xr, Qr) = tier_prof[h], ref_prof[h]
         q0, eps = ref_baseline[h]
-        xc_t, ph_t = _feat(xt, Qt, *tier_baseline[h])
-        xc_r, ph_r = _feat(xr, Qr, q0, eps)
-        errs["x_c"].append(_mean_rel(xc_t, xc_r))
-        errs["phi"].append(_mean_rel(ph_t, ph_r))
+        xc_t, ph_t = features(xt, Qt, *tier_baseline[h])
+        xc_r, ph_r = features(xr, Qr, q0, eps)
+        errs["x_c"].append(mean_relative_error(xc_t, xc_r))
+        errs["phi"].append(mean_relative_error(ph_t, ph_r))
         b = xr <= x_bulk if (xr <= x_bulk).sum() >= 2 else np.ones_like(xr, bool)
         errs["profile"].append(float(np.sqrt(np.mean((np.interp(xr[b], xt, Qt[-1]) - Qr[-1][b]) ** 2)) / q0))
     return {q: (float(np.max(v)) if np.all(np.isfinite(v)) else float("nan")) for q, v in errs.items()}
@@ -161,17 +149,16 @@ def problem_from_run(run: Path, dem=None, cal=None) -> Problem:
 
     dem = dem or load(run)
     cal = cal or load_calibration(run)
-    st = cal["setup"]
     rows = nearest_rows(dem.z, default_heights(dem.H))
     heights = [float(dem.z[r]) for r in rows]
     demd = {}
     for h, r in zip(heights, rows):
         q0, eps = row_baseline(dem.x, dem.Q[0, r], dem.Lx)
         demd[h] = {"x": dem.x, "Q": dem.Q[1:, r, :], "Q0": q0, "eps": eps}
-    return Problem(C=float(cal["C_liq"]), V=dem.V, Q0=dem.Q0, Lx=dem.Lx, H=dem.H, W_top=dem.W_top,
-                   H_fit=dem.H_fit, alpha=dem.alpha, W_min=float(st["W_min"]), convention=st["convention"],
-                   heights=heights, t=dem.t[1:], dem=demd, z_rows=np.asarray(cal["z_rows"], float),
-                   W_rows=np.asarray(cal["W_rows"], float))
+    return Problem(C=cal.C_liq, V=dem.V, Q0=dem.Q0, Lx=dem.Lx, H=dem.H, W_top=dem.W_top,
+                   H_fit=dem.H_fit, alpha=dem.alpha, W_min=cal.setup.W_min, convention=cal.setup.convention,
+                   heights=heights, t=dem.t[1:], dem=demd, z_rows=np.asarray(cal.z_rows, float),
+                   W_rows=np.asarray(cal.W_rows, float))
 
 
 def default_tiers(p: Problem, quick: bool, max_paper_steps: int):
@@ -201,15 +188,14 @@ def default_tiers(p: Problem, quick: bool, max_paper_steps: int):
 
 
 def dem_tier(run: Path, p: Problem) -> dict | None:
-    """The DEM run itself as a tier: its cost and its distance from the finest continuum model."""
-    from workflow.analysis.inputs import read_json
+    """The DEM run itself as a tier: its cost (complete.json) or None when it has none."""
+    from workflow.analysis.records import CompletionRecord
+
     c = layout.dem_complete(run)
     if not c.exists():
         return None
-    comp = read_json(c, "DEM completion record")
-    wall = comp.get("wall_s", comp.get("wall_time_s"))
-    return {"wall_s": float(wall) if wall is not None else float("nan"),
-            "particles": comp.get("atoms", comp.get("n_particles"))}
+    comp = CompletionRecord.from_json(c)
+    return {"wall_s": comp.wall_time_s, "particles": comp.atoms}
 
 
 def other_dem_profiles(p: Problem, main_scales, other_run: Path):

@@ -12,12 +12,8 @@ from __future__ import annotations
 import math
 from dataclasses import asdict, dataclass
 
+from continuum.profiles import reference_shear_rate
 from workflow.errors import UserError
-
-
-def reference_shear_rate(V: float, W_top: float) -> float:
-    """gdot_c^s = sqrt(2/pi) (V/W_top) exp(-3/2) in 1/s (MODEL.md 2; 0.360 for 0.018 m/s, 8.9 mm)."""
-    return math.sqrt(2.0 / math.pi) * (V / W_top) * math.exp(-1.5)
 
 
 @dataclass(frozen=True)

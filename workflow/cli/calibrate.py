@@ -63,7 +63,7 @@ def run(args) -> int:
     dem = load(run_dir)
     cal = calibrate(dem, nx=args.nx, nz=args.nz, convention=args.convention, initial=args.initial,
                     profile=args.profile,
-                    c_lo=lo, c_hi=hi, n_boot=args.bootstrap)
+                    c_lo=lo, c_hi=hi, n_boot=args.bootstrap).to_json()
     write_json(layout.calibration_file(run_dir), cal)
     if args.json:
         json.dump(cal, sys.stdout, indent=2)

@@ -184,6 +184,10 @@ def _run(args, comm, rank) -> int:
     if rank != 0:
         return 0
     nt = writer.nt
+    if args.run and bridges:  # the run's wet-contact numbers N_c(z), for the C_liq(depth) variant
+        from workflow.analysis import contacts
+        from workflow.cli.run_arg import resolve_run
+        contacts.store(writer, resolve_run(args.run, need=None), atoms, bridges, cfg.bridge_columns)
     writer.close(grid.x, grid.z, attrs, xdmf=not args.no_xdmf)
     import h5py
 

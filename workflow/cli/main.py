@@ -25,6 +25,8 @@ COMMANDS: dict[str, tuple[str, str]] = {
     "report": ("workflow.cli.report", "write the validation report of a run"),
     "study": ("workflow.cli.study", "speed-accuracy study of every tier"),
     "predict": ("workflow.cli.predict", "pick the cheapest tier within a tolerance"),
+    "dem-settings": ("workflow.cli.dem_settings", "the DEM's speed-accuracy trade over scored DEM runs "
+                     "(seed spread, settings against the finest)"),
     "render": ("workflow.cli.render", "picture (PNG) or movie of the DEM snapshots, rendered with OVITO"),
 }
 

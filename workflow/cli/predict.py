@@ -1,11 +1,14 @@
 """`wetshear predict --tolerance P --quantity x_c|phi|profile [RUN | --study FILE]`:
-the cheapest tier of a measured speed-accuracy study whose error is within P."""
+the cheapest tier of a measured speed-accuracy study whose error is within P.
+`wetshear predict --dem-settings FILE --tolerance P [--quantity C_liq]`: the cheapest DEM setting
+whose measured difference from the finest one is within P (workflow.analysis.dem_settings)."""
 from __future__ import annotations
 
 import json
 import sys
 from pathlib import Path
 
+from workflow import layout
 from workflow.errors import UserError
 
 
@@ -14,21 +17,48 @@ def add_arguments(p):
                    "(continuum/study.json)")
     p.add_argument("--study", help="a study.json file instead of RUN")
     p.add_argument("--tolerance", type=float, required=True, help="largest acceptable relative error (e.g. 0.05)")
-    p.add_argument("--quantity", default="x_c", choices=("x_c", "phi", "profile"), help="error measure")
+    p.add_argument("--quantity", default=None, help="error measure: x_c, phi or profile (default x_c) for a "
+                   "study; a DEM score (default C_liq) with --dem-settings")
+    p.add_argument("--dem-settings", metavar="FILE", help="a dem_settings.json (`wetshear dem-settings`): pick "
+                   "the cheapest DEM setting instead of a modelling tier")
     p.add_argument("--against", default="reference", choices=("reference", "dem"),
                    help="error against the finest continuum reference (default) or the DEM")
     p.add_argument("--json", action="store_true", help="print the decision as JSON")
 
 
+def _run_dem_settings(args) -> int:
+    from workflow.analysis.predict import predict_dem_setting
+
+    path = Path(args.dem_settings)
+    if not path.is_file():
+        raise UserError(f"{path}: missing (DEM settings); run `wetshear dem-settings RUN ...` first")
+    try:
+        doc = json.loads(path.read_text())
+    except (json.JSONDecodeError, UnicodeDecodeError) as exc:
+        raise UserError(f"{path}: not valid JSON ({exc})") from None
+    out = predict_dem_setting(doc, args.tolerance, args.quantity or "C_liq", where=str(path))
+    if args.json:
+        json.dump(out, sys.stdout, indent=2)
+        print()
+    else:
+        print(out["setting"] if out["setting"] else "none")
+        print(out["reason"])
+    return 0 if out["setting"] else 1
+
+
 def run(args) -> int:
     from workflow.analysis.predict import predict
 
+    if args.dem_settings:
+        if args.study or args.run:
+            raise UserError("give either --dem-settings FILE or a study (RUN / --study FILE), not both")
+        return _run_dem_settings(args)
+    args.quantity = args.quantity or "x_c"
     if args.study:
         path = Path(args.study)
     elif args.run:
         from workflow.cli.run_arg import resolve_run
-        from workflow.analysis.study import study_file
-        path = study_file(resolve_run(args.run, need=None))
+        path = layout.study_file(resolve_run(args.run, need=None))
     else:
         raise UserError("give RUN or --study FILE")
     if not path.exists():

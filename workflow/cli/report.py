@@ -12,9 +12,8 @@ def add_arguments(p):
 def run(args) -> int:
     from workflow.report.build import build_report
     from workflow.cli.run_arg import resolve_run
-    from workflow.analysis.continuum_runs import calibrated_file
 
-    run_dir = resolve_run(args.run, need=calibrated_file,
+    run_dir = resolve_run(args.run, need=layout.calibrated_file,
                           what="calibrated continuum runs; run `wetshear calibrate RUN` then "
                                "`wetshear calibrate RUN --continuum`")
     out = build_report(run_dir)

@@ -18,7 +18,7 @@ def add_arguments(p):
 
 def run(args) -> int:
     from workflow.cli.run_arg import resolve_run
-    from workflow.analysis.study import run_study, study_file
+    from workflow.analysis.study import run_study
 
     if args.max_paper_steps < 0:
         raise UserError(f"--max-paper-steps must be >= 0, got {args.max_paper_steps}")
@@ -30,12 +30,12 @@ def run(args) -> int:
             if not need.exists():
                 raise UserError(f"{need}: missing; run `wetshear cg {o}` and `wetshear fit {o}` first")
     st = run_study(run_dir, quick=args.quick, max_paper_steps=args.max_paper_steps, dem_runs=others)
-    write_json(study_file(run_dir), st)
+    write_json(layout.study_file(run_dir), st)
     print(f"{'tier':32s} {'wall_s':>9s} {'x_c/ref':>9s} {'x_c/DEM':>9s} {'prof/ref':>9s} {'prof/DEM':>9s}")
     for t in st["tiers"]:
         print(f"{t['tier']:32s} {t['wall_s']:9.3g} {t['error_ref']['x_c']:9.3g} {t['error_dem']['x_c']:9.3g} "
               f"{t['error_ref']['profile']:9.3g} {t['error_dem']['profile']:9.3g}")
     for s in st["skipped"]:
         print(f"skipped {s['tier']}: {s['reason']}")
-    print(study_file(run_dir))
+    print(layout.study_file(run_dir))
     return 0

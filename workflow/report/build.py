@@ -14,7 +14,7 @@ import time
 from pathlib import Path
 
 from workflow import layout
-from workflow.analysis.calibrate import regrid
+from continuum.grid import regrid
 from workflow.analysis.compare import compare_fields
 from workflow.analysis.continuum_runs import load_calibration, read_calibrated
 from workflow.analysis.inputs import load, read_json
@@ -47,17 +47,14 @@ def build_report(run: Path) -> Path:
     """Write report/index.html, metrics.json and the PNGs of ``run``; returns index.html."""
     import matplotlib
     matplotlib.use("Agg")
-    from workflow.analysis.study import study_file
-    from workflow.analysis.variants import variants_file
-
     t_start = time.perf_counter()
     run = Path(run)
     dem = load(run)
-    cal = load_calibration(run)
+    cal = load_calibration(run).to_json()
     cont = read_calibrated(run)
-    sf = study_file(run)
+    sf = layout.study_file(run)
     study = read_json(sf, "study") if sf.exists() else None
-    vf = variants_file(run)
+    vf = layout.variants_file(run)
     variants = read_json(vf, "variants") if vf.exists() else None
 
     Qc_dem = regrid(cont["Q"], cont["x"], cont["z"], dem.x, dem.z)

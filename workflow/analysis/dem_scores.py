@@ -1,0 +1,220 @@
+"""Scores of one DEM run for the DEM's speed-accuracy trade (docs/scenes.md, "The DEM's
+speed-accuracy trade"; the grouping and decisions are in workflow.analysis.dem_settings).
+
+A run is scored on what its earlier pipeline stages wrote (no DEM is run here):
+- the (2.1) fit of cg/fit.json: W_top, H, alpha (d_p) with their fit errors;
+- the calibrated C_liq* of calibrate/calibration.json (every estimator it holds, with its
+  shear-rate convention);
+- the band-centre drain curve from cg/fields.h5: the mean Q/Q0 over |x| < W(z)/sqrt(2), W(z) of
+  the (2.1) fit (floored at 1.5 d_p, MODEL.md 2), at the comparison heights 0.45 H and 0.675 H
+  and averaged over the bulk 1 d_p <= z <= H_bed - 1 d_p, against t* (docs/model.md 2 units);
+- from the bridge dumps of the shear stage: the mean volume of a wet bridge (d_p^3) and the
+  wet-contact number per free particle (wet bridge ends on free particles / free particles);
+- dem/complete.json: the total liquid drift and the cost (wall s, particle-steps, rate, ranks,
+  machine load).
+"""
+from __future__ import annotations
+
+import glob
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+
+from coarse_grain.bridges import BridgeColumns
+from coarse_grain.dump_reader import DumpFormatError, iter_file
+from workflow import layout
+from workflow.dem.deck import FREE_TYPE
+from workflow.errors import UserError
+
+W_FLOOR_DP = 1.5            # MODEL.md 2: W >= 1.5 d_p
+COMPARISON_FRACTIONS = (0.45, 0.675)   # the paper's z = 3.6 and 5.4 of H = 8 (MODEL.md 5)
+LATE_FRACTION = 0.75        # "late" = CG windows centred in the last quarter of the shear
+BULK_MARGIN_DP = 1.0        # bulk rows: 1 d_p from the plate and from the surface
+
+
+def _read(path: Path, what: str) -> dict:
+    path = Path(path)
+    if not path.exists():
+        raise UserError(f"{path}: missing ({what}); run the earlier pipeline stage first")
+    try:
+        data = json.loads(path.read_text())
+    except json.JSONDecodeError as exc:
+        raise UserError(f"{path}: not valid JSON ({exc})") from None
+    if not isinstance(data, dict):
+        raise UserError(f"{path}: expected a JSON object")
+    return data
+
+
+def _num(d: dict, key: str, path) -> float:
+    try:
+        v = float(d[key])
+    except KeyError:
+        raise UserError(f"{path}: missing field {key!r}") from None
+    except (TypeError, ValueError):
+        raise UserError(f"{path}: field {key!r} must be a number, got {d[key]!r}") from None
+    return v
+
+
+# --- pure measurements -------------------------------------------------------------------------
+def band_centre_liquid(Q: np.ndarray, x: np.ndarray, z: np.ndarray, W: np.ndarray, Q0: float,
+                       rows: np.ndarray) -> np.ndarray:
+    """Mean Q/Q0 over the band centre |x| < W(z)/sqrt(2) of the CG rows ``rows`` (bool or
+    index array into z), per time window: Q (nt, nz, nx), x (nx), z (nz), W (nz), same length
+    unit; returns (nt,).  Rows are weighted equally (each row is a mean over its own band)."""
+    Q = np.asarray(Q, float)
+    inside = np.abs(np.asarray(x, float))[None, :] < (np.asarray(W, float) / math.sqrt(2.0))[:, None]
+    sel = np.zeros(len(z), bool)
+    sel[rows] = True
+    inside &= sel[:, None]
+    n = inside.sum(axis=1)
+    keep = n > 0
+    if not keep.any():
+        raise ValueError("no CG cell inside the band centre on the chosen rows")
+    row_mean = (Q * inside[None]).sum(axis=2)[:, keep] / n[keep][None, :]
+    return row_mean.mean(axis=1) / Q0
+
+
+def bridge_counts(free_ids: np.ndarray, id_i: np.ndarray, id_j: np.ndarray, vb: np.ndarray
+                  ) -> tuple[float, int, int]:
+    """(sum of wet bridge volumes, number of wet bridges, wet bridge ends on free particles) of
+    one snapshot; wet = V_b > 0; ``free_ids`` the ids of the free particles."""
+    vb = np.asarray(vb, float)
+    wet = vb > 0
+    ends = np.isin(id_i[wet], free_ids).sum() + np.isin(id_j[wet], free_ids).sum()
+    return float(vb[wet].sum()), int(wet.sum()), int(ends)
+
+
+# --- readers of one run ------------------------------------------------------------------------
+def fit_scores(run: Path, d_p: float) -> dict:
+    """W_top, H, alpha of the (2.1) fit (d_p; alpha dimensionless) with their errors."""
+    path = layout.fit_file(run)
+    fit = _read(path, "W(z) fit; run `wetshear fit RUN`")
+    out = {"band_fit_ok": bool(fit.get("band_fit_ok", True))}
+    for key, scale in (("W_top", d_p), ("H", d_p), ("alpha", 1.0)):
+        out[key] = _num(fit, key, path) / scale
+        out[key + "_err"] = _num(fit, key + "_err", path) / scale
+    return out
+
+
+def calibration_scores(run: Path) -> dict:
+    """C_liq* (and its error) of every estimator calibration.json holds: the top-level field fit
+    as ``C_liq``, each entry NAME of "estimators" (workflow.analysis.estimators) as
+    ``C_liq_NAME``; ``convention`` the shear-rate convention they are in."""
+    path = layout.calibration_file(run)
+    cal = _read(path, "calibration; run `wetshear calibrate RUN`")
+    conv = cal.get("convention") or (cal.get("setup") or {}).get("convention") or "erf"
+    out = {"convention": conv, "C_liq": _num(cal, "C_liq", path), "C_liq_err": _num(cal, "C_liq_err", path)}
+    for name, est in (cal.get("estimators") or {}).items():
+        if isinstance(est, dict) and "C_liq" in est:
+            out[f"C_liq_{name}"] = float(est["C_liq"])
+            out[f"C_liq_{name}_err"] = float(est.get("C_liq_err", float("nan")))
+    return out
+
+
+def drain_scores(run: Path, rj: dict, fit: dict) -> dict:
+    """Band-centre liquid Q/Q0 against t* at the comparison heights and over the bulk (curves),
+    and its late value (the mean of the CG windows in the last quarter of the shear)."""
+    import h5py
+
+    d_p, Q0, H_fill, H_bed = (float(rj[k]) for k in ("d_p", "Q0", "H", "H_bed"))
+    path = layout.cg_file(run)
+    if not path.exists():
+        raise UserError(f"{path}: missing (CG fields); run `wetshear cg RUN` first")
+    try:
+        with h5py.File(path, "r") as f:
+            Q, x, z, t = (f[k][()] for k in ("Q", "x", "z", "t"))
+            nsnap = f["scalars/n_snapshots"][()] if "scalars/n_snapshots" in f else np.ones(len(t))
+    except (OSError, KeyError) as exc:
+        raise UserError(f"{path}: cannot read Q, x, z, t ({exc})") from None
+    W = np.maximum(fit["W_top"] * np.clip(1 - (1 - z / d_p / fit["H"]) ** 2, 0, None) ** fit["alpha"],
+                   W_FLOOR_DP) * d_p
+    t_since = t - float(rj["shear_start_time"])
+    gdot_c = math.sqrt(2 / math.pi) * float(rj["V"]) / (fit["W_top"] * d_p) * math.exp(-1.5)
+    curves = {}
+    for frac in COMPARISON_FRACTIONS:
+        zc = frac * H_fill
+        curves[f"z{zc / d_p:.1f}"] = band_centre_liquid(Q, x, z, W, Q0, [int(np.argmin(np.abs(z - zc)))])
+    bulk = (z >= BULK_MARGIN_DP * d_p) & (z <= H_bed - BULK_MARGIN_DP * d_p)
+    curves["bulk"] = band_centre_liquid(Q, x, z, W, Q0, bulk)
+    shear_s = float(rj["dump_times_since_shear_start"][-1]) if rj.get("dump_times_since_shear_start") \
+        else float(t_since[-1])
+    late = t_since >= LATE_FRACTION * shear_s
+    if not late.any():
+        late = t_since == t_since.max()
+    w = np.asarray(nsnap, float)[late]
+    out = {"t_star": (t_since * gdot_c).tolist(), "t_s": t_since.tolist(),
+           "drain": {k: v.tolist() for k, v in curves.items()},
+           "drain_late": float(np.average(curves["bulk"][late], weights=w)),
+           "late_window_t_star": [float(t_since[late].min() * gdot_c), float(t_since[late].max() * gdot_c)]}
+    for k, v in curves.items():
+        if k != "bulk":
+            out[f"drain_late_{k}"] = float(np.average(v[late], weights=w))
+    return out
+
+
+def bridge_scores(run: Path, rj: dict, stride: int = 1) -> dict:
+    """Mean wet-bridge volume (d_p^3) and wet-contact number per free particle over the shear:
+    every ``stride``-th dump after the shear start (atoms + bridges of the same timestep),
+    averaged as totals (sum of volumes / sum of bridges, sum of ends / sum of free particles)."""
+    d_p = float(rj["d_p"])
+    start = int(rj["shear_start_step"])
+    atoms = {int(Path(p).name.split(".")[1]): p for p in glob.glob(layout.atoms_glob(run))}
+    bridges = {int(Path(p).name.split(".")[1]): p for p in glob.glob(layout.bridges_glob(run))}
+    steps = sorted(s for s in atoms if s > start and s in bridges)[::max(1, int(stride))]
+    if not steps:
+        raise UserError(f"{layout.dumps_dir(run)}: no atoms + bridges dumps after the shear start "
+                        f"(step {start})")
+    cols = BridgeColumns()
+    vol = nb = ends = nfree = 0.0
+    for s in steps:
+        try:
+            a = next(iter_file(atoms[s]))
+            b = next(iter_file(bridges[s]))
+        except (StopIteration, DumpFormatError) as exc:
+            raise UserError(f"{atoms[s]} / {bridges[s]}: unreadable snapshot ({exc})") from None
+        ids = a.column("id")
+        free = ids[a.column("type").astype(int) == FREE_TYPE]
+        data = b.data
+        v, n, e = bridge_counts(free, data[:, cols.idi - 1], data[:, cols.idj - 1], data[:, cols.vb - 1])
+        vol, nb, ends, nfree = vol + v, nb + n, ends + e, nfree + len(free)
+    return {"bridge_volume_dp3": vol / nb / d_p ** 3 if nb else float("nan"),
+            "wet_contacts_per_particle": ends / nfree if nfree else float("nan"),
+            "bridge_snapshots": len(steps)}
+
+
+def setting_of(rj: dict, complete: dict, run: Path) -> dict:
+    """The DEM setting of a run: its scene file's name (the scene minus the seed), the rank count,
+    and the values that define the physics (to check that runs grouped together agree)."""
+    scene_file = rj.get("scene_file") or rj.get("scene") or Path(run).name
+    d_p = float(rj["d_p"])
+    return {"scene": Path(scene_file).stem, "ranks": int(complete["ranks"]),
+            "timestep_fraction_tc": float(rj["timestep_fraction_tc"]),
+            "L_dp": round(float(rj["L"]) / d_p, 6), "L_y_dp": round(float(rj["L_y"]) / d_p, 6),
+            "H_dp": round(float(rj["H"]) / d_p, 6),
+            "shear_s": round(float(rj["dump_times_since_shear_start"][-1]), 6)
+            if rj.get("dump_times_since_shear_start") else None,
+            "V_m_s": float(rj["V"])}
+
+
+def score_run(run: Path, bridge_stride: int = 1) -> dict:
+    """Every score of one run (see the module docstring); SI cost, d_p lengths."""
+    run = Path(run)
+    rj = _read(layout.run_json(run), "DEM run description")
+    complete = _read(layout.dem_complete(run), "a complete DEM run")
+    d_p = float(rj["d_p"])
+    fit = fit_scores(run, d_p)
+    out = {"run": run.name, "seed": int(complete.get("seed", rj.get("seed", 0)) or 0),
+           "setting": setting_of(rj, complete, run)}
+    out.update(fit)
+    out.update(calibration_scores(run))
+    out.update(drain_scores(run, rj, fit))
+    out.update(bridge_scores(run, rj, bridge_stride))
+    ps = float(complete["atoms"]) * float(complete["steps"])
+    out.update({"liquid_drift_max_rel": float(complete["liquid_drift_max_rel"]),
+                "wall_s": float(complete["wall_time_s"]), "particle_steps": ps,
+                "particle_steps_per_s": float(complete["particle_steps_per_s"]),
+                "atoms": int(complete["atoms"]), "steps": int(complete["steps"]),
+                "load_avg_1_5_15": (complete.get("machine") or {}).get("load_avg_1_5_15")})
+    return out

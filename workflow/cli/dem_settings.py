@@ -1,0 +1,100 @@
+"""`wetshear dem-settings RUN [RUN ...]`: the DEM's speed-accuracy trade over scored DEM runs
+(each run needs its cg, fit and calibrate stages): the seed spread of the baseline setting, each
+other setting's difference from the finest one, and dem_settings.json for
+`wetshear predict --dem-settings FILE --quantity C_liq --tolerance P` (docs/scenes.md, "The DEM's
+speed-accuracy trade"; workflow.analysis.dem_settings)."""
+from __future__ import annotations
+
+import json
+import math
+import sys
+from pathlib import Path
+
+from workflow.errors import UserError
+
+TABLE_KEYS = ("W_top", "alpha", "C_liq", "drain_late", "bridge_volume_dp3", "wet_contacts_per_particle")
+
+
+def add_arguments(p):
+    p.add_argument("runs", nargs="+", metavar="RUN", help="DEM run directories or scene names (cg, fit and "
+                   "calibrate done)")
+    p.add_argument("--baseline", help="the baseline setting, SCENE-npN (default: the one with most seeds)")
+    p.add_argument("--out", help="output JSON (default $WETSHEAR_RUNS/dem_settings.json)")
+    p.add_argument("--figure", help="also write the figure (PNG) here")
+    p.add_argument("--bridge-stride", type=int, default=1, help="use every N-th bridges dump (default 1)")
+    p.add_argument("--markdown", action="store_true", help="print the table as Markdown")
+    p.add_argument("--json", action="store_true", help="print the document as JSON")
+
+
+def _fmt(x, digits=3) -> str:
+    if x is None or (isinstance(x, float) and not math.isfinite(x)):
+        return "-"
+    return f"{x:.{digits}g}"
+
+
+def markdown(doc: dict) -> str:
+    """Two Markdown tables: per setting the mean (+- seed std) of each score and the cost; per
+    setting on an axis the difference from the axis' reference, starred when outside the seed
+    spread."""
+    keys = [k for k in TABLE_KEYS if k in doc["scores"]]
+    lines = ["| setting | axis | seeds | " + " | ".join(keys) + " | particle-steps | wall s (load 1 min) | M p-steps/s |",
+             "|" + "---|" * (len(keys) + 6)]
+    for name, g in sorted(doc["settings"].items()):
+        cells = []
+        for k in keys:
+            s = g["scores"][k]
+            cells.append(_fmt(s["mean"]) + (f" +- {_fmt(s['std'], 2)}" if s["n"] > 1 else ""))
+        loads = ", ".join(_fmt(ld[0], 2) for ld in g["cost"]["load_avg_1_5_15"] if ld)
+        walls = ", ".join(f"{w:.0f}" for w in g["cost"]["wall_s"]["values"])
+        rates = ", ".join(f"{r / 1e6:.2f}" for r in g["cost"]["particle_steps_per_s"]["values"])
+        lines.append(f"| {name} | {g['axis']} | {','.join(map(str, g['seeds']))} | " + " | ".join(cells)
+                     + f" | {g['cost']['particle_steps']['mean']:.3g} | {walls} ({loads}) | {rates} |")
+    lines += ["", "| setting | against | " + " | ".join(keys) + " |", "|" + "---|" * (len(keys) + 2)]
+    for name, g in sorted(doc["settings"].items()):
+        for axis, c in sorted(g.get("comparisons", {}).items()):
+            if c["reference"] == name:
+                continue
+            cells = []
+            for k in keys:
+                d = c["scores"][k]
+                mark = {True: "", False: " *", None: " ?"}[d["within_seed_spread"]]
+                cells.append(f"{_fmt(d['rel'] * 100 if d['rel'] is not None else None, 2)} %{mark}")
+            lines.append(f"| {name} | {c['reference']} ({axis}) | " + " | ".join(cells) + " |")
+    return "\n".join(lines)
+
+
+def run(args) -> int:
+    from workflow import layout
+    from workflow.analysis.dem_scores import score_run
+    from workflow.analysis.dem_settings import build
+    from workflow.atomic import json_safe, write_json
+    from workflow.cli.run_arg import resolve_run
+
+    if args.bridge_stride < 1:
+        raise UserError(f"--bridge-stride must be >= 1, got {args.bridge_stride}")
+    dirs = [resolve_run(r, need=layout.calibration_file, what="calibration; run `wetshear calibrate RUN`")
+            for r in args.runs]
+    names = [d.name for d in dirs]
+    if len(set(names)) != len(names):
+        raise UserError(f"a run is given twice: {', '.join(sorted(n for n in set(names) if names.count(n) > 1))}")
+    runs = []
+    for d in dirs:
+        print(f"dem-settings: scoring {d}", file=sys.stderr)
+        runs.append(score_run(d, bridge_stride=args.bridge_stride))
+    doc = build(runs, args.baseline)
+    doc["runs"] = runs
+    doc = json_safe(doc)
+    out = Path(args.out) if args.out else layout.runs_root() / "dem_settings.json"
+    write_json(out, doc)
+    if args.figure:
+        from workflow.report.dem_settings_figure import fig_dem_settings
+        fig_dem_settings(doc, doc["runs"], Path(args.figure))
+    if args.json:
+        json.dump(doc, sys.stdout, indent=2)
+        print()
+    elif args.markdown:
+        print(markdown(doc))
+    else:
+        print(markdown(doc))
+        print(out)
+    return 0
