@@ -7,6 +7,10 @@ from workflow import layout
 
 def add_arguments(p):
     p.add_argument("run", metavar="RUN", help="run directory (runs/SCENE) or scene name")
+    g = p.add_mutually_exclusive_group()
+    g.add_argument("--paper", dest="paper", action="store_true", default=None,
+                   help="add the 'against the paper' section (default: only for a 60 d_p wide cell)")
+    g.add_argument("--no-paper", dest="paper", action="store_false", help="leave that section out")
 
 
 def run(args) -> int:
@@ -16,7 +20,7 @@ def run(args) -> int:
     run_dir = resolve_run(args.run, need=layout.calibrated_file,
                           what="calibrated continuum runs; run `wetshear calibrate RUN` then "
                                "`wetshear calibrate RUN --continuum`")
-    out = build_report(run_dir)
+    out = build_report(run_dir, paper=args.paper)
     print(out)
     print(layout.report_dir(run_dir) / "metrics.json")
     return 0

@@ -43,8 +43,10 @@ def _figures(rdir: Path, dem, cal, cmp, Qc_dem, cont, study, variants) -> list[t
     return figs
 
 
-def build_report(run: Path) -> Path:
-    """Write report/index.html, metrics.json and the PNGs of ``run``; returns index.html."""
+def build_report(run: Path, *, out_dir: Path | None = None, paper: bool | None = None) -> Path:
+    """Write report/index.html, metrics.json and the PNGs of ``run``; returns index.html.
+    ``out_dir``: write there instead of runs/S/report; ``paper``: the "against the paper"
+    section (report/paper_section.py; None: only for a paper-width cell)."""
     import matplotlib
     matplotlib.use("Agg")
     t_start = time.perf_counter()
@@ -62,16 +64,23 @@ def build_report(run: Path) -> Path:
         raise UserError(f"{layout.continuum_dir(run)}/calibrated.h5: {Qc_dem.shape[0]} times but the DEM has "
                         f"{dem.Q.shape[0]}; rerun `wetshear continuum RUN`")
     cmp = compare_fields(dem.x, dem.z, dem.t, dem.Q, Qc_dem, dem.Lx, H=dem.H)
-    rdir = layout.report_dir(run)
+    rdir = Path(out_dir) if out_dir is not None else layout.report_dir(run)
     rdir.mkdir(parents=True, exist_ok=True)
     figs = _figures(rdir, dem, cal, cmp, Qc_dem, cont, study, variants)
+    from workflow.report.paper_section import paper_section, wanted
+    cj = layout.dem_complete(run)
+    extra = (paper_section(dem, load_calibration(run), rdir, read_json(cj, "DEM run summary") if cj.exists() else None)
+             if wanted(dem, paper) else None)
+    figs += extra.figs if extra else []
 
     times = stage_walls(run, cal, cont, study)
     times.walls["report"] = time.perf_counter() - t_start
     metrics = build_metrics(run, dem, cal, cmp, cont, times, study, variants)
+    if extra:
+        metrics["paper_comparison"] = extra.metrics
     with report_file(rdir / "metrics.json") as tmp:
         tmp.write_text(json.dumps(metrics, indent=2) + "\n")
-    page = render_html(run, metrics, cal, study, variants, figs)
+    page = render_html(run, metrics, cal, study, variants, figs, sections=[extra.html] if extra else ())
     with report_file(rdir / "index.html") as tmp:
         tmp.write_text(page)
     return rdir / "index.html"

@@ -48,9 +48,11 @@ def summary_html(m, study) -> str:
     return "<p><b>Summary.</b> " + html.escape(" ".join(parts)) + "</p>"
 
 
-def render_html(run: Path, m: dict, cal: dict, study: dict | None, variants: dict | None, figs) -> str:
+def render_html(run: Path, m: dict, cal: dict, study: dict | None, variants: dict | None, figs,
+                sections=()) -> str:
     """The self-contained page: metrics ``m`` (build_metrics), calibration.json ``cal``, the study
-    and variants (or None) and ``figs`` = [(png path, caption), ...] embedded as base64."""
+    and variants (or None), ``figs`` = [(png path, caption), ...] embedded as base64 and further
+    ``sections`` (HTML strings, e.g. report/paper_section.py) before the figures."""
     esc = html.escape
     fitp = m["fit"]
     parts = [f"<h1>wetshear validation report: {esc(run.name)}</h1>",
@@ -104,6 +106,7 @@ def render_html(run: Path, m: dict, cal: dict, study: dict | None, variants: dic
                      + "; ".join(f"{k}: x_c={v['x_c']:.3g}, Pe={v['Pe']:.3g}" for k, v in m["peclet"].items())
                      + " (MODEL.md 2: the paper quotes 0.5, 1, 1.3 at x_c = 4.5, 6, 8 for W = 3; the formula "
                      "gives 1.13, 1.28, 1.23).</p>")
+    parts += list(sections)
     parts.append("<h2>Figures</h2>")
     parts += [_img(p, alt) for p, alt in figs]
     parts.append("<h2>Scales</h2>" + _table([[k, v] for k, v in m["scales"].items()], ["scale", "value"]))
