@@ -10,7 +10,7 @@ export OMPI_ALLOW_RUN_AS_ROOT_CONFIRM := 1
 export OMPI_MCA_rmaps_base_oversubscribe := 1
 PLUGIN := liggghts_plugin/build/libliquidmigration.so
 
-.PHONY: setup apt venv plugin test demo validate bench bench-continuum bench-plugin bench-cg clean
+.PHONY: setup apt venv viz plugin test demo validate bench bench-continuum bench-plugin bench-cg clean
 
 setup: $(STAMP)/apt $(STAMP)/venv plugin
 
@@ -33,13 +33,29 @@ $(STAMP)/venv: requirements.txt pyproject.toml
 	$(PY) -m pip install -q --no-build-isolation --no-deps -e .
 	@touch $@
 
+# Optional pictures (wetshear render, the report's DEM snapshots): OVITO's Python module and
+# imageio into .venv (requirements-viz.txt), and the Vulkan loader and Mesa drivers OVITO's
+# headless renderer needs.  Measured: about 25 s on a fresh machine, about 600 MB.
+VIZ_APT := libvulkan1 mesa-vulkan-drivers
+viz: $(STAMP)/viz
+
+$(STAMP)/viz: requirements-viz.txt $(STAMP)/venv
+	@missing=$$(for p in $(VIZ_APT); do dpkg -s $$p >/dev/null 2>&1 || echo $$p; done); \
+	if [ -n "$$missing" ]; then \
+	  echo "apt: installing $$missing"; \
+	  SUDO=$$( [ "$$(id -u)" = 0 ] || echo sudo ); \
+	  $$SUDO apt-get update -qq && DEBIAN_FRONTEND=noninteractive $$SUDO apt-get install -y -qq $$missing; \
+	fi
+	$(PY) -m pip install -q -r requirements-viz.txt
+	@touch $@
+
 plugin: $(STAMP)/apt
 	$(MAKE) -C liggghts_plugin
 
-test: setup
+test: setup viz
 	$(PY) -m pytest -q -ra tests
 
-demo: setup
+demo: setup viz
 	$(MAKE) validate SCENE=demo
 
 bench: bench-continuum bench-cg bench-plugin
@@ -55,6 +71,17 @@ bench-plugin: setup
 
 clean:
 	rm -rf runs liggghts_plugin/build $(STAMP)
+
+# Shipped reference data (validation/SCENE/README.md): `make reference-report` rebuilds the scene's
+# report and metrics from it alone (no DEM) into runs/SCENE/report/; `make export-reference`
+# exports a finished run (runs/SCENE after `make validate`) into it.
+REF_SCENE ?= paper72
+.PHONY: reference-report export-reference
+reference-report: $(STAMP)/venv
+	$(PY) -m workflow.cli reference-report $(REF_SCENE)
+
+export-reference: $(STAMP)/venv
+	$(PY) -m workflow.cli export $(or $(WETSHEAR_RUNS),runs)/$(REF_SCENE) validation/$(REF_SCENE) --force
 
 # The scene -> DEM -> CG -> fit -> calibrate -> continuum -> report pipeline (file-dependent targets).
 -include workflow/pipeline.mk

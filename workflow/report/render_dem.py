@@ -123,6 +123,13 @@ def nearest_dump(dumps: list[Dump], t_s: float | None) -> Dump:
     return min(dumps, key=lambda d: abs(d.t_s - t_s))
 
 
+def first_and_last(dumps: list[Dump]) -> tuple[Dump, Dump]:
+    """The first dump after the shear started (at t = 0 the liquid is still all in the films and
+    nothing moves; the very first dump when there is no other) and the last dump."""
+    later = [d for d in dumps if d.t_s > 0]
+    return (later[0] if later else dumps[0]), dumps[-1]
+
+
 # ---- bridges -> bonds -----------------------------------------------------------------------
 
 def bridge_bonds(bridges: Path, ids: np.ndarray, positions: np.ndarray, box: np.ndarray,
@@ -252,7 +259,8 @@ def _render_rgb(vp, frame: int, size) -> np.ndarray:
     return rgb[max(rows[0] - pad, 0):rows[-1] + pad + 1, max(cols[0] - pad, 0):cols[-1] + pad + 1]
 
 
-def _compose(rgb: np.ndarray, info: dict, dump: Dump, n_bridges: int, title: str | None = None) -> np.ndarray:
+def _compose(rgb: np.ndarray, info: dict, dump: Dump, n_bridges: int, title: str | None = None,
+             dpi: int = COMPOSE_DPI) -> np.ndarray:
     """The rendering with a title and the two colour bars with units, as an (h, w, 3) uint8 image."""
     import matplotlib
     matplotlib.use("Agg")
@@ -263,7 +271,7 @@ def _compose(rgb: np.ndarray, info: dict, dump: Dump, n_bridges: int, title: str
     h, w = rgb.shape[:2]
     width_in = 10.0
     img_h = width_in * h / w
-    fig = plt.figure(figsize=(width_in, img_h + 1.55), dpi=COMPOSE_DPI)
+    fig = plt.figure(figsize=(width_in, img_h + 1.55), dpi=dpi)
     H = img_h + 1.55
     ax = fig.add_axes([0.0, 1.25 / H, 1.0, img_h / H])
     ax.imshow(rgb, interpolation="antialiased")
@@ -295,21 +303,24 @@ def _write_png(img: np.ndarray, out: Path) -> None:
 
 
 def render_png(run: Path, out: Path, t_s: float | None = None, size=RENDER_SIZE,
-               title: str | None = None) -> tuple[Path, Dump, float]:
-    """Render the dump of ``run`` nearest ``t_s`` (s since shear start; None: the last) to ``out``.
+               title: str | None = None, dpi: int = COMPOSE_DPI, dump: Dump | None = None
+               ) -> tuple[Path, Dump, float]:
+    """Render the dump of ``run`` nearest ``t_s`` (s since shear start; None: the last), or
+    ``dump``, to ``out``, a picture 10 in wide at ``dpi``.
 
     Returns (out, dump, wall seconds).  Raises OvitoMissing without OVITO."""
     require_ovito()
     run = Path(run)
     info = run_info(run)
-    dump = nearest_dump(main_dumps(run, info), t_s)
+    if dump is None:
+        dump = nearest_dump(main_dumps(run, info), t_s)
     t0 = time.perf_counter()
     pipe = _pipeline([dump], info)
     pipe.add_to_scene()
     try:
         vp = _viewport(pipe)
         n_b = int(pipe.compute(0).attributes["Bridges"])
-        img = _compose(_render_rgb(vp, 0, size), info, dump, n_b, title)
+        img = _compose(_render_rgb(vp, 0, size), info, dump, n_b, title, dpi)
     finally:
         pipe.remove_from_scene()
     out = Path(out)
@@ -319,8 +330,8 @@ def render_png(run: Path, out: Path, t_s: float | None = None, size=RENDER_SIZE,
 
 def render_movie(run: Path, out: Path, stride: int = 1, size=MOVIE_SIZE, fps: int = 6,
                  progress=None) -> tuple[Path, int, float]:
-    """Render every ``stride``-th main dump of ``run`` as a movie: .gif (Pillow) or .mp4 (imageio's
-    ffmpeg).  Returns (out, frames, wall seconds)."""
+    """Render every ``stride``-th main dump of ``run`` as a movie: .gif or .mp4 (workflow/report/movie.py).
+    Returns (out, frames, wall seconds)."""
     require_ovito()
     out = Path(out)
     suffix = out.suffix.lower()
@@ -329,12 +340,10 @@ def render_movie(run: Path, out: Path, stride: int = 1, size=MOVIE_SIZE, fps: in
     if stride < 1:
         raise UserError(f"--stride: must be >= 1, got {stride}")
     if suffix == ".mp4":
-        try:
-            import imageio.v3  # noqa: F401
-            import imageio_ffmpeg  # noqa: F401
-        except ImportError:
-            raise UserError(f"--out {out}: MP4 needs imageio and imageio-ffmpeg (`make viz`); "
-                            f"or write a .gif") from None
+        from workflow.report.movie import ffmpeg_exe
+        if ffmpeg_exe() is None:                 # before rendering for minutes
+            raise UserError(f"--out {out}: MP4 needs an ffmpeg (`make viz` installs imageio-ffmpeg's); "
+                            f"or write a .gif")
     run = Path(run)
     info = run_info(run)
     dumps = main_dumps(run, info)[::stride]
@@ -351,22 +360,6 @@ def render_movie(run: Path, out: Path, stride: int = 1, size=MOVIE_SIZE, fps: in
                 progress(k + 1, len(dumps))
     finally:
         pipe.remove_from_scene()
-    h = min(f.shape[0] for f in frames) // 2 * 2         # even sizes for the H.264 encoder
-    w = min(f.shape[1] for f in frames) // 2 * 2
-    frames = [f[:h, :w] for f in frames]
-    with atomic_path(out) as tmp:
-        if suffix == ".gif":
-            from PIL import Image
-            ims = [Image.fromarray(f) for f in frames]
-            ims[0].save(tmp, format="GIF", save_all=True, append_images=ims[1:],
-                        duration=int(1000 / fps), loop=0)
-        else:
-            import imageio.v3 as iio
-            mp4 = Path(f"{tmp}.mp4")                 # ffmpeg picks the container from the suffix
-            try:
-                iio.imwrite(mp4, np.stack(frames), fps=fps, codec="libx264", macro_block_size=1)
-                mp4.replace(tmp)
-            finally:
-                mp4.unlink(missing_ok=True)
-        tmp.chmod(0o644)
+    from workflow.report.movie import write_movie
+    write_movie(frames, out, fps)
     return out, len(frames), time.perf_counter() - t0
