@@ -28,6 +28,8 @@ COMMANDS: dict[str, tuple[str, str]] = {
     "dem-settings": ("workflow.cli.dem_settings", "the DEM's speed-accuracy trade over scored DEM runs "
                      "(seed spread, settings against the finest)"),
     "render": ("workflow.cli.render", "picture (PNG) or movie of the DEM snapshots, rendered with OVITO"),
+    "export": ("workflow.cli.export", "ship a finished run's reference data (validation/SCENE)"),
+    "reference-report": ("workflow.cli.reference_report", "rebuild a scene's report from its shipped reference data"),
 }
 
 
