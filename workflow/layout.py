@@ -180,3 +180,19 @@ def glued_file(run: Path) -> Path:
 def settled_file(run: Path) -> Path:
     """Free particles after settling (id type x y z), written by the last settle chunk."""
     return dem_dir(run) / "settled.txt"
+
+
+# ---- shipped reference data: validation/SCENE/ (workflow/reference, issue 13) -------------
+
+def validation_dir(scene: str) -> Path:
+    """The reference data of a scene shipped with the repository (README.md there)."""
+    return ROOT / "validation" / scene
+
+
+def reference_files(run: Path) -> dict[str, Path]:
+    """Shipped file name -> the path of the run it is exported from (and laid out at again
+    when the report is rebuilt from it).  Besides these: timings/ (the run's timings) and
+    figures/ (the report's PNGs)."""
+    return {"fields.h5": cg_file(run), "fit.json": fit_file(run), "calibration.json": calibration_file(run),
+            "metrics.json": report_dir(run) / "metrics.json", "run.json": run_json(run),
+            "complete.json": dem_complete(run)}

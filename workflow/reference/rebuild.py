@@ -1,0 +1,63 @@
+"""`wetshear reference-report`: a scene's report and metrics rebuilt from its shipped data alone.
+
+The shipped files (validation/SCENE/, workflow.reference.export) are laid out as a run in a
+temporary directory (fields.h5 linked, the JSON records and timings copied: no DEM dumps,
+restarts or logs), the stages after the calibration run on it (continuum, variants, study; the
+shipped fit.json and calibration.json are used as they are), and the report is written into
+runs/SCENE/report/ (RUNS_ROOT aware; the rest of runs/SCENE is not touched), with the "against
+the paper" section whenever the shipped metrics have one.
+"""
+from __future__ import annotations
+
+import json
+import tempfile
+import time
+from pathlib import Path
+
+from workflow import layout
+from workflow.atomic import write_json
+from workflow.errors import UserError
+from workflow.reference.rederive import stage_run
+
+
+def rebuild_report(ref: Path, out_run: Path, *, study: bool = True, variants: bool = True) -> dict:
+    """Rebuild the report of the shipped ``ref`` into ``out_run``/report; returns
+    {"index": path, "metrics": path, "wall_s": {stage: s}}."""
+    from workflow.analysis.continuum_runs import run_calibrated
+    from workflow.report.build import build_report
+
+    ref, out_run = Path(ref), Path(out_run)
+    names = list(layout.reference_files(Path("x")))
+    missing = [n for n in names if n != "metrics.json" and not (ref / n).exists()]
+    if missing:
+        raise UserError(f"{ref / missing[0]}: missing; not a shipped reference directory "
+                        "(`wetshear export RUN DEST` writes one)")
+    walls = {}
+    t_all = time.perf_counter()
+    with tempfile.TemporaryDirectory(prefix="wetshear-reference-") as where:
+        files = {n: ref / n for n in names if n != "metrics.json"}
+        run = stage_run(Path(where), out_run.name, files, timings=ref / "timings")
+        t0 = time.perf_counter()
+        run_calibrated(run)
+        walls["continuum"] = time.perf_counter() - t0
+        if variants:
+            from workflow.analysis.variants import write_variants
+            t0 = time.perf_counter()
+            write_variants(run)
+            walls["variants"] = time.perf_counter() - t0
+        if study:
+            from workflow.analysis.study import run_study
+            t0 = time.perf_counter()
+            write_json(layout.study_file(run), run_study(run, dem_runs=[]))
+            walls["study"] = time.perf_counter() - t0
+        t0 = time.perf_counter()
+        rdir = layout.report_dir(out_run)
+        shipped = ref / "metrics.json"
+        paper = True if shipped.exists() and "paper_comparison" in json.loads(shipped.read_text()) else None
+        index = build_report(run, out_dir=rdir, paper=paper)
+        walls["report"] = time.perf_counter() - t0
+    walls["total"] = time.perf_counter() - t_all
+    note = {"source": str(ref), "wall_s": walls,
+            "note": "report rebuilt from the shipped reference data alone (workflow/reference/rebuild.py)"}
+    write_json(rdir / "reference.json", note)
+    return {"index": index, "metrics": rdir / "metrics.json", "wall_s": walls}

@@ -1,0 +1,103 @@
+"""Re-derive a run's fit.json and calibration.json from its (shipped) fields, and compare.
+
+The settings are the ones the originals record: fit.json's z0, deconvolved and band_fit_z_min
+(the pipeline's `wetshear fit RUN`, otherwise defaults); calibration.json's continuum set-up
+(grid, W_min, convention, initial state, W(z) profile), search bounds, margin and bootstrap
+sample count (the C grid of 320 scaled times is the calibration's default).  "Agree" means
+within a relative tolerance of one unit in the last digit the report shows (TOLERANCES).
+"""
+from __future__ import annotations
+
+import math
+import shutil
+from pathlib import Path
+
+from workflow import layout
+
+#: compared number -> relative tolerance (the report shows W_top, H, alpha, C* with 4
+#: significant digits, the uncertainties with 2, the rms residual with 3)
+TOLERANCES = {
+    "fit.W_top": 1e-4, "fit.H": 1e-4, "fit.alpha": 1e-4,
+    "fit.W_top_err": 1e-2, "fit.H_err": 1e-2, "fit.alpha_err": 1e-2,
+    "calibration.C_liq": 1e-4, "calibration.C_liq_err": 1e-2, "calibration.rms_residual": 1e-3,
+}
+
+
+def stage_run(where: Path, scene: str, files: dict[str, Path], timings: Path | None = None) -> Path:
+    """A run directory ``where/scene`` laid out (layout.reference_files) from shipped ``files``
+    (shipped name -> path; fields.h5 is linked, the JSON files copied); returns it."""
+    run = Path(where) / scene
+    targets = layout.reference_files(run)
+    for name, src in files.items():
+        dst = targets[name]
+        dst.parent.mkdir(parents=True, exist_ok=True)
+        if name == "fields.h5":
+            dst.symlink_to(Path(src).resolve())
+        else:
+            shutil.copyfile(src, dst)
+    if timings is not None and Path(timings).is_dir():
+        layout.timings_dir(run).mkdir(parents=True, exist_ok=True)
+        for p in sorted(Path(timings).glob("*.json")):
+            shutil.copyfile(p, layout.timing_file(run, p.stem))
+    return run
+
+
+def rederive_fit(run: Path, fit_ref: dict) -> dict:
+    """fit.json of ``run``'s cg/fields.h5 with the settings ``fit_ref`` records (written to the
+    run's cg/fit.json)."""
+    from coarse_grain.fits import fit_shear_band
+    from coarse_grain.hdf5 import read_fields
+    from workflow.atomic import write_json
+
+    cg = read_fields(layout.cg_file(run))
+    fit = fit_shear_band(cg, z0=float(fit_ref.get("z0") or 0.0), deconvolve=bool(fit_ref.get("deconvolved")),
+                         z_min=fit_ref.get("band_fit_z_min")).to_json()
+    fit["source"] = str(layout.cg_file(run))
+    write_json(layout.fit_file(run), fit)
+    return fit
+
+
+def rederive_calibration(run: Path, cal_ref: dict) -> dict:
+    """calibration.json of ``run`` (its cg/fields.h5 and cg/fit.json) with the settings
+    ``cal_ref`` records."""
+    from workflow.analysis.calibrate import calibrate
+    from workflow.analysis.inputs import load
+
+    st = cal_ref["setup"]
+    return calibrate(load(run), nx=st["nx"], nz=st["nz"], W_min=st["W_min"], convention=st["convention"],
+                     initial=st["initial"], profile=st["profile"], c_lo=cal_ref["bounds"][0],
+                     c_hi=cal_ref["bounds"][1], n_boot=cal_ref["fit"]["bootstrap_samples"],
+                     margin=cal_ref["margin"]).to_json()
+
+
+def _number(d: dict, dotted: str):
+    v = d
+    for part in dotted.split("."):
+        v = v.get(part) if isinstance(v, dict) else None
+    return v
+
+
+def compare(ref_fit: dict, new_fit: dict, ref_cal: dict, new_cal: dict) -> dict:
+    """name -> {"reference", "rederived", "rel_diff", "tol", "ok"} for every TOLERANCES entry."""
+    out = {}
+    srcs = {"fit": (ref_fit, new_fit),
+            "calibration": ({**ref_cal, "rms_residual": ref_cal["fit"]["rms_residual"]},
+                            {**new_cal, "rms_residual": new_cal["fit"]["rms_residual"]})}
+    for name, tol in TOLERANCES.items():
+        which, key = name.split(".", 1)
+        a, b = _number(srcs[which][0], key), _number(srcs[which][1], key)
+        if not all(isinstance(v, (int, float)) and math.isfinite(v) for v in (a, b)):
+            out[name] = {"reference": a, "rederived": b, "rel_diff": None, "tol": tol, "ok": a == b}
+            continue
+        rel = abs(a - b) / abs(a) if a else abs(b)
+        out[name] = {"reference": a, "rederived": b, "rel_diff": rel, "tol": tol, "ok": rel <= tol}
+    return out
+
+
+def rederive_and_compare(where: Path, scene: str, files: dict[str, Path], ref_fit: dict, ref_cal: dict) -> dict:
+    """Stage ``files`` (needs fields.h5 and run.json) under ``where``, re-derive fit and
+    calibration, compare with ``ref_fit`` / ``ref_cal``."""
+    run = stage_run(where, scene, {k: files[k] for k in ("fields.h5", "run.json")})
+    new_fit = rederive_fit(run, ref_fit)
+    new_cal = rederive_calibration(run, ref_cal)
+    return compare(ref_fit, new_fit, ref_cal, new_cal)
