@@ -285,145 +285,171 @@ def _num(src, sec, key, val, *, positive=True, allow_zero=False):
     return v
 
 
-def scene_from_dict(raw: dict, name: str = "scene", source: str = "<dict>") -> Scene:
-    src = source
-    v = _merge(raw, src)
-    name = str(raw.get("name", name))
+class _Values:
+    """The merged values of one scene (file entries over DEFAULTS) with checked getters; every
+    message names the scene file and the key as the file spells it."""
 
-    def get(sec, key, *, required=False, positive=True, allow_zero=False, d_p=None, power=1):
-        entry = v[sec][key]
+    def __init__(self, raw: dict, src: str):
+        self.src = src
+        self.v = _merge(raw, src)
+
+    def get(self, sec, key, *, required=False, positive=True, allow_zero=False, d_p=None, power=1):
+        """The number at sec.key (a _dp / _dp3 spelling converted with d_p**power), or None."""
+        entry = self.v[sec][key]
         if isinstance(entry, tuple):
             given_key, val = entry
-            x = _num(src, sec, given_key, val, positive=positive, allow_zero=allow_zero)
+            x = _num(self.src, sec, given_key, val, positive=positive, allow_zero=allow_zero)
             if given_key != key:  # _dp / _dp3 spelling
                 x *= d_p**power
             return x
         if entry is None:
             if required:
-                raise UserError(f"{src}: missing key {sec}.{key}")
+                raise UserError(f"{self.src}: missing key {sec}.{key}")
             return None
         return float(entry)
 
-    def given(sec, key):
+    def given(self, sec, key) -> str:
         """The key as spelled in the file (e.g. width_dp), for messages."""
-        entry = v[sec][key]
+        entry = self.v[sec][key]
         return f"{sec}.{entry[0] if isinstance(entry, tuple) else key}"
 
-    def raw_value(sec, key):
-        entry = v[sec][key]
+    def in_file(self, sec, key) -> bool:
+        return isinstance(self.v[sec][key], tuple)
+
+    def raw(self, sec, key):
+        """The value as given (or its default), unchecked."""
+        entry = self.v[sec][key]
         return entry[1] if isinstance(entry, tuple) else entry
 
-    d_p = get("particles", "diameter_m")
-    rho = get("particles", "density_kg_m3")
+    def fail(self, message: str):
+        raise UserError(f"{self.src}: {message}")
 
-    model = raw_value("contact", "model")
+
+def _particles(v: _Values) -> dict:
+    return {"diameter_m": v.get("particles", "diameter_m"), "density_kg_m3": v.get("particles", "density_kg_m3")}
+
+
+def _contact(v: _Values, d_p: float) -> dict:
+    """[contact] (and run.gravity_m_s2, which sets the default impact velocity sqrt(g d_p))."""
+    model = v.raw("contact", "model")
     if model not in CONTACT_MODELS:
-        raise UserError(f"{src}: contact.model = {model!r} must be one of {', '.join(CONTACT_MODELS)}")
-    restitution = get("contact", "restitution")
+        v.fail(f"contact.model = {model!r} must be one of {', '.join(CONTACT_MODELS)}")
+    restitution = v.get("contact", "restitution")
     if not 0.0 < restitution < 1.0:
-        raise UserError(f"{src}: contact.restitution = {restitution!r} must lie in (0, 1)")
-    friction = get("contact", "friction", allow_zero=True)
-    g = get("run", "gravity_m_s2")
-    impact = get("contact", "impact_velocity_m_s")
+        v.fail(f"contact.restitution = {restitution!r} must lie in (0, 1)")
+    friction = v.get("contact", "friction", allow_zero=True)
+    g = v.get("run", "gravity_m_s2")
+    impact = v.get("contact", "impact_velocity_m_s")
     if impact is None:
         impact = math.sqrt(g * d_p)
-    poisson = get("contact", "poisson_ratio", allow_zero=True)
+    poisson = v.get("contact", "poisson_ratio", allow_zero=True)
     if not poisson < 0.5:
-        raise UserError(f"{src}: contact.poisson_ratio = {poisson!r} must be < 0.5")
+        v.fail(f"contact.poisson_ratio = {poisson!r} must be < 0.5")
+    return {"contact_model": model, "normal_stiffness_N_m": v.get("contact", "normal_stiffness_N_m"),
+            "tangential_stiffness_ratio": v.get("contact", "tangential_stiffness_ratio"),
+            "youngs_modulus_Pa": v.get("contact", "youngs_modulus_Pa"), "poisson_ratio": poisson,
+            "impact_velocity_m_s": impact, "restitution": restitution, "friction": friction,
+            "gravity_m_s2": g}
 
-    mode = raw_value("liquid", "mode")
+
+def _liquid(v: _Values, d_p: float) -> dict:
+    mode = v.raw("liquid", "mode")
     if mode not in LIQUID_MODES:
-        raise UserError(f"{src}: liquid.mode = {mode!r} must be one of {', '.join(LIQUID_MODES)}")
-    theta = get("liquid", "contact_angle_deg", allow_zero=True)
+        v.fail(f"liquid.mode = {mode!r} must be one of {', '.join(LIQUID_MODES)}")
+    theta = v.get("liquid", "contact_angle_deg", allow_zero=True)
     if theta >= 90.0:
-        raise UserError(f"{src}: liquid.contact_angle_deg = {theta!r} must be < 90 "
-                        "(a non-wetting liquid forms no bridges)")
-    vmax = get("liquid", "max_bridge_volume_m3", d_p=d_p, power=3)
+        v.fail(f"liquid.contact_angle_deg = {theta!r} must be < 90 (a non-wetting liquid forms no bridges)")
+    vmax = v.get("liquid", "max_bridge_volume_m3", d_p=d_p, power=3)
     if vmax is None:
         vmax = 0.007 * d_p**3
-    vmin = get("liquid", "min_bridge_volume_m3", allow_zero=True, d_p=d_p, power=3)
+    vmin = v.get("liquid", "min_bridge_volume_m3", allow_zero=True, d_p=d_p, power=3)
     if vmin >= vmax:
-        raise UserError(f"{src}: liquid.min_bridge_volume_m3 = {vmin!r} must be below "
-                        f"max_bridge_volume_m3 = {vmax!r}")
-    chi = get("liquid", "distribution_coefficient", allow_zero=True)
+        v.fail(f"liquid.min_bridge_volume_m3 = {vmin!r} must be below max_bridge_volume_m3 = {vmax!r}")
+    chi = v.get("liquid", "distribution_coefficient", allow_zero=True)
     if chi > 1.0:
-        raise UserError(f"{src}: liquid.distribution_coefficient = {chi!r} must lie in [0, 1]")
-    film = get("liquid", "film_volume_per_particle_m3", allow_zero=True, d_p=d_p, power=3)
-    q0_given = isinstance(v["liquid"]["liquid_content_m3_m3"], tuple)
-    if film is not None and q0_given:
-        raise UserError(f"{src}: give liquid.liquid_content_m3_m3 or "
-                        "liquid.film_volume_per_particle_m3, not both")
-    q0 = None if film is not None else get("liquid", "liquid_content_m3_m3", allow_zero=True)
+        v.fail(f"liquid.distribution_coefficient = {chi!r} must lie in [0, 1]")
+    film = v.get("liquid", "film_volume_per_particle_m3", allow_zero=True, d_p=d_p, power=3)
+    if film is not None and v.in_file("liquid", "liquid_content_m3_m3"):
+        v.fail("give liquid.liquid_content_m3_m3 or liquid.film_volume_per_particle_m3, not both")
+    q0 = None if film is not None else v.get("liquid", "liquid_content_m3_m3", allow_zero=True)
+    return {"liquid_mode": mode, "surface_tension_N_m": v.get("liquid", "surface_tension_N_m", allow_zero=True),
+            "contact_angle_deg": theta, "max_bridge_volume_m3": vmax, "min_bridge_volume_m3": vmin,
+            "distribution_coefficient": chi, "liquid_content_m3_m3": q0, "film_volume_per_particle_m3": film}
 
-    L = get("cell", "width_m", required=True, d_p=d_p)
-    Ly = get("cell", "periodic_length_m", required=True, d_p=d_p)
-    H = get("cell", "fill_height_m", required=True, d_p=d_p)
-    phi = get("cell", "packing_fraction")
+
+def _cell(v: _Values, d_p: float, q0: float | None, film: float | None) -> dict:
+    """[cell]; also checks that the liquid (Q0 or film per particle) fits in the pores."""
+    L = v.get("cell", "width_m", required=True, d_p=d_p)
+    Ly = v.get("cell", "periodic_length_m", required=True, d_p=d_p)
+    H = v.get("cell", "fill_height_m", required=True, d_p=d_p)
+    phi = v.get("cell", "packing_fraction")
     if not phi < 0.74:
-        raise UserError(f"{src}: cell.packing_fraction = {phi!r} must be < 0.74 (densest packing)")
-    if Ly < 3.0 * d_p:
-        raise UserError(f"{src}: {given('cell', 'periodic_length_m')} gives L_y = {Ly:.6g} m, "
-                        f"below 3 d_p = {3 * d_p:.6g} m")
-    if L < 6.0 * d_p:
-        raise UserError(f"{src}: {given('cell', 'width_m')} gives L = {L:.6g} m, "
-                        f"below 6 d_p = {6 * d_p:.6g} m")
-    if H < 2.0 * d_p:
-        raise UserError(f"{src}: {given('cell', 'fill_height_m')} gives H = {H:.6g} m, "
-                        f"below 2 d_p = {2 * d_p:.6g} m")
+        v.fail(f"cell.packing_fraction = {phi!r} must be < 0.74 (densest packing)")
+    for value, key, symbol, least in ((Ly, "periodic_length_m", "L_y", 3.0), (L, "width_m", "L", 6.0),
+                                      (H, "fill_height_m", "H", 2.0)):
+        if value < least * d_p:
+            v.fail(f"{v.given('cell', key)} gives {symbol} = {value:.6g} m, below {least:g} d_p = "
+                   f"{least * d_p:.6g} m")
     if q0 is not None and q0 >= 1.0 - phi:
-        raise UserError(f"{src}: liquid.liquid_content_m3_m3 = {q0!r} exceeds what the pores hold "
-                        f"(1 - packing_fraction = {1.0 - phi:.3g})")
+        v.fail(f"liquid.liquid_content_m3_m3 = {q0!r} exceeds what the pores hold "
+               f"(1 - packing_fraction = {1.0 - phi:.3g})")
     if film is not None and film >= (1.0 - phi) / phi * math.pi / 6.0 * d_p**3:
-        raise UserError(f"{src}: liquid.film_volume_per_particle_m3 = {film!r} exceeds what the "
-                        "pores hold per particle")
-    rough = get("cell", "wall_roughness_dp", allow_zero=True)
+        v.fail(f"liquid.film_volume_per_particle_m3 = {film!r} exceeds what the pores hold per particle")
+    rough = v.get("cell", "wall_roughness_dp", allow_zero=True)
     if rough > 0.5:
-        raise UserError(f"{src}: cell.wall_roughness_dp = {rough!r} must be <= 0.5")
-    extra = get("cell", "side_wall_extra_height_dp", allow_zero=True)
+        v.fail(f"cell.wall_roughness_dp = {rough!r} must be <= 0.5")
+    return {"width_m": L, "periodic_length_m": Ly, "fill_height_m": H, "packing_fraction": phi,
+            "wall_roughness_dp": rough,
+            "side_wall_extra_height_dp": v.get("cell", "side_wall_extra_height_dp", allow_zero=True)}
 
-    V = get("shear", "velocity_m_s", allow_zero=True)
-    frac = get("time", "timestep_fraction_tc")
+
+def _time(v: _Values) -> dict:
+    frac = v.get("time", "timestep_fraction_tc")
     if frac > MAX_TIMESTEP_FRACTION:
-        raise UserError(f"{src}: time.timestep_fraction_tc = {frac!r} is above "
-                        f"{MAX_TIMESTEP_FRACTION} t_c (unstable contacts)")
-    shear_s = get("time", "shear_duration_s", required=True)
-    dump_s = get("time", "dump_interval_s", required=True)
-    thermo_s = get("time", "thermo_interval_s")
-    if thermo_s is None:
-        thermo_s = dump_s / 5.0
-    ckpt_s = get("time", "checkpoint_interval_s", required=True)
-    burst_s = get("time", "burst_duration_s", allow_zero=True)
-    burst_dump_s = get("time", "burst_dump_interval_s")
+        v.fail(f"time.timestep_fraction_tc = {frac!r} is above {MAX_TIMESTEP_FRACTION} t_c (unstable contacts)")
+    shear_s = v.get("time", "shear_duration_s", required=True)
+    dump_s = v.get("time", "dump_interval_s", required=True)
+    thermo_s = v.get("time", "thermo_interval_s")
+    return {"timestep_fraction_tc": frac, "shear_duration_s": shear_s, "dump_interval_s": dump_s,
+            "thermo_interval_s": dump_s / 5.0 if thermo_s is None else thermo_s,
+            "checkpoint_interval_s": v.get("time", "checkpoint_interval_s", required=True),
+            "burst_duration_s": v.get("time", "burst_duration_s", allow_zero=True),
+            "burst_dump_interval_s": v.get("time", "burst_dump_interval_s"),
+            "fill_duration_s": v.get("time", "fill_duration_s"),
+            "settle_duration_s": v.get("time", "settle_duration_s")}
 
-    seed = raw_value("run", "seed")
+
+def _seed(v: _Values) -> int:
+    seed = v.raw("run", "seed")
     if isinstance(seed, bool) or not isinstance(seed, int) or seed <= 0:
-        raise UserError(f"{src}: run.seed = {seed!r} must be a positive integer")
+        v.fail(f"run.seed = {seed!r} must be a positive integer")
+    return seed
 
-    scene = Scene(
-        name=name, source=src, diameter_m=d_p, density_kg_m3=rho, contact_model=model,
-        normal_stiffness_N_m=get("contact", "normal_stiffness_N_m"),
-        tangential_stiffness_ratio=get("contact", "tangential_stiffness_ratio"),
-        youngs_modulus_Pa=get("contact", "youngs_modulus_Pa"), poisson_ratio=poisson,
-        impact_velocity_m_s=impact, restitution=restitution, friction=friction,
-        liquid_mode=mode, surface_tension_N_m=get("liquid", "surface_tension_N_m", allow_zero=True),
-        contact_angle_deg=theta, max_bridge_volume_m3=vmax, min_bridge_volume_m3=vmin,
-        distribution_coefficient=chi, liquid_content_m3_m3=q0, film_volume_per_particle_m3=film,
-        width_m=L, periodic_length_m=Ly, fill_height_m=H, packing_fraction=phi,
-        wall_roughness_dp=rough, side_wall_extra_height_dp=extra, shear_velocity_m_s=V,
-        timestep_fraction_tc=frac,
-        fill_duration_s=get("time", "fill_duration_s"),
-        settle_duration_s=get("time", "settle_duration_s"),
-        shear_duration_s=shear_s, thermo_interval_s=thermo_s, dump_interval_s=dump_s,
-        checkpoint_interval_s=ckpt_s, burst_duration_s=burst_s,
-        burst_dump_interval_s=burst_dump_s, seed=seed, gravity_m_s2=g,
-    )
+
+def _check_steps(v: _Values, scene: Scene) -> None:
+    """What needs the time step: dump interval, burst (liquid, interval within the burst)."""
     if scene.dump_interval_s < scene.timestep_s:
-        raise UserError(f"{src}: time.dump_interval_s = {dump_s!r} is below the time step "
-                        f"{scene.timestep_s:.3g} s")
+        v.fail(f"time.dump_interval_s = {scene.dump_interval_s!r} is below the time step "
+               f"{scene.timestep_s:.3g} s")
+    burst_s, burst_dump_s = scene.burst_duration_s, scene.burst_dump_interval_s
     if burst_s > 0 and scene.liquid_mode == "off":
-        raise UserError(f"{src}: time.burst_duration_s = {burst_s!r} needs liquid (the burst "
-                        "dumps bridges); liquid.mode is 'off'")
+        v.fail(f"time.burst_duration_s = {burst_s!r} needs liquid (the burst dumps bridges); liquid.mode is 'off'")
     if burst_s > 0 and not scene.timestep_s <= burst_dump_s < burst_s:
-        raise UserError(f"{src}: time.burst_dump_interval_s = {burst_dump_s!r} must lie between "
-                        f"the time step {scene.timestep_s:.3g} s and time.burst_duration_s")
+        v.fail(f"time.burst_dump_interval_s = {burst_dump_s!r} must lie between the time step "
+               f"{scene.timestep_s:.3g} s and time.burst_duration_s")
+
+
+def scene_from_dict(raw: dict, name: str = "scene", source: str = "<dict>") -> Scene:
+    """A validated Scene from the tables of a scene file (``source`` names it in messages)."""
+    v = _Values(raw, source)
+    particles = _particles(v)
+    d_p = particles["diameter_m"]
+    contact = _contact(v, d_p)
+    liquid = _liquid(v, d_p)
+    cell = _cell(v, d_p, liquid["liquid_content_m3_m3"], liquid["film_volume_per_particle_m3"])
+    V = v.get("shear", "velocity_m_s", allow_zero=True)
+    timing = _time(v)
+    scene = Scene(name=str(raw.get("name", name)), source=source, **particles, **contact, **liquid, **cell,
+                  shear_velocity_m_s=V, **timing, seed=_seed(v))
+    _check_steps(v, scene)
     return scene
