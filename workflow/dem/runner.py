@@ -317,7 +317,7 @@ def run_record(scene: Scene, run: Path, state: dict, chunks: list[Chunk], bounds
                    "min_bridge_volume": scene.min_bridge_volume_m3,
                    "distribution_coefficient": scene.distribution_coefficient},
         "steps": {k: list(v) for k, v in bounds.items()},
-        "shear_start_step": s0, "shear_start_time": s0 * dt, "shear_start_s": s0 * dt,
+        "shear_start_step": s0, "shear_start_time": s0 * dt,
         "dump_steps": dump_steps, "dump_times": [s * dt for s in dump_steps],
         "dump_times_since_shear_start": [(s - s0) * dt for s in dump_steps],
         "atoms_columns": ATOM_COLUMNS,
