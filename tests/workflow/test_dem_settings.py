@@ -209,3 +209,23 @@ def test_bridge_counts():
     vol, n, ends = bridge_counts(free, id_i, id_j, vb)
     # wet: (1,2) 2 free ends, (1,10) 1 free end, (10,11) none
     assert (vol, n, ends) == (12.0, 3, 3)
+
+
+def test_cost_projection():
+    from workflow.analysis.dem_cost import fit_ghost_cost, ghost_ratio, grid, project
+
+    assert grid(16, 60, 20) == (8, 2) and grid(64, 60, 20) == (16, 4) and grid(2, 60, 20) == (2, 1)
+    # a 10 x 10 subdomain inside the grid with a 1 d_p shell on all four sides: 12 x 12 - 100
+    assert ghost_ratio(9, 30, 30, 1.0) == pytest.approx(44 / 100)
+    work, rate1 = 1.8e11, 4.0e6
+    rows = {r["ranks"]: r for r in project(work, rate1, 1.8, [1, 2, 16, 64], 60, 20, 1.5)}
+    assert rows[1]["wall_s_constant"] == pytest.approx(work / rate1) == pytest.approx(rows[1]["wall_s_ghost"])
+    # both models reproduce the measured 1 -> 2 speed-up
+    for key in ("wall_s_constant", "wall_s_ghost"):
+        assert rows[1][key] / rows[2][key] == pytest.approx(1.8)
+    assert rows[16]["wall_s_constant"] == pytest.approx(work / (rate1 * 16 * 0.9))
+    # the ghost model loses efficiency as subdomains shrink; never better than the constant one
+    e = [rows[p]["efficiency_ghost"] for p in (2, 16, 64)]
+    assert e[0] > e[1] > e[2] > 0 and rows[64]["wall_s_ghost"] >= rows[64]["wall_s_constant"]
+    with pytest.raises(ValueError):
+        fit_ghost_cost(1.2, 60, 20, 1.5)

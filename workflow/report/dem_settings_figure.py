@@ -44,7 +44,10 @@ def fig_dem_settings(doc: dict, runs: list[dict], out: Path) -> Path:
             ax.errorbar(cost, s["mean"], yerr=err, fmt=MARKERS.get(axis, "x"), color=colors[name],
                         ms=6, capsize=3, label=f"{name} ({s['n']})")
         ax.set_xscale("log")
-        ax.set_xlabel("DEM work (particle-steps)")
+        costs = sorted({g["cost"]["particle_steps"]["mean"] for g in settings.values()})
+        ax.set_xticks(costs, [f"{c / 1e9:.2g}" for c in costs], fontsize=7)
+        ax.minorticks_off()
+        ax.set_xlabel("DEM work (1e9 particle-steps)")
         ax.set_ylabel(label)
     ax = axs[len(panels)]
     for name, g in sorted(settings.items()):
