@@ -19,9 +19,20 @@ define timed
   mv -f $(RUN)/timings/.$(1).tmp $(RUN)/timings/$(1).json
 endef
 
-.PHONY: validate validate-check
+.PHONY: validate validate-check dem cg fit calibrate continuum study variants report
 validate: validate-check $(RUN)/report/index.html
 	@echo "validate $(SCENE): $(RUN)/report/index.html"
+
+# one target per stage, named like its `wetshear` command: `make STAGE SCENE=name` brings the
+# run up to that stage (docs/workflow.md, the stage table)
+dem:       validate-check $(RUN)/dem/complete.json
+cg:        validate-check $(RUN)/cg/fields.h5
+fit:       validate-check $(RUN)/cg/fit.json
+calibrate: validate-check $(RUN)/calibrate/calibration.json
+continuum: validate-check $(RUN)/continuum/calibrated.h5
+study:     validate-check $(RUN)/continuum/study.json
+variants:  validate-check $(RUN)/continuum/variants.json
+report:    validate-check $(RUN)/report/index.html
 
 # fail early, with one line, on a scene name that is neither a scene file nor an existing run
 validate-check:
@@ -43,7 +54,7 @@ $(RUN)/calibrate/calibration.json: $(RUN)/cg/fit.json
 	$(call timed,calibrate,$(WETSHEAR) calibrate $(RUN) $(CAL_FLAGS))
 
 $(RUN)/continuum/calibrated.h5: $(RUN)/calibrate/calibration.json
-	$(call timed,continuum,$(WETSHEAR) calibrate $(RUN) --continuum)
+	$(call timed,continuum,$(WETSHEAR) continuum $(RUN))
 
 # Further DEM sizes of the scene, scored as DEM tiers by the study (each gets its own dem, cg and
 # fit stages under $(RUNS_ROOT)/NAME; their wall times land in this run's timings as dem_NAME, ...).
@@ -72,7 +83,7 @@ $(RUN)/continuum/study.json: $(RUN)/continuum/calibrated.h5 $(SIZE_FITS)
 	$(call timed,study,$(WETSHEAR) study $(RUN) $(DEM_RUNS_FLAG) $(STUDY_FLAGS))
 
 $(RUN)/continuum/variants.json: $(RUN)/continuum/calibrated.h5
-	$(call timed,variants,$(WETSHEAR) calibrate $(RUN) --variants)
+	$(call timed,variants,$(WETSHEAR) variants $(RUN))
 
 $(RUN)/report/index.html: $(RUN)/continuum/study.json $(RUN)/continuum/variants.json
 	$(call timed,report,$(WETSHEAR) report $(RUN))

@@ -97,7 +97,16 @@ def test_fit_json_contract(serial_h5, tmp_path):
     assert cli("fit", serial_h5, "--gdot", g).returncode == 0
     with h5py.File(g) as h5:
         gd, x = h5["gdot"][()], h5["x"][()]
-        assert gd.shape == (h5["z"].size, x.size)
+        assert gd.shape == (h5["z"].size, x.size) and h5.attrs["convention"] == "erf"
+    # --convention paper: the paper's prefactor sqrt(2/pi) instead of 1/sqrt(pi), everything else equal
+    gp = tmp_path / "gdot_paper.h5"
+    assert cli("fit", serial_h5, "--gdot", gp, "--convention", "paper").returncode == 0
+    with h5py.File(gp) as h5:
+        assert h5.attrs["convention"] == "paper"
+        np.testing.assert_allclose(h5["gdot"][()], np.sqrt(2.0) * gd, rtol=1e-12)
+    p = cli("fit", serial_h5, "--gdot", tmp_path / "g3.h5", "--convention", "gauss")
+    assert p.returncode == 2 and p.stderr.count("\n") == 1 and "invalid choice: 'gauss'" in p.stderr
+    assert not (tmp_path / "g3.h5").exists()
     # d/dx of the fitted erf: integrates over x to the fitted velocity jump U (~0.02 m/s)
     np.testing.assert_allclose(np.trapezoid(gd, x, axis=1), np.mean(np.abs(data["U"])), rtol=2e-2)
     # W of the erf profile (4 mm) smoothed by the kernel: sqrt(W^2 + 2 w^2) in the bulk

@@ -76,9 +76,12 @@ def test_analytic_drift_and_diffusion_json():
     (["continuum", "--scheme", "rk4"], "--scheme"),
     (["continuum", "--z", "9"], "--z"),
     (["continuum", "--out", "x.txt"], "--out"),
+    (["continuum", "--convention", "gauss"], "--convention"),
+    (["continuum", "no_such_run"], "no_such_run"),
     (["analytic", "drift", "--W", "0"], "--W"),
     (["analytic", "sideways", "--W", "3"], "sideways"),
     (["analytic", "drift", "--W", "3", "--times", "3,1"], "--times"),
+    (["analytic", "drift", "--W", "3", "--convention", "Paper"], "--convention"),
 ])
 def test_bad_arguments_give_one_line_and_exit_2(args, needle):
     p = wetshear(*args)

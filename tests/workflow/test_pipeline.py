@@ -74,16 +74,28 @@ def test_synthetic_chain(tmp_path):
     m_meas = json.loads((run / "calibrate" / "calibration.json").read_text())
     assert m_meas["profile"] == "measured" and abs(m_meas["C_liq"] - 1.5) / 1.5 < 0.02
     ws(["calibrate", "syn"], root)                                  # ... and the (2.1) fit (auto)
-    ws(["calibrate", "syn", "--continuum"], root)
+    r = ws(["continuum", "syn", "--nx", "50"], root, check=False)  # the stage takes no solver option
+    assert r.returncode == 2 and "--nx" in r.stderr and len(r.stderr.splitlines()) == 1
+    r = ws(["continuum", "syn"], root)                              # the pipeline's continuum stage
+    assert r.stdout.strip().endswith("continuum/calibrated.h5")
     import h5py
     with h5py.File(run / "continuum" / "calibrated.h5") as f:           # units and scales recorded
         assert f.attrs["scale_length_scale_m"] == pytest.approx(1e-3)
         assert f.attrs["scale_time_scale_s"] > 0 and "non-dimensional" in f.attrs["units"]
     shutil.copytree(run, root / "syn2")            # a second 'DEM size' identical to the first
     ws(["study", "syn", "--quick", "--dem-runs", "syn2"], root)
-    ws(["calibrate", "syn", "--variants"], root)
+    ws(["variants", "syn"], root)
+    # a corrupt timing file is reported (path and reason), not dropped in silence
+    (run / "timings").mkdir()
+    (run / "timings" / "cg.json").write_text('{"wall_s": 1.25}\n')
+    (run / "timings" / "fit.json").write_text('{"wall_s": ')                # a half-written file
     ws(["report", "syn"], root)
     m = check_metrics(run)
+    assert m["stage_wall_s"]["cg"] == 1.25 and "fit" not in m["stage_wall_s"]
+    (bad,) = m["stage_wall_unreadable"]
+    assert bad["stage"] == "fit" and bad["path"] == str(run / "timings" / "fit.json") and "JSON" in bad["reason"]
+    assert f"Unreadable timing files (left out of the table): {run / 'timings' / 'fit.json'}: not valid JSON" \
+        in (run / "report" / "index.html").read_text()
     assert abs(m["C_liq"] - 1.5) / 1.5 < 0.01
     # the continuum truth is reproduced by the calibrated full model at both heights
     assert max(m["x_c_rel_error"].values()) < 0.02
@@ -101,6 +113,7 @@ def test_synthetic_chain(tmp_path):
     # no gravity in the truth: the gravity variant must not win
     v = json.loads((run / "continuum" / "variants.json").read_text())
     assert v["variants"]["gravity flux"]["relative_error_reduction"] < 0.01
+    assert m["variants"] == v["variants"]
     r = ws(["predict", "syn", "--tolerance", "0.05", "--quantity", "x_c", "--json"], root)
     pick = json.loads(r.stdout)
     assert pick["tier"] and pick["error"] <= 0.05
@@ -120,6 +133,15 @@ def test_missing_stages_and_bad_names(tmp_path):
     assert r.returncode == 2 and "no run of scene 'no_such_scene'" in r.stderr
     r = ws(["calibrate", "syn", "--c-range", "5,1"], root, check=False)
     assert r.returncode == 2
+    # the stages continuum and variants are commands of their own, not calibrate options
+    for flag in ("--continuum", "--variants"):
+        r = ws(["calibrate", "syn", flag], root, check=False)
+        assert r.returncode == 2 and "unrecognized arguments" in r.stderr
+    for cmd in ("continuum", "variants"):
+        r = ws([cmd, "syn"], root, check=False)
+        assert r.returncode == 2 and "calibration.json: missing" in r.stderr and len(r.stderr.splitlines()) == 1
+    r = ws(["calibrate", "syn", "--convention", "gauss"], root, check=False)
+    assert r.returncode == 2 and "--convention" in r.stderr and "gauss" in r.stderr
     r = make(["validate", "SCENE=no_such_scene"], root, timeout=60)
     assert r.returncode != 0 and "unknown scene 'no_such_scene'" in r.stdout + r.stderr
 
@@ -162,6 +184,19 @@ def test_tiny_pipeline_resumes_after_kill(tiny_run, tmp_path):
     assert {f: (run / f).stat().st_mtime_ns for f in done} == done
     m = check_metrics(run)
     assert m["liquid_drift"] < 1e-6
-    # a second make is a no-op
+    # the continuum and variants stages ran as `wetshear continuum RUN` / `wetshear variants RUN`
+    # (make records a stage's time only when its command succeeded)
+    assert {"continuum", "variants"} <= set(m["stage_wall_s"])
+    for stage in ("continuum", "variants"):
+        assert (run / "timings" / f"{stage}.json").exists(), stage
+    import h5py
+    with h5py.File(run / "continuum" / "calibrated.h5") as f:
+        assert f.attrs["C_liq"] == pytest.approx(m["C_liq"]) and f["Q"].shape[0] >= 2
+    v = json.loads((run / "continuum" / "variants.json").read_text())
+    assert {"baseline", "C_liq(depth)", "gravity flux"} <= set(v["variants"])   # tiny is wet: N_c(z) measured
+    assert all(math.isfinite(x["field_l2_error"]) for x in v["variants"].values())
+    # a second make is a no-op, and so is a stage target of a finished run
     r = make(args, root, timeout=120)
     assert r.returncode == 0 and "wetshear" not in r.stdout.replace("validate tiny", "")
+    r = make(["continuum", "SCENE=tiny", "NP=1"], root, timeout=120)
+    assert r.returncode == 0 and "wetshear" not in r.stdout, r.stdout + r.stderr

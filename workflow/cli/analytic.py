@@ -11,7 +11,9 @@ import time
 
 import numpy as np
 
-from workflow.cli.continuum import _num, _times
+from continuum import profiles as pr
+from workflow.cli.args import add_convention, finite_or_none, output_times, require_positive
+from workflow.cli.continuum import T_END
 from workflow.errors import UserError
 
 
@@ -19,13 +21,15 @@ def add_arguments(p) -> None:
     p.add_argument("kind", help="drift or diffusion")
     p.add_argument("--W", type=float, required=True, help="band width W (> 0)")
     p.add_argument("--times", default=None, help="times t1,t2,... (increasing; default 10 up to t-end)")
-    p.add_argument("--t-end", type=float, default=72.0, help="final time if --times is not given")
+    p.add_argument("--t-end", type=float, default=T_END, help=f"final time if --times is not given (default {T_END:g})")
     p.add_argument("--nx", type=int, default=400, help="cells on [0, Lx] for the profiles (default 400)")
-    p.add_argument("--Lx", type=float, default=30.0, help="half width (default 30)")
-    p.add_argument("--C-liq", type=float, default=3.099, help="default 3.099")
-    p.add_argument("--Q0", type=float, default=6.9e-3, help="initial uniform liquid content")
-    p.add_argument("--V", type=float, default=22.73, help="default 22.73")
-    p.add_argument("--convention", default="paper", help="paper (default) or erf")
+    p.add_argument("--Lx", type=float, default=pr.HALF_WIDTH, help=f"half width (default {pr.HALF_WIDTH:g})")
+    p.add_argument("--C-liq", type=float, default=pr.C_LIQ,
+                   help=f"liquid transport coefficient (default {pr.C_LIQ:g})")
+    p.add_argument("--Q0", type=float, default=pr.Q0_PAPER,
+                   help=f"initial uniform liquid content (default {pr.Q0_PAPER:g})")
+    p.add_argument("--V", type=float, default=pr.V_PAPER, help=f"wall velocity difference (default {pr.V_PAPER:g})")
+    add_convention(p, "paper")
     p.add_argument("--json", action="store_true", help="print JSON on stdout")
 
 
@@ -36,15 +40,8 @@ def run(a) -> int:
         raise UserError(f"--W must be positive, got {a.W}")
     if a.nx < 2:
         raise UserError(f"--nx must be >= 2, got {a.nx}")
-    for name in ("Lx", "C_liq", "V"):
-        v = getattr(a, name)
-        if not (math.isfinite(v) and v > 0):
-            raise UserError(f"--{name.replace('_', '-')} must be positive, got {v}")
-    if not (math.isfinite(a.Q0) and a.Q0 > 0):
-        raise UserError(f"--Q0 must be positive, got {a.Q0}")
-    if a.convention not in ("paper", "erf"):
-        raise UserError(f"--convention: unknown convention {a.convention!r}")
-    times = _times(a)
+    require_positive(a, "Lx", "C_liq", "V", "Q0")
+    times = output_times(a.times, a.t_end)
 
     from continuum import analytic as an
     from continuum.features import accumulated_liquid, peak_location
@@ -54,7 +51,7 @@ def run(a) -> int:
     t0 = time.perf_counter()
     if a.kind == "drift":
         Q = an.drift_solution(x, np.asarray(times), **kw)
-        xe = an.drift_peak_estimate(np.asarray(times), **{k: v for k, v in kw.items()})
+        xe = an.drift_peak_estimate(np.asarray(times), **kw)
     else:
         Q = an.diffusion_solution(x, np.asarray(times), **kw)
         xe = None
@@ -63,13 +60,13 @@ def run(a) -> int:
     wall = time.perf_counter() - t0
     feats = []
     for i, t in enumerate(times):
-        f = dict(t=t, z=None, W=a.W, x_c=_num(xc[i]), phi=_num(phi[i]),
-                 peclet=_num(an.peclet(xc[i], a.W)) if math.isfinite(xc[i]) else None)
+        f = dict(t=t, z=None, W=a.W, x_c=finite_or_none(xc[i]), phi=finite_or_none(phi[i]),
+                 peclet=finite_or_none(an.peclet(xc[i], a.W)) if math.isfinite(xc[i]) else None)
         if xe is not None:
-            f["x_e"] = _num(xe[i])
+            f["x_e"] = finite_or_none(xe[i])
         feats.append(f)
     out = {"model": a.kind, "scheme": "analytic", "wall_s": wall, "features": feats,
-           "mass": (Q.sum(axis=1) * a.Lx / a.nx).tolist(), "x_c0": float(np.sqrt(1.5) * a.W),
+           "mass": (Q.sum(axis=1) * a.Lx / a.nx).tolist(), "x_c0": float(pr.initial_peak_location(a.W)),
            "units": "non-dimensional: lengths in d_p, time in 1/gdot_c^s"}
     if a.json:
         print(json.dumps(out))

@@ -1,6 +1,6 @@
 """`wetshear calibrate RUN`: least-squares C_liq of the continuum model against the DEM run
-(calibrate/calibration.json); with --continuum, the calibrated continuum runs
-(continuum/calibrated.h5)."""
+(calibrate/calibration.json; needs cg/fit.json).  The calibrated runs are the next stage,
+`wetshear continuum RUN`."""
 from __future__ import annotations
 
 import json
@@ -8,21 +8,16 @@ import sys
 
 from workflow import layout
 from workflow.atomic import write_json
-from workflow.errors import UserError
+from workflow.cli.args import add_convention, pair
 from workflow.cli.run_arg import resolve_run
+from workflow.errors import UserError
 
 
 def add_arguments(p):
     p.add_argument("run", metavar="RUN", help="run directory (runs/SCENE) or scene name")
-    p.add_argument("--continuum", action="store_true",
-                   help="run the calibrated continuum tiers (needs calibration.json) instead of calibrating")
-    p.add_argument("--variants", action="store_true",
-                   help="calibrate and score the beyond-the-paper variants (C_liq(depth), gravity flux) "
-                        "-> continuum/variants.json (needs calibration.json)")
     p.add_argument("--nx", type=int, default=120, help="continuum cells in x over L/2 (default 120)")
     p.add_argument("--nz", type=int, default=48, help="continuum cells in z over H (default 48)")
-    p.add_argument("--convention", choices=("erf", "paper"), default="erf",
-                   help="shear-rate prefactor of (2.2) (default erf: the derivative of the fitted v_y)")
+    add_convention(p, "erf", ", erf being the derivative of the fitted v_y")
     p.add_argument("--initial", choices=("dem", "uniform"), default="dem",
                    help="continuum initial state: the DEM one (default) or uniform Q0")
     p.add_argument("--profile", choices=("auto", "fit21", "measured"), default="auto",
@@ -34,26 +29,7 @@ def add_arguments(p):
 
 
 def run(args) -> int:
-    if args.variants:
-        from workflow.analysis.variants import write_variants
-
-        run_dir = resolve_run(args.run, need=layout.calibration_file, what="calibration")
-        out = write_variants(run_dir)
-        import json as _json
-        print(_json.loads(out.read_text())["note"])
-        print(out)
-        return 0
-    if args.continuum:
-        from workflow.analysis.continuum_runs import run_calibrated
-
-        run_dir = resolve_run(args.run, need=layout.calibration_file, what="calibration")
-        out = run_calibrated(run_dir)
-        print(out)
-        return 0
-    try:
-        lo, hi = (float(v) for v in args.c_range.split(","))
-    except ValueError:
-        raise UserError(f"--c-range: expected two numbers LO,HI, got {args.c_range!r}") from None
+    lo, hi = pair(args.c_range, "--c-range")
     if args.bootstrap < 0:
         raise UserError(f"--bootstrap must be >= 0, got {args.bootstrap}")
     from workflow.analysis.calibrate import calibrate

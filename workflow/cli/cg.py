@@ -13,7 +13,8 @@ import os
 import sys
 from pathlib import Path
 
-from workflow.errors import UserError
+from workflow.cli.args import pair
+from workflow.errors import UserError, user_errors
 
 
 def add_arguments(p) -> None:
@@ -47,19 +48,6 @@ def add_arguments(p) -> None:
                       help="progress on stderr even when it is not a terminal")
     prog.add_argument("--no-progress", dest="progress", action="store_false")
     p.add_argument("--json", action="store_true", help="print a JSON summary on stdout")
-
-
-def _pair(text: str | None, opt: str, kind=float):
-    if text is None:
-        return None
-    parts = text.split(",")
-    try:
-        vals = tuple(kind(v) for v in parts)
-    except ValueError:
-        raise UserError(f"{opt}: expected two comma-separated numbers, got '{text}'") from None
-    if len(vals) != 2:
-        raise UserError(f"{opt}: expected two comma-separated values, got '{text}'")
-    return vals
 
 
 def _mpi_comm():
@@ -112,21 +100,19 @@ def build_config(args, ztop=None, dt=None):
     from coarse_grain.bridges import BridgeColumns
     from coarse_grain.fields import CGConfig
 
-    grid = _pair(args.grid, "--grid", int)
+    grid = pair(args.grid, "--grid", int)
     types = None
     if args.types:
         try:
             types = tuple(int(t) for t in args.types.split(","))
         except ValueError:
             raise UserError(f"--types: expected comma-separated integers, got '{args.types}'") from None
-    try:
+    with user_errors(ValueError):                   # CGConfig / BridgeColumns check their values
         return CGConfig(width=args.width, nx=grid[0], nz=grid[1], half=args.half,
-                        xlim=_pair(args.xlim, "--xlim"), zlim=_pair(args.zlim, "--zlim"),
+                        xlim=pair(args.xlim, "--xlim"), zlim=pair(args.zlim, "--zlim"),
                         window=args.window, n_gl=args.n_gl, film_column=args.film_column,
                         share_column=args.share_column, bridge_columns=BridgeColumns.parse(args.bridge_columns),
                         dt=dt, types=types, wall=args.wall), ztop
-    except ValueError as exc:
-        raise UserError(str(exc)) from None
 
 
 def run(args) -> int:
@@ -134,16 +120,16 @@ def run(args) -> int:
     rank = comm.Get_rank() if comm is not None else 0
     try:
         return _run(args, comm, rank)
-    except (UserError, ValueError, FileNotFoundError, KeyError):
+    except UserError:
         if rank != 0:
-            return 2  # rank 0 reports
+            return 2  # every rank meets the same bad input; rank 0 reports it
         raise
 
 
 def _run(args, comm, rank) -> int:
     import numpy as np
 
-    from coarse_grain.dump_reader import expand_glob
+    from coarse_grain.dump_reader import DumpFormatError, expand_glob
     from coarse_grain.hdf5 import FieldWriter
     from coarse_grain.pipeline import coarse_grain, first_snapshot, preflight, window_time
 
@@ -162,21 +148,24 @@ def _run(args, comm, rank) -> int:
     cfg, ztop = build_config(args, ztop, dt)
     if not str(out).endswith((".h5", ".hdf5")):
         raise UserError(f"--out: expected a .h5 file name, got '{out}'")
-    atoms = expand_glob(atoms_glob, "atoms dump")
-    bridges = expand_glob(bridges_glob, "bridges dump") if bridges_glob else None
-    if ztop is not None and cfg.zlim is None:
-        from dataclasses import replace
-        first = first_snapshot(atoms)
-        cfg = replace(cfg, zlim=(float(first.box[2, 0]), min(float(first.box[2, 1]), ztop)))
-    # before the long work: columns and values of the first snapshots, a grid holding particles
-    grid = preflight(atoms, bridges, cfg).grid
+    # validate before the long work: the dump files, the columns of the first snapshots, the grid
+    # (coarse_grain reports bad input as FileNotFoundError / DumpFormatError / ValueError)
+    with user_errors(FileNotFoundError, ValueError):
+        atoms = expand_glob(atoms_glob, "atoms dump")
+        bridges = expand_glob(bridges_glob, "bridges dump") if bridges_glob else None
+        if ztop is not None and cfg.zlim is None:
+            from dataclasses import replace
+            first = first_snapshot(atoms)
+            cfg = replace(cfg, zlim=(float(first.box[2, 0]), min(float(first.box[2, 1]), ztop)))
+        grid = preflight(atoms, bridges, cfg).grid  # + the values of the first snapshots, a non-empty grid
     writer = None
     if rank == 0:  # windows are written as they come: memory independent of the run length
         writer = FieldWriter(out, grid.nz, grid.nx, grid.cell_volume,
                              window_time=lambda steps: window_time(steps, cfg), compress=args.compress)
     try:
-        attrs = coarse_grain(atoms, bridges, cfg, comm=comm, progress=args.progress,
-                             sink=writer if rank == 0 else (lambda *a: None))
+        with user_errors(DumpFormatError):        # a later snapshot's format (on any rank)
+            attrs = coarse_grain(atoms, bridges, cfg, comm=comm, progress=args.progress,
+                                 sink=writer if rank == 0 else (lambda *a: None))
     except BaseException:
         if writer is not None:
             writer.abort()

@@ -1,7 +1,14 @@
-"""`wetshear continuum`: solve the full (3.1) or simplified (5.1) continuum model.
+"""`wetshear continuum`: the continuum stage of a run, or the standalone solver.
 
-Non-dimensional units (lengths in d_p, time in 1/gdot_c^s).  Prints features (x_c, phi per
-requested time and height) as JSON with --json; --out FILE.h5 stores Q at the requested times.
+    wetshear continuum RUN     the calibrated continuum runs of a run directory or scene name
+                               (continuum/calibrated.h5; needs calibrate/calibration.json)
+    wetshear continuum --model full|simplified [--scheme fast|paper] [--nx --nz --dt --t-end]
+                       [--W w | --z z1,z2] [--times t1,t2,...] [--out FILE.h5] [--json]
+                               the full (3.1) or simplified (5.1) model on its own
+
+Standalone: non-dimensional units (lengths in d_p, time in 1/gdot_c^s); prints features
+(x_c, phi per requested time and height), as JSON with --json; --out FILE.h5 stores Q at the
+requested times.  Defaults are the paper's values (continuum.profiles, MODEL.md 2).
 """
 from __future__ import annotations
 
@@ -12,62 +19,70 @@ import warnings
 
 import numpy as np
 
+from continuum import profiles as pr
+from continuum.solvers import PAPER_DT
+from workflow.cli.args import add_convention, finite_or_none, floats, output_times, require_positive
 from workflow.errors import UserError
 
-DEFAULT_Z = (3.6, 5.4)
+#: the paper's comparison heights z = 3.6, 5.4 and final time (MODEL.md 5: x_c(t) up to t = 72)
+DEFAULT_Z = tuple(f * pr.H_FILL for f in pr.COMPARISON_HEIGHT_FRACTIONS)
+T_END = 72.0
 
-
-def _floats(text: str, name: str) -> list[float]:
-    try:
-        vals = [float(v) for v in text.split(",") if v.strip() != ""]
-    except ValueError:
-        raise UserError(f"{name}: expected comma-separated numbers, got {text!r}") from None
-    if not vals:
-        raise UserError(f"{name}: give at least one value")
-    if not all(math.isfinite(v) for v in vals):
-        raise UserError(f"{name}: values must be finite, got {text!r}")
-    return vals
-
-
-def _times(a) -> list[float]:
-    """Output times from --times t1,t2,... (>= 0, strictly increasing) or 10 steps to --t-end."""
-    if a.times is not None:
-        times = _floats(a.times, "--times")
-    else:
-        if not (math.isfinite(a.t_end) and a.t_end > 0):
-            raise UserError(f"--t-end must be positive, got {a.t_end}")
-        times = [a.t_end * k / 10 for k in range(1, 11)]
-    if any(t < 0 for t in times):
-        raise UserError(f"--times must be >= 0, got {times}")
-    if any(b <= c for c, b in zip(times, times[1:])):
-        raise UserError(f"--times must be strictly increasing, got {times}")
-    return times
+#: options of the standalone solver and their defaults (a RUN takes none of them)
+STANDALONE = dict(model=None, scheme="fast", nx=400, nz=100, dt=None, t_end=T_END, times=None, z=None, W=None,
+                  C_liq=pr.C_LIQ, Q0=pr.Q0_PAPER, V=pr.V_PAPER, W_top=pr.W_TOP, H=pr.H_FILL, alpha=pr.ALPHA,
+                  W_min=pr.W_MIN, Lx=pr.HALF_WIDTH, convention="paper", theta=0.5, rtol=3e-2, out=None,
+                  json=False)
 
 
 def add_arguments(p) -> None:
-    p.add_argument("--model", default=None, help="full (default) or simplified (implied by --W)")
-    p.add_argument("--scheme", default="fast", help="fast (adaptive TR-BDF2, default) or paper (theta, dt=1e-4)")
-    p.add_argument("--nx", type=int, default=400, help="cells in x over [0, Lx] (default 400)")
-    p.add_argument("--nz", type=int, default=100, help="cells in z over [0, H] (full model, default 100)")
-    p.add_argument("--dt", type=float, default=None,
-                   help="time step (paper scheme, default 1e-4) or first step (fast scheme)")
-    p.add_argument("--t-end", type=float, default=72.0, help="final time (default 72) if --times is not given")
-    p.add_argument("--times", default=None, help="output times t1,t2,... (increasing; default 10 up to t-end)")
-    p.add_argument("--z", default=None, help="heights z1,z2 (nearest cell centres; default 3.6,5.4)")
-    p.add_argument("--W", type=float, default=None, help="run the simplified model at band width W")
-    p.add_argument("--C-liq", type=float, default=3.099, help="liquid transport coefficient (default 3.099)")
-    p.add_argument("--Q0", type=float, default=6.9e-3, help="initial uniform liquid content (default 6.9e-3)")
-    p.add_argument("--V", type=float, default=22.73, help="wall velocity difference (default 22.73)")
-    p.add_argument("--W-top", type=float, default=4.0, help="band width at the surface (default 4)")
-    p.add_argument("--H", type=float, default=8.0, help="filling height (default 8)")
-    p.add_argument("--alpha", type=float, default=0.88, help="exponent of W(z) (default 0.88)")
-    p.add_argument("--W-min", type=float, default=1.5, help="floor of W(z) (default 1.5)")
-    p.add_argument("--Lx", type=float, default=30.0, help="half width L/2 (default 30)")
-    p.add_argument("--convention", default="paper", help="shear-rate prefactor: paper (default) or erf")
-    p.add_argument("--theta", type=float, default=0.5, help="theta weight f of the paper scheme (default 0.5)")
-    p.add_argument("--rtol", type=float, default=3e-2, help="tolerance of the fast scheme (default 3e-2)")
-    p.add_argument("--out", default=None, help="write Q at the requested times to FILE.h5")
+    d = STANDALONE
+    p.add_argument("run", nargs="?", metavar="RUN",
+                   help="run directory (runs/SCENE) or scene name: run the calibrated continuum stage "
+                        "(continuum/calibrated.h5); without RUN, the standalone solver below")
+    p.add_argument("--model", default=d["model"], help="full (default) or simplified (implied by --W)")
+    p.add_argument("--scheme", default=d["scheme"],
+                   help=f"fast (adaptive TR-BDF2, default) or paper (theta, dt={PAPER_DT:g})")
+    p.add_argument("--nx", type=int, default=d["nx"], help=f"cells in x over [0, Lx] (default {d['nx']})")
+    p.add_argument("--nz", type=int, default=d["nz"], help=f"cells in z over [0, H] (full model, default {d['nz']})")
+    p.add_argument("--dt", type=float, default=d["dt"],
+                   help=f"time step (paper scheme, default {PAPER_DT:g}) or first step (fast scheme)")
+    p.add_argument("--t-end", type=float, default=d["t_end"],
+                   help=f"final time (default {d['t_end']:g}) if --times is not given")
+    p.add_argument("--times", default=d["times"], help="output times t1,t2,... (increasing; default 10 up to t-end)")
+    p.add_argument("--z", default=d["z"], help="heights z1,z2 (nearest cell centres; default "
+                   + ",".join(f"{z:g}" for z in DEFAULT_Z) + ")")
+    p.add_argument("--W", type=float, default=d["W"], help="run the simplified model at band width W")
+    p.add_argument("--C-liq", type=float, default=d["C_liq"],
+                   help=f"liquid transport coefficient (default {d['C_liq']:g})")
+    p.add_argument("--Q0", type=float, default=d["Q0"], help=f"initial uniform liquid content (default {d['Q0']:g})")
+    p.add_argument("--V", type=float, default=d["V"], help=f"wall velocity difference (default {d['V']:g})")
+    p.add_argument("--W-top", type=float, default=d["W_top"], help=f"band width at the surface (default {d['W_top']:g})")
+    p.add_argument("--H", type=float, default=d["H"], help=f"filling height (default {d['H']:g})")
+    p.add_argument("--alpha", type=float, default=d["alpha"], help=f"exponent of W(z) (default {d['alpha']:g})")
+    p.add_argument("--W-min", type=float, default=d["W_min"], help=f"floor of W(z) (default {d['W_min']:g})")
+    p.add_argument("--Lx", type=float, default=d["Lx"], help=f"half width L/2 (default {d['Lx']:g})")
+    add_convention(p, d["convention"])
+    p.add_argument("--theta", type=float, default=d["theta"],
+                   help=f"theta weight f of the paper scheme (default {d['theta']:g})")
+    p.add_argument("--rtol", type=float, default=d["rtol"], help=f"tolerance of the fast scheme (default {d['rtol']:g})")
+    p.add_argument("--out", default=d["out"], help="write Q at the requested times to FILE.h5")
     p.add_argument("--json", action="store_true", help="print the features as JSON on stdout")
+
+
+def run_stage(a) -> int:
+    """`wetshear continuum RUN`: the calibrated continuum runs of the pipeline's continuum stage."""
+    given = [k for k, v in STANDALONE.items() if getattr(a, k) != v]
+    if given:
+        opts = ", ".join("--" + k.replace("_", "-") for k in given)
+        raise UserError(f"{opts}: options of the standalone solver; `wetshear continuum RUN` takes none")
+    from workflow import layout
+    from workflow.analysis.continuum_runs import run_calibrated
+    from workflow.cli.run_arg import resolve_run
+
+    run_dir = resolve_run(a.run, need=layout.calibration_file, what="calibration; run `wetshear calibrate RUN`")
+    print(run_calibrated(run_dir))
+    return 0
 
 
 def _validate(a):
@@ -76,16 +91,11 @@ def _validate(a):
         raise UserError(f"--model: unknown model {model!r} (use full or simplified)")
     if a.scheme not in ("fast", "paper"):
         raise UserError(f"--scheme: unknown scheme {a.scheme!r} (use fast or paper)")
-    if a.convention not in ("paper", "erf"):
-        raise UserError(f"--convention: unknown convention {a.convention!r} (use paper or erf)")
     if a.nx < 2:
         raise UserError(f"--nx must be >= 2, got {a.nx}")
     if a.nz < 2:
         raise UserError(f"--nz must be >= 2, got {a.nz}")
-    for name in ("C_liq", "V", "W_top", "H", "W_min", "Lx", "rtol"):
-        v = getattr(a, name)
-        if not (math.isfinite(v) and v > 0):
-            raise UserError(f"--{name.replace('_', '-')} must be positive, got {v}")
+    require_positive(a, "C_liq", "V", "W_top", "H", "W_min", "Lx", "rtol")
     if not (math.isfinite(a.Q0) and a.Q0 >= 0):
         raise UserError(f"--Q0 must be >= 0, got {a.Q0}")
     if a.dt is not None and not (math.isfinite(a.dt) and a.dt > 0):
@@ -99,8 +109,8 @@ def _validate(a):
             raise UserError(f"--W must be positive, got {a.W}")
         if a.z is not None:
             raise UserError("give either --W or --z for the simplified model, not both")
-    times = _times(a)
-    zs = _floats(a.z, "--z") if a.z is not None else list(DEFAULT_Z)
+    times = output_times(a.times, a.t_end)
+    zs = floats(a.z, "--z") if a.z is not None else list(DEFAULT_Z)
     if any(not (0.0 <= z <= a.H) for z in zs):
         raise UserError(f"--z values must lie in [0, H={a.H:g}], got {zs}")
     if a.out is not None and not a.out.endswith((".h5", ".hdf5")):
@@ -109,8 +119,9 @@ def _validate(a):
 
 
 def run(a) -> int:
+    if a.run is not None:
+        return run_stage(a)
     model, times, zs = _validate(a)
-    from continuum import profiles as pr
     from continuum.features import accumulated_liquid, peak_location
     from continuum.solvers import solve_full, solve_simplified
 
@@ -127,7 +138,7 @@ def run(a) -> int:
             for it, t in enumerate(res.t):
                 for j, kk in enumerate(k):
                     feats.append(dict(t=float(t), z=float(res.z[kk]), W=float(res.W[kk]),
-                                      x_c=_num(xc[it, j]), phi=_num(phi[it, j])))
+                                      x_c=finite_or_none(xc[it, j]), phi=finite_or_none(phi[it, j])))
             results.append(res)
             wall, mass = res.wall_s, res.mass.tolist()
         else:
@@ -142,7 +153,7 @@ def run(a) -> int:
                 xc = peak_location(res.x, res.Q, a.Q0)
                 phi = accumulated_liquid(res.x, res.Q, a.Q0)
                 for it, t in enumerate(res.t):
-                    feats.append(dict(t=float(t), z=z, W=W, x_c=_num(xc[it]), phi=_num(phi[it])))
+                    feats.append(dict(t=float(t), z=z, W=W, x_c=finite_or_none(xc[it]), phi=finite_or_none(phi[it])))
             if len(mass) == 1:
                 mass = mass[0]
             feats.sort(key=lambda f: (f["t"], -1.0 if f["z"] is None else f["z"]))  # by time, then height
@@ -166,11 +177,6 @@ def run(a) -> int:
             print(f"t={f['t']:<8g} z={zt:<6} W={f['W']:.3f} x_c={f['x_c']} phi={f['phi']}")
         print(f"{model} model, {a.scheme} scheme: {wall:.3f} s")
     return 0
-
-
-def _num(v):
-    v = float(v)
-    return v if math.isfinite(v) else None
 
 
 def _write_h5(path, model, results, a, times):

@@ -5,6 +5,8 @@ import dataclasses
 import signal
 import sys
 
+from workflow.errors import UserError
+
 
 def add_arguments(parser) -> None:
     sub = parser.add_subparsers(dest="dem_command", metavar="ACTION", required=True)
@@ -35,8 +37,7 @@ def run(args) -> int:
     scene = load_scene(args.scene)
     if args.seed is not None:
         if args.seed <= 0:
-            print(f"wetshear dem: error: --seed {args.seed}: must be a positive integer", file=sys.stderr)
-            return 2
+            raise UserError(f"--seed {args.seed}: must be a positive integer")
         scene = dataclasses.replace(scene, seed=args.seed, name=f"{scene.name}-s{args.seed}")
     if args.check:
         print(f"{scene.name}: {scene.n_free} free particles, t_c = {scene.collision_time_s:.4g} s, "

@@ -11,7 +11,8 @@ import json
 import math
 from pathlib import Path
 
-from workflow.errors import UserError
+from workflow.cli.args import add_convention
+from workflow.errors import UserError, user_errors
 
 
 def add_arguments(p) -> None:
@@ -28,8 +29,7 @@ def add_arguments(p) -> None:
                                                "width, below which W is the kernel's own width)")
     p.add_argument("--gdot", metavar="GDOT.h5",
                    help="also write the fitted shear rate gdot(x, z) on the CG grid (x, z - z0) to this HDF5 file")
-    p.add_argument("--gdot-form", choices=("erf", "paper"), default="erf",
-                   help="gdot as d/dx of the fitted erf (default) or with the paper's sqrt(2/pi) prefactor")
+    add_convention(p, "erf", " of the --gdot file, erf being d/dx of the fitted erf")
     p.add_argument("--deconvolve", action="store_true",
                    help="report sqrt(W^2 - 2 w^2), W before the smoothing by the kernel of std w")
 
@@ -52,9 +52,10 @@ def run(args) -> int:
         z0 = 0.0 if z0 is None else z0  # wetshear runs: plate top at z = 0
     if not 0 < args.bed_fraction <= 1:
         raise UserError(f"--bed-fraction must be in (0, 1], got {args.bed_fraction}")
-    cg = read_fields(src)
-    fit = fit_shear_band(cg, t_min=args.t_min, t_max=args.t_max, z0=z0,
-                         bed_fraction=args.bed_fraction, deconvolve=args.deconvolve, z_min=args.z_min)
+    with user_errors(ValueError, FileNotFoundError):      # not an HDF5 file, missing, no window in range
+        cg = read_fields(src)
+        fit = fit_shear_band(cg, t_min=args.t_min, t_max=args.t_max, z0=z0,
+                             bed_fraction=args.bed_fraction, deconvolve=args.deconvolve, z_min=args.z_min)
     data = fit.to_json()
     data["source"] = str(src)
     if out is not None:
@@ -62,7 +63,7 @@ def run(args) -> int:
 
         write_json(out, data)
     if args.gdot:
-        _write_gdot(Path(args.gdot), cg, fit, args.gdot_form)
+        _write_gdot(Path(args.gdot), cg, fit, args.convention)
     if args.json:
         print(json.dumps(data))
     else:
@@ -74,7 +75,7 @@ def run(args) -> int:
     return 0
 
 
-def _write_gdot(path: Path, cg, fit, form: str) -> None:
+def _write_gdot(path: Path, cg, fit, convention: str) -> None:
     """gdot(x, z) of the (2.1) fit on the CG grid rows z - z0 >= 0 (1/s), atomically."""
     import h5py
     import numpy as np
@@ -86,11 +87,11 @@ def _write_gdot(path: Path, cg, fit, form: str) -> None:
         raise UserError(f"--gdot: the W(z) fit failed ({fit.band.reason}); no shear rate to write")
     z = cg.z - fit.z0
     rows = z >= 0
-    gdot = fitted_shear_rate(cg.x, z[rows], fit, convention=form)
+    gdot = fitted_shear_rate(cg.x, z[rows], fit, convention=convention)
     with atomic_path(path) as tmp:
         with h5py.File(tmp, "w") as h5:
             h5.create_dataset("x", data=cg.x).attrs["units"] = "m"
             h5.create_dataset("z", data=z[rows]).attrs["units"] = "m (above z0)"
             h5.create_dataset("gdot", data=gdot).attrs["units"] = "1/s"
-            h5.attrs.update({"form": form, "W_top": fit.band.W_top, "H": fit.band.H, "alpha": fit.band.alpha,
+            h5.attrs.update({"convention": convention, "W_top": fit.band.W_top, "H": fit.band.H, "alpha": fit.band.alpha,
                              "z0": fit.z0, "U": float(np.mean(np.abs(fit.U))), "xc": float(np.mean(fit.xc))})

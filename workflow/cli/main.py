@@ -1,9 +1,11 @@
-"""The `wetshear` command line: a thin dispatcher over one module per command group.
+"""The `wetshear` command line: a thin dispatcher over one module per command.
 
-Each command module defines ``add_arguments(parser)`` and ``run(args) -> int``.
-Bad input is reported as one line ``wetshear: error: ...`` with exit code 2; modules
-signal it by raising ``UserError`` (or ValueError / FileNotFoundError with a message
-that names the offending file, field or value).
+Each command module defines ``add_arguments(parser)`` and ``run(args) -> int``.  Bad input is
+reported as one line ``wetshear CMD: error: ...`` with exit code 2: modules signal it by raising
+``UserError`` (workflow.errors; the errors that continuum/ and coarse_grain/ raise deliberately
+on bad input are converted where the command calls them, ``user_errors``), and argparse's own
+errors (an unknown option, a value outside its choices) take the same one-line form.  Any
+other exception is a bug and propagates with its traceback.
 """
 from __future__ import annotations
 
@@ -13,40 +15,45 @@ import sys
 
 from workflow.errors import UserError
 
-# command name -> (module, one-line help).  Modules are imported lazily so that
-# `wetshear --help` stays fast and a broken optional part cannot break the others.
+# command name -> (module, one-line help).  The pipeline's stages (docs/workflow.md) are the
+# commands dem, cg, fit, calibrate, continuum, study, variants and report; the modules are
+# imported when the parser is built (every command exists: a missing module is an error).
 COMMANDS: dict[str, tuple[str, str]] = {
-    "continuum": ("workflow.cli.continuum", "solve the full (2D) or simplified (1D) continuum model"),
-    "analytic": ("workflow.cli.analytic", "analytical drift or diffusion solution of the simplified model"),
     "dem": ("workflow.cli.dem", "run a split-bottom DEM scene on LIGGGHTS (dem run SCENE)"),
     "cg": ("workflow.cli.cg", "coarse-grain LIGGGHTS dumps into HDF5 fields"),
     "fit": ("workflow.cli.fit", "fit v_y(x) by erf -> W(z) and (W_top, H, alpha)"),
     "calibrate": ("workflow.cli.calibrate", "calibrate C_liq of the continuum model against a DEM run"),
-    "report": ("workflow.cli.report", "write the validation report of a run"),
+    "continuum": ("workflow.cli.continuum", "the calibrated continuum runs of a run (continuum RUN), or the "
+                  "full (2D) / simplified (1D) continuum model on its own (continuum --model ...)"),
     "study": ("workflow.cli.study", "speed-accuracy study of every tier"),
+    "variants": ("workflow.cli.variants", "calibrate and score the beyond-the-paper variants of a run"),
+    "report": ("workflow.cli.report", "write the validation report of a run"),
     "predict": ("workflow.cli.predict", "pick the cheapest tier within a tolerance"),
     "dem-settings": ("workflow.cli.dem_settings", "the DEM's speed-accuracy trade over scored DEM runs "
                      "(seed spread, settings against the finest)"),
     "render": ("workflow.cli.render", "picture (PNG) or movie of the DEM snapshots, rendered with OVITO"),
+    "analytic": ("workflow.cli.analytic", "analytical drift or diffusion solution of the simplified model"),
     "export": ("workflow.cli.export", "ship a finished run's reference data (validation/SCENE)"),
     "reference-report": ("workflow.cli.reference_report", "rebuild a scene's report from its shipped reference data"),
 }
 
 
+class _Parser(argparse.ArgumentParser):
+    """argparse with the project's one-line error form: ``PROG: error: MESSAGE``, exit 2."""
+
+    def error(self, message: str):
+        self.exit(2, f"{self.prog}: error: {message}\n")
+
+
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(
+    parser = _Parser(
         prog="wetshear",
         description="Liquid migration in sheared wet granular media: DEM (LIGGGHTS), "
         "coarse graining, continuum drift/diffusion model and validation.",
     )
-    sub = parser.add_subparsers(dest="command", metavar="COMMAND")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
     for name, (modname, helptext) in COMMANDS.items():
-        try:
-            mod = importlib.import_module(modname)
-        except ModuleNotFoundError as exc:
-            if exc.name != modname:
-                raise
-            continue  # command not built yet
+        mod = importlib.import_module(modname)
         p = sub.add_parser(name, help=helptext, description=helptext)
         mod.add_arguments(p)
         p.set_defaults(_run=mod.run)
@@ -61,7 +68,7 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     try:
         return int(args._run(args) or 0)
-    except (UserError, ValueError, FileNotFoundError, KeyError) as exc:
+    except UserError as exc:
         msg = exc.args[0] if exc.args else str(exc)
         print(f"wetshear {args.command}: error: {msg}", file=sys.stderr)
         return 2

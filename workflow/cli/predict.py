@@ -8,7 +8,6 @@ import json
 import sys
 from pathlib import Path
 
-from workflow import layout
 from workflow.errors import UserError
 
 
@@ -57,6 +56,7 @@ def run(args) -> int:
     if args.study:
         path = Path(args.study)
     elif args.run:
+        from workflow import layout
         from workflow.cli.run_arg import resolve_run
         path = layout.study_file(resolve_run(args.run, need=None))
     else:

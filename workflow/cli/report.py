@@ -14,12 +14,12 @@ def add_arguments(p):
 
 
 def run(args) -> int:
-    from workflow.report.build import build_report
     from workflow.cli.run_arg import resolve_run
+    from workflow.report.build import build_report
 
     run_dir = resolve_run(args.run, need=layout.calibrated_file,
                           what="calibrated continuum runs; run `wetshear calibrate RUN` then "
-                               "`wetshear calibrate RUN --continuum`")
+                               "`wetshear continuum RUN`")
     out = build_report(run_dir, paper=args.paper)
     print(out)
     print(layout.report_dir(run_dir) / "metrics.json")

@@ -61,7 +61,7 @@ def build_report(run: Path, *, out_dir: Path | None = None, paper: bool | None =
 
     Qc_dem = regrid(cont["Q"], cont["x"], cont["z"], dem.x, dem.z)
     if Qc_dem.shape != dem.Q.shape:
-        raise UserError(f"{layout.continuum_dir(run)}/calibrated.h5: {Qc_dem.shape[0]} times but the DEM has "
+        raise UserError(f"{layout.calibrated_file(run)}: {Qc_dem.shape[0]} times but the DEM has "
                         f"{dem.Q.shape[0]}; rerun `wetshear continuum RUN`")
     cmp = compare_fields(dem.x, dem.z, dem.t, dem.Q, Qc_dem, dem.Lx, H=dem.H)
     rdir = Path(out_dir) if out_dir is not None else layout.report_dir(run)

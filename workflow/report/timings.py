@@ -20,11 +20,6 @@ from workflow.analysis.inputs import read_json
 STAGES = ("dem", "cg", "fit", "calibrate", "continuum", "study", "variants", "report")
 
 
-def timings_dir(run: Path) -> Path:
-    """Where the pipeline records each stage's wall time (timings/STAGE.json {"wall_s": s})."""
-    return Path(run) / "timings"
-
-
 @dataclass
 class StageTimes:
     """stage -> wall seconds, and the timing files that could not be read."""
@@ -52,10 +47,9 @@ def recorded_timings(run: Path) -> StageTimes:
     """The timing files of ``run``: the pipeline's stages in order, then any further ones
     (dem_NAME, cg_NAME, fit_NAME of the other DEM sizes the study scores), sorted."""
     out = StageTimes()
-    tdir = timings_dir(run)
-    extra = sorted(p.stem for p in tdir.glob("*.json") if p.stem not in STAGES)
+    extra = sorted(p.stem for p in layout.timings_dir(run).glob("*.json") if p.stem not in STAGES)
     for st in (*STAGES, *extra):
-        p = tdir / f"{st}.json"
+        p = layout.timing_file(run, st)
         if not p.exists():
             continue
         try:
