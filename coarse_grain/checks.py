@@ -9,7 +9,7 @@ column (docs/coarse_graining.md, "Checks").  Rules:
 
 - every value used is finite;
 - radius / diameter, mass / density, film volume, bridge share and bridge volume V_b are
-  >= 0 (m, kg, kg/m^3, m^3);
+  >= 0 (m, kg, kg/m^3, m^3), round-off below zero (ROUNDOFF_RTOL) aside;
 - ids and types are integers;
 - a position (x / xu / xs, y ..., z ...; both bridge ends) lies inside the box of its
   snapshot up to the periodic wrap: along a periodic axis any finite value (the fields
@@ -51,8 +51,16 @@ def _raise_first(snap: Snapshot, bad: list[tuple[str, np.ndarray, str]]) -> None
     raise DumpFormatError(f"{snap.row_where(row)}, column {col + 1} '{name}' = {value!r}: {rule}{more}")
 
 
+#: a value this far below zero, relative to the largest magnitude in its column, counts as zero:
+#: the plugin's film bookkeeping leaves round-off such as -1.3e-26 m^3 beside films of 6.4e-11 m^3
+#: (demo scene, 218 atoms of one snapshot); a real negative value is many orders larger
+ROUNDOFF_RTOL = 1e-12
+
+
 def _nonneg(v: np.ndarray) -> np.ndarray:
-    return ~(v >= 0.0)  # NaN too
+    finite = np.isfinite(v)
+    scale = float(np.max(np.abs(v[finite]))) if finite.any() else 0.0
+    return ~(v >= -ROUNDOFF_RTOL * scale)  # NaN too
 
 
 def _not_finite(v: np.ndarray) -> np.ndarray:
