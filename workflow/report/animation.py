@@ -75,6 +75,8 @@ def fields_frames(dem, Qc_dem, cmp, dpi: int = GIF_DPI) -> list[np.ndarray]:
         for k in range(n):
             update(k)
             fig.canvas.draw()
+            if k == 0:                          # the layout of frame 0 holds for all: freeze it
+                fig.set_layout_engine("none")
             frames.append(np.asarray(fig.canvas.buffer_rgba())[..., :3].copy())
     finally:
         plt.close(fig)

@@ -72,6 +72,8 @@ def build_report(run: Path, *, out_dir: Path | None = None, paper: bool | None =
     extra = (paper_section(dem, load_calibration(run), rdir, read_json(cj, "DEM run summary") if cj.exists() else None)
              if wanted(dem, paper) else None)
     figs += extra.figs if extra else []
+    from workflow.report.pictures import pictures_section     # DEM snapshots (OVITO), Q/Q0 animation
+    pictures = pictures_section(run, rdir, dem, Qc_dem, cmp)
 
     times = stage_walls(run, cal, cont, study)
     times.walls["report"] = time.perf_counter() - t_start
@@ -80,7 +82,7 @@ def build_report(run: Path, *, out_dir: Path | None = None, paper: bool | None =
         metrics["paper_comparison"] = extra.metrics
     with report_file(rdir / "metrics.json") as tmp:
         tmp.write_text(json.dumps(metrics, indent=2) + "\n")
-    page = render_html(run, metrics, cal, study, variants, figs, sections=[extra.html] if extra else ())
+    page = render_html(run, metrics, cal, study, variants, figs, sections=[pictures] + ([extra.html] if extra else []))
     with report_file(rdir / "index.html") as tmp:
         tmp.write_text(page)
     return rdir / "index.html"

@@ -12,6 +12,7 @@ import base64
 import html
 from pathlib import Path
 
+from workflow.errors import UserError
 from workflow.report import render_dem
 from workflow.report.animation import write_fields_animation
 
@@ -32,7 +33,10 @@ def snapshots_html(run: Path, rdir: Path) -> str:
     reason = render_dem.ovito_missing_reason()
     if reason:
         return f"<p>The DEM snapshots are left out: {html.escape(reason)}.</p>"
-    dumps = render_dem.main_dumps(run)
+    try:
+        dumps = render_dem.main_dumps(run)
+    except UserError as exc:                   # e.g. the dumps were deleted to save space
+        return f"<p>The DEM snapshots are left out: {html.escape(str(exc))}.</p>"
     first, last = render_dem.first_and_last(dumps)
     figs = []
     for dump, name in ((first, "dem_first.png"), (last, "dem_last.png")):

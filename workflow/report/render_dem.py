@@ -2,7 +2,7 @@
 headless with OVITO's Python module (optional extra ``viz``: `make viz` or `pip install .[viz]`)
 and its Tachyon ray tracer.
 
-What is drawn (docs/workflow.md, "Pictures of the DEM"):
+What is drawn (docs/workflow.md, "Pictures"):
 - free particles (type 1) coloured by v_y on a diverging map symmetric about 0, from -V/2 to +V/2
   (the wall speeds), in mm/s; drawn at ``PARTICLE_SCALE`` of their radius so that the bridges
   between them can be seen;
@@ -42,13 +42,15 @@ GREY_PLUS = (0.72, 0.72, 0.74)       # glued, x > 0 half (type 3)
 NL = 1e-12                           # m^3 per nL
 RENDER_SIZE = (1600, 700)            # pixels of the Tachyon image (margins are cropped)
 MOVIE_SIZE = (1200, 525)             # the same for each frame of a movie
-COMPOSE_DPI = 130                    # the picture is 10 in wide: 1300 px
+COMPOSE_DPI = 130                    # the picture is WIDTH_IN wide: 1300 px
+WIDTH_IN = 10.0                      # picture width (in)
+IMAGE_ASPECT = 0.455                 # height / width of the rendering's area in the picture
+EXTRA_IN = 1.55                      # title, colour bars and the grey-walls line below (in)
 TILT_DEG = 30.0                      # camera elevation above the horizontal
 FOV_DEG = 20.0                       # OVITO's perspective field of view
 FRAME = 0.62                         # camera distance in bed widths / tan(fov)
 VY_CMAP = "RdBu_r"                   # diverging, symmetric about v_y = 0
 VB_CMAP = "viridis"
-AMBIENT_OCCLUSION = False            # True: softer depth cues, about 10x the render time
 
 
 class OvitoMissing(UserError):
@@ -239,7 +241,7 @@ def _viewport(pipe):
                     camera_pos=tuple(centre - dist * direction))
 
 
-def _render_rgb(vp, frame: int, size) -> np.ndarray:
+def _render_rgb(vp, frame: int, size, ao: bool = False) -> np.ndarray:
     """(h, w, 3) uint8 Tachyon rendering of animation frame ``frame``, white margins cropped."""
     import tempfile
 
@@ -249,7 +251,7 @@ def _render_rgb(vp, frame: int, size) -> np.ndarray:
     with tempfile.TemporaryDirectory(prefix="wetshear-render-") as tmp:
         f = Path(tmp) / "frame.png"
         vp.render_image(size=tuple(size), filename=str(f), background=(1, 1, 1), frame=frame,
-                        renderer=TachyonRenderer(ambient_occlusion=AMBIENT_OCCLUSION, antialiasing_samples=4))
+                        renderer=TachyonRenderer(ambient_occlusion=ao, antialiasing_samples=4))
         rgb = np.asarray(Image.open(f).convert("RGB"))
     ink = np.any(rgb < 250, axis=2)
     rows, cols = np.flatnonzero(ink.any(axis=1)), np.flatnonzero(ink.any(axis=0))
@@ -268,13 +270,11 @@ def _compose(rgb: np.ndarray, info: dict, dump: Dump, n_bridges: int, title: str
     from matplotlib.cm import ScalarMappable
 
     vy_norm, vy_cmap, vb_norm, vb_cmap = _colours(info)
-    h, w = rgb.shape[:2]
-    width_in = 10.0
-    img_h = width_in * h / w
-    fig = plt.figure(figsize=(width_in, img_h + 1.55), dpi=dpi)
-    H = img_h + 1.55
+    img_h = WIDTH_IN * IMAGE_ASPECT
+    H = img_h + EXTRA_IN
+    fig = plt.figure(figsize=(WIDTH_IN, H), dpi=dpi)
     ax = fig.add_axes([0.0, 1.25 / H, 1.0, img_h / H])
-    ax.imshow(rgb, interpolation="antialiased")
+    ax.imshow(rgb, interpolation="antialiased")          # aspect kept: white bands fill the rest
     ax.set_axis_off()
     head = title or f"{info.get('scene', '')}: t = {dump.t_s:.1f} s of shear (step {dump.step})"
     fig.text(0.5, 1 - 0.08 / H, f"{head}, {n_bridges} wet bridges", ha="center", va="top", fontsize=11)
@@ -294,6 +294,11 @@ def _compose(rgb: np.ndarray, info: dict, dump: Dump, n_bridges: int, title: str
     return out
 
 
+def picture_size(dpi: int = COMPOSE_DPI) -> tuple[int, int]:
+    """(width, height) in pixels of a picture written at ``dpi``."""
+    return round(WIDTH_IN * dpi), round((WIDTH_IN * IMAGE_ASPECT + EXTRA_IN) * dpi)
+
+
 def _write_png(img: np.ndarray, out: Path) -> None:
     from PIL import Image
 
@@ -303,10 +308,11 @@ def _write_png(img: np.ndarray, out: Path) -> None:
 
 
 def render_png(run: Path, out: Path, t_s: float | None = None, size=RENDER_SIZE,
-               title: str | None = None, dpi: int = COMPOSE_DPI, dump: Dump | None = None
-               ) -> tuple[Path, Dump, float]:
+               title: str | None = None, dpi: int = COMPOSE_DPI, dump: Dump | None = None,
+               ao: bool = False) -> tuple[Path, Dump, float]:
     """Render the dump of ``run`` nearest ``t_s`` (s since shear start; None: the last), or
-    ``dump``, to ``out``, a picture 10 in wide at ``dpi``.
+    ``dump``, to ``out``, a picture 10 in wide at ``dpi``; ``ao``: ambient occlusion (softer
+    depth cues; measured 4.6x the render time on the demo dump).
 
     Returns (out, dump, wall seconds).  Raises OvitoMissing without OVITO."""
     require_ovito()
@@ -320,7 +326,7 @@ def render_png(run: Path, out: Path, t_s: float | None = None, size=RENDER_SIZE,
     try:
         vp = _viewport(pipe)
         n_b = int(pipe.compute(0).attributes["Bridges"])
-        img = _compose(_render_rgb(vp, 0, size), info, dump, n_b, title, dpi)
+        img = _compose(_render_rgb(vp, 0, size, ao), info, dump, n_b, title, dpi)
     finally:
         pipe.remove_from_scene()
     out = Path(out)
@@ -329,7 +335,7 @@ def render_png(run: Path, out: Path, t_s: float | None = None, size=RENDER_SIZE,
 
 
 def render_movie(run: Path, out: Path, stride: int = 1, size=MOVIE_SIZE, fps: int = 6,
-                 progress=None) -> tuple[Path, int, float]:
+                 progress=None, ao: bool = False) -> tuple[Path, int, float]:
     """Render every ``stride``-th main dump of ``run`` as a movie: .gif or .mp4 (workflow/report/movie.py).
     Returns (out, frames, wall seconds)."""
     require_ovito()
@@ -355,7 +361,7 @@ def render_movie(run: Path, out: Path, stride: int = 1, size=MOVIE_SIZE, fps: in
         vp = _viewport(pipe)
         for k, d in enumerate(dumps):
             n_b = int(pipe.compute(k).attributes["Bridges"])
-            frames.append(_compose(_render_rgb(vp, k, size), info, d, n_b))
+            frames.append(_compose(_render_rgb(vp, k, size, ao), info, d, n_b))
             if progress:
                 progress(k + 1, len(dumps))
     finally:
