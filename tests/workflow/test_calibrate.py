@@ -1,4 +1,5 @@
 """C_liq calibration on a synthetic continuum truth (known C_liq) and its uncertainty."""
+import math
 import sys
 from pathlib import Path
 
@@ -13,11 +14,14 @@ sys.path.insert(0, str(Path(__file__).parent))   # works with any pytest --impor
 from wf_synthetic import make_run  # noqa: E402
 
 
-@pytest.mark.parametrize("C_true", [0.7, 2.0])
-def test_recovers_c_liq_within_1_percent(tmp_path, C_true):
-    run = make_run(tmp_path / "syn", C_true=C_true, noise=0.003)
+@pytest.mark.parametrize("C_erf", [0.7, 2.0])
+def test_recovers_c_liq_within_1_percent(tmp_path, C_erf):
+    run = make_run(tmp_path / "syn", C_true=C_erf, noise=0.003)     # a truth in the erf convention
     dem = load(run)
-    cal = calibrate(dem, nx=60, nz=24)
+    cal = calibrate(dem, nx=60, nz=24, estimators=("field",))
+    C_true = C_erf / math.sqrt(2)                                    # C_liq is the paper's convention
+    assert cal.convention == "paper" and cal.C_liq_erf == pytest.approx(math.sqrt(2) * cal.C_liq)
+    assert not cal.smoothing["applied"]               # a hand-written field (no kernel): compared as is
     assert abs(cal.C_liq - C_true) / C_true < 0.01
     # a real uncertainty: positive, small, and covering the truth within 5 sigma
     assert 0 < cal.C_liq_err < 0.05 * C_true
@@ -28,8 +32,8 @@ def test_recovers_c_liq_within_1_percent(tmp_path, C_true):
 
 def test_noise_raises_the_uncertainty(tmp_path):
     # the Gauss-Newton error grows with the noise (~ linearly); the reported error is never below it
-    lo = calibrate(load(make_run(tmp_path / "a", noise=0.01)), nx=60, nz=24)
-    hi = calibrate(load(make_run(tmp_path / "b", noise=0.05)), nx=60, nz=24)
+    lo = calibrate(load(make_run(tmp_path / "a", noise=0.01)), nx=60, nz=24, estimators=("field",))
+    hi = calibrate(load(make_run(tmp_path / "b", noise=0.05)), nx=60, nz=24, estimators=("field",))
     assert hi.C_liq_err_jacobian > 3 * lo.C_liq_err_jacobian
     for c in (lo, hi):
         assert c.C_liq_err >= c.C_liq_err_jacobian and c.C_liq_err_bootstrap > 0

@@ -72,7 +72,8 @@ def test_synthetic_chain(tmp_path):
     run = make_run(root / "syn", C_true=1.5, noise=0.003)
     ws(["calibrate", "syn", "--profile", "measured"], root)       # the erf-fit W(z) of fit.json ...
     m_meas = json.loads((run / "calibrate" / "calibration.json").read_text())
-    assert m_meas["profile"] == "measured" and abs(m_meas["C_liq"] - 1.5) / 1.5 < 0.02
+    C_paper = 1.5 / math.sqrt(2)      # the truth's C = 1.5 is in the erf convention; C_liq is the paper's
+    assert m_meas["profile"] == "measured" and abs(m_meas["C_liq"] - C_paper) / C_paper < 0.02
     ws(["calibrate", "syn"], root)                                  # ... and the (2.1) fit (auto)
     r = ws(["continuum", "syn", "--nx", "50"], root, check=False)  # the stage takes no solver option
     assert r.returncode == 2 and "--nx" in r.stderr and len(r.stderr.splitlines()) == 1
@@ -96,7 +97,7 @@ def test_synthetic_chain(tmp_path):
     assert bad["stage"] == "fit" and bad["path"] == str(run / "timings" / "fit.json") and "JSON" in bad["reason"]
     assert f"Unreadable timing files (left out of the table): {run / 'timings' / 'fit.json'}: not valid JSON" \
         in (run / "report" / "index.html").read_text()
-    assert abs(m["C_liq"] - 1.5) / 1.5 < 0.01
+    assert abs(m["C_liq"] - C_paper) / C_paper < 0.01
     # the continuum truth is reproduced by the calibrated full model at both heights
     assert max(m["x_c_rel_error"].values()) < 0.02
     st = json.loads((run / "continuum" / "study.json").read_text())

@@ -247,35 +247,69 @@ def fit_unit_solver(dem, setup: ContinuumSetup, unit_solve, *, c_lo: float, c_hi
     return fit, forward_wall, info, hi
 
 
-def calibrate(dem, *, nx: int = 120, nz: int = 48, W_min: float = W_MIN, convention: str = "erf",
+def calibrate(dem, *, nx: int = 120, nz: int = 48, W_min: float = W_MIN, convention: str = "paper",
               initial: str = "dem", profile: str = "auto", c_lo: float = 1e-2, c_hi: float = 1e2, n_s: int = 320,
-              n_boot: int = 200, margin: float = SURFACE_MARGIN) -> CalibrationRecord:
+              n_boot: int = 200, margin: float = SURFACE_MARGIN, smooth: bool = True,
+              estimators=("field", "drain", "xc", "micro"), required=(), run_dir=None) -> CalibrationRecord:
     """Calibrate C_liq of ``dem`` (workflow.analysis.inputs.DemData); returns the calibration
-    record (``.to_json()``: the calibration.json content)."""
+    record (``.to_json()``: the calibration.json content).
+
+    C_liq is the ``field`` estimator (workflow.analysis.estimators.field: the kernel-consistent
+    fit of the whole field; ``smooth=False``: the continuum regridded, unsmoothed), always in the
+    paper's convention of (2.2) whatever ``convention`` the continuum was solved in (only
+    C_liq gdot enters, so C_paper = C k/k_paper; C_liq_erf = sqrt(2) C_liq); the other
+    ``estimators`` (drain, xc, micro) are evaluated beside it; one in ``required`` that cannot
+    run (micro without burst dumps) is an error, the others are listed as unavailable."""
+    from dataclasses import replace as _replace
+
+    from workflow.analysis import estimators as est
+    from workflow.analysis.estimators.model import build_context
+    from workflow.analysis.estimators.result import PAPER_OVER_ERF
+
     if not (0 < c_lo < c_hi):
         raise UserError(f"C_liq bounds must satisfy 0 < lo < hi, got {c_lo}, {c_hi}")
     t0 = time.perf_counter()
+    if run_dir is None and dem.paths.get("run_json"):
+        from pathlib import Path
+        run_dir = Path(dem.paths["run_json"]).parent.parent
     setup = build_setup(dem, nx=nx, nz=nz, W_min=W_min, convention=convention, initial=initial,
                         profile=profile)
-
-    def unit_solve(s):
-        res = solve_setup(setup, s, C_liq=1.0, scheme="fast")
-        return np.asarray(res.Q), dict(getattr(res, "info", {}) or {})
-
-    fit, forward_wall, info, hi = fit_unit_solver(dem, setup, unit_solve, c_lo=c_lo, c_hi=c_hi, n_s=n_s,
-                                                  n_boot=n_boot, margin=margin)
+    names = ["field"] + [n for n in estimators if n != "field"]
+    hi = c_hi
+    for attempt in range(3):                    # extend the range if the field optimum sits at the top
+        ctx = build_context(dem, run_dir, setup, smooth=smooth, c_lo=c_lo, c_hi=hi, n_s=n_s, n_boot=n_boot,
+                            margin=margin)
+        field = est.run(ctx, ["field"])[0]["field"]
+        f = field.extras["fit"]
+        if not (f["at_bound"] and f["C"] >= hi / 1.02) or attempt == 2:
+            break
+        hi *= 10
+    done, missing = est.run(ctx, names[1:], required=required)
+    done = {"field": field, **done}
+    k = ctx.to_paper
+    fit = FitResult(**{**f, **{key: f[key] * k for key in ("C", "C_err", "C_err_jacobian", "C_err_bootstrap")}})
     sc = dem.scales
+    what = ("continuum coarse-grained with the CG kernel and averaged over each CG window's dumps"
+            if ctx.smooth else "continuum regridded on the CG points (no smoothing)")
+    smoothing = {"applied": ctx.smooth, "requested": smooth, "note": ctx.smoothing_note,
+                 "kernel_width": ctx.kernel.width if ctx.kernel else None,
+                 "kernel_cut": ctx.kernel.cut if ctx.kernel else None,
+                 "wall": ctx.kernel.wall if ctx.kernel else None, "window_times": ctx.subtimes_note,
+                 "units": "d_p"}
     return CalibrationRecord(
         C_liq=fit.C, C_liq_err=fit.C_err, C_liq_err_jacobian=fit.C_err_jacobian,
         C_liq_err_bootstrap=fit.C_err_bootstrap,
         C_liq_m2=sc.c_liq_to_si(fit.C), C_liq_err_m2=sc.c_liq_to_si(fit.C_err),
         units="C_liq non-dimensional (C_liq/d_p^2); *_m2 in m^2",
         objective="least squares of Q/Q0, continuum vs DEM, every CG point with "
-                  f"{margin} <= z <= H-{margin} (d_p), every snapshot after shear start",
-        fit=fit, bounds=[c_lo, hi], setup=setup.record(), margin=margin, t=dem.t.tolist(),
-        Q0=dem.Q0, V=dem.V, W_top=dem.W_top, H_fit=dem.H_fit, alpha=dem.alpha, **dem.fit_err,
+                  f"{margin} <= z <= H-{margin} (d_p), every snapshot after shear start; " + what,
+        fit=fit, bounds=[c_lo, hi], setup=_replace(setup.record(), convention="paper"), margin=margin,
+        t=dem.t.tolist(), Q0=dem.Q0, V=dem.V, W_top=dem.W_top, H_fit=dem.H_fit, alpha=dem.alpha, **dem.fit_err,
         band_fit_ok=dem.band_fit_ok, band_fit_note=dem.band_fit_note, profile=setup.profile,
         W_rows=setup.W_rows.tolist(), z_rows=setup.z.tolist(), scales=sc.as_attrs(),
-        forward_solve_wall_s=forward_wall,
-        forward_solve_info={k: v for k, v in info.items() if isinstance(v, (int, float, str, bool))},
-        wall_s=time.perf_counter() - t0, inputs=dem.paths)
+        forward_solve_wall_s=ctx.solve_wall_s.get("W*1", float("nan")), forward_solve_info=ctx.solve_info,
+        wall_s=time.perf_counter() - t0, inputs=dem.paths,
+        convention="paper", fit_convention=convention, C_liq_erf=field.C_liq_erf,
+        C_liq_err_erf=field.C_liq_err * PAPER_OVER_ERF,
+        smoothing=smoothing, estimators={n: r.to_json() for n, r in done.items()},
+        estimators_unavailable=missing)

@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import json
 import math
-from dataclasses import asdict, dataclass, fields
+from dataclasses import MISSING, asdict, dataclass, field, fields
 from pathlib import Path
 
 from workflow.errors import UserError
@@ -169,6 +169,14 @@ class CalibrationRecord:
     forward_solve_info: dict
     wall_s: float
     inputs: dict
+    # C_liq estimators (workflow.analysis.estimators); absent from older files (read as defaults)
+    convention: str | None = None      # of C_liq, C_liq_err, fit.C and setup (now always "paper");
+    fit_convention: str | None = None  # older files: the setup's. The prefactor the continuum was solved with
+    C_liq_erf: float | None = None     # the same diffusivity in the erf convention (= sqrt(2) C_liq)
+    C_liq_err_erf: float | None = None
+    smoothing: dict = field(default_factory=dict)      # the kernel-consistent comparison used
+    estimators: dict = field(default_factory=dict)     # name -> EstimatorResult.to_json()
+    estimators_unavailable: dict = field(default_factory=dict)   # name -> why it could not run
 
     def to_json(self) -> dict:
         out = {f.name: getattr(self, f.name) for f in fields(self)}
@@ -179,10 +187,13 @@ class CalibrationRecord:
     @classmethod
     def from_json(cls, path: Path) -> "CalibrationRecord":
         d = read_json(path, "calibration; run `wetshear calibrate RUN_DIR`")
-        vals = {f.name: _field(d, f.name, path) for f in fields(cls)}
+        vals = {f.name: _field(d, f.name, path) for f in fields(cls)
+                if f.name in d or (f.default is MISSING and f.default_factory is MISSING)}
         try:
             vals["fit"] = FitResult(**vals["fit"])
             vals["setup"] = SetupRecord(**vals["setup"])
+            for key in ("convention", "fit_convention"):
+                vals.setdefault(key, vals["setup"].convention)
         except TypeError as exc:
             raise UserError(f"{path}: field 'fit' or 'setup' does not match what `wetshear calibrate` "
                             f"writes ({exc})") from None

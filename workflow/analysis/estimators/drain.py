@@ -1,0 +1,66 @@
+"""drain: the liquid left in the band centre as a function of time.
+
+D(t) = mean of Q/Q0 over the CG points with |x| < W(z)/sqrt(2) (inside the maximum of the
+drift E(x) = (C/2) x exp(-x^2/W^2), MODEL.md 2: the part of the band the drift empties) and
+margin <= z <= H - margin (1 d_p from plate and surface), for the DEM and for the
+kernel-consistent continuum (estimators.model); C by least squares of D over the windows after
+the initial one.  One number per window, so the noise of the field averages out and the
+estimate leans on the drain rate only.  Conditioning: W(z) scaled by 1.1 / 0.9 in both the
+continuum's gdot and the region.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from workflow.analysis.estimators.fitting import fit_scalar, near
+from workflow.analysis.estimators.result import EstimatorResult, relative_change
+
+SCALES = (1.1, 0.9)
+
+
+def region(ctx, factor: float = 1.0) -> np.ndarray:
+    """(nz, nx) mask of the band centre on the DEM grid."""
+    dem = ctx.dem
+    W = np.asarray(ctx.setup.W_at(dem.z), float) * factor
+    rows = (dem.z >= ctx.margin) & (dem.z <= dem.H - ctx.margin)
+    mask = rows[:, None] & (dem.x[None, :] < W[:, None] / math.sqrt(2))
+    if not mask.any():
+        raise ValueError("drain: no CG point in the band centre |x| < W/sqrt(2)")
+    return mask
+
+
+def curve(Q: np.ndarray, mask: np.ndarray, Q0: float) -> np.ndarray:
+    """D(t) = mean of Q/Q0 over ``mask`` for Q (nt, nz, nx)."""
+    return (Q * mask).sum(axis=(1, 2)) / mask.sum() / Q0
+
+
+def residual_fn(ctx, factor: float = 1.0):
+    dem = ctx.dem
+    mask = region(ctx, factor)
+    rows = np.flatnonzero(mask.any(axis=1))
+    m = mask[rows]
+    data = curve(dem.Q[:, rows, :], m, dem.Q0)
+    model = ctx.model(factor)
+
+    def residual(C):
+        return (curve(model.predict(C, rows), m, dem.Q0) - data)[1:, None]
+    return residual, data
+
+
+def estimate(ctx) -> EstimatorResult:
+    res, data = residual_fn(ctx)
+    fit = fit_scalar(res, c_lo=ctx.c_lo, c_hi=ctx.c_hi, n_boot=ctx.n_boot)
+    cond = {}
+    for f in SCALES:
+        alt = fit_scalar(residual_fn(ctx, f)[0], n_boot=0, **near(ctx, fit.C))
+        cond[f"W*{f:g}"] = relative_change(alt.C, fit.C)
+    k = ctx.to_paper
+    model = (res(fit.C)[:, 0] + data[1:]).tolist()
+    return EstimatorResult(
+        name="drain", C_liq=fit.C * k, C_liq_err=fit.C_err * k, conditioning=cond,
+        extras={"fit": fit.as_dict(), "t": ctx.dem.t.tolist(), "D_dem": data.tolist(),
+                "D_model": [float(data[0])] + model, "region": "|x| < W(z)/sqrt(2), "
+                f"{ctx.margin} <= z <= H - {ctx.margin}"},
+        method="least squares of the band-centre liquid D(t) = <Q/Q0> over |x| < W(z)/sqrt(2)")

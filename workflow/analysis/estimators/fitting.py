@@ -1,0 +1,110 @@
+"""One-parameter least-squares fit of C_liq with its uncertainty (shared by the estimators).
+
+``residual(C) -> (nt, m)``: model minus data at every snapshot (rows) and observation
+(columns).  C is found by a scan of ``n_grid`` log-spaced values in [c_lo, c_hi] and, for a
+smooth objective, bounded Brent on log C between the scan's neighbours (else a parabola through
+the scan's three best points).  Uncertainty = the larger of (a) the Gauss-Newton error
+sqrt(s^2 / J^T J), J = dr/dC, s^2 the residual variance (smooth objectives only) and (b) the
+standard deviation of the estimates over ``n_boot`` bootstrap resamples of the snapshots
+(each refitted on a fine grid, parabola-refined), which also covers noise correlated inside
+one snapshot.  The same scheme as workflow.analysis.calibrate.fit_c_liq, for any residual.
+"""
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import asdict, dataclass
+
+import numpy as np
+
+
+@dataclass
+class ScalarFit:
+    C: float
+    C_err: float
+    C_err_jacobian: float
+    C_err_bootstrap: float
+    rss: float
+    n_points: int
+    n_snapshots: int
+    rms_residual: float
+    at_bound: bool
+    bootstrap_samples: int
+
+    def as_dict(self) -> dict:
+        return {k: (float(v) if isinstance(v, (float, np.floating)) else v) for k, v in asdict(self).items()}
+
+
+def sse_table(residual: Callable, C_values) -> np.ndarray:
+    """(nC, nt) sum of squared residuals per snapshot."""
+    rows = []
+    for c in np.atleast_1d(C_values):
+        r = residual(float(c))
+        rows.append(np.einsum("ij,ij->i", r, r))
+    return np.array(rows)
+
+
+def _parabola(obj: np.ndarray, lgrid: np.ndarray, k: np.ndarray) -> np.ndarray:
+    """log C at the vertex of the parabola through obj[.., k-1 : k+2] (k clipped inside)."""
+    k = np.clip(k, 1, lgrid.size - 2)
+    rows = np.arange(obj.shape[0])
+    y0, y1, y2 = (obj[rows, k + d] for d in (-1, 0, 1))
+    den = y0 - 2 * y1 + y2
+    shift = np.where(den > 0, 0.5 * (y0 - y2) / np.where(den > 0, den, 1), 0.0)
+    return lgrid[k] + np.clip(shift, -1, 1) * (lgrid[1] - lgrid[0])
+
+
+def fit_scalar(residual: Callable, *, c_lo: float, c_hi: float, n_grid: int = 241, n_boot: int = 200,
+               smooth: bool = True, seed: int = 0, boot_span: float = 3.0) -> ScalarFit:
+    """Least-squares C of ``residual`` (see the module docstring)."""
+    from scipy.optimize import minimize_scalar
+
+    grid = np.geomspace(c_lo, c_hi, n_grid)
+    S = sse_table(residual, grid)                                   # (n_grid, nt)
+    tot = S.sum(axis=1)
+    k = int(np.argmin(tot))
+    if smooth:
+        a, b = grid[max(k - 1, 0)], grid[min(k + 1, grid.size - 1)]
+        res = minimize_scalar(lambda lc: float(np.sum(residual(math.exp(lc)) ** 2)),
+                              bounds=(math.log(a), math.log(b)), method="bounded", options={"xatol": 1e-7})
+        C = float(math.exp(res.x))
+    else:
+        C = float(math.exp(_parabola(tot[None, :], np.log(grid), np.array([k]))[0]))
+        C = min(max(C, c_lo), c_hi)
+    at_bound = bool(C <= c_lo * 1.02 or C >= c_hi / 1.02)
+    r0 = residual(C)
+    nt = r0.shape[0]
+    r0 = r0.ravel()
+    n = r0.size
+    err_j = float("nan")
+    if smooth:
+        h = 1e-4 * C
+        J = ((residual(C + h) - residual(C - h)) / (2 * h)).ravel()
+        s2 = float(r0 @ r0) / max(n - 1, 1)
+        jj = float(J @ J)
+        err_j = math.sqrt(s2 / jj) if jj > 0 else float("inf")
+    err_b = float("nan")
+    if nt >= 3 and n_boot > 0:
+        if smooth:          # a fine grid around C (the objective is smooth and well-behaved)
+            fine = C * np.geomspace(1 / boot_span, boot_span, 161)
+            fine = fine[(fine >= c_lo) & (fine <= c_hi)]
+            Sf = sse_table(residual, fine)
+        else:               # the whole scan: an ill-conditioned objective may jump far
+            fine, Sf = grid, S
+        rng = np.random.default_rng(seed)
+        idx = rng.integers(0, nt, size=(n_boot, nt))
+        w = np.zeros((n_boot, nt))
+        np.add.at(w, (np.repeat(np.arange(n_boot), nt), idx.ravel()), 1.0)
+        obj = w @ Sf.T
+        est = np.exp(_parabola(obj, np.log(fine), np.argmin(obj, axis=1)))
+        err_b = float(np.std(est, ddof=1))
+    errs = [e for e in (err_j, err_b) if math.isfinite(e)]
+    err = max(errs) if errs else float("nan")
+    return ScalarFit(C=C, C_err=err, C_err_jacobian=err_j, C_err_bootstrap=err_b, rss=float(r0 @ r0), n_points=n,
+                     n_snapshots=int(nt), rms_residual=math.sqrt(float(r0 @ r0) / n) if n else float("nan"),
+                     at_bound=at_bound, bootstrap_samples=n_boot if math.isfinite(err_b) else 0)
+
+
+def near(ctx, C: float, span: float = 4.0, n_grid: int = 41) -> dict:
+    """Scan settings for a refit expected close to C (a conditioning variant of a smooth fit)."""
+    return {"c_lo": max(ctx.c_lo, C / span), "c_hi": min(ctx.c_hi, C * span), "n_grid": n_grid}
