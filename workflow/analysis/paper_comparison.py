@@ -93,6 +93,21 @@ def peak_width(x, Q, q0, eps=0.0) -> np.ndarray:
     return np.where(den > 0, np.sqrt(var), np.nan)
 
 
+def kernel_matrix(x, w: float = 1.0, cut: float = 3.0, Lx: float | None = None) -> np.ndarray:
+    """(nx, nx) smoothing of a profile on the cell centres x (uniform, in [0, Lx]) by the CG
+    kernel along x: a Gaussian of std w (d_p) cut at cut w (MODEL.md 4), mirrored at the slit
+    x = 0 (symmetry) and at the wall x = Lx (the CG's mirror wall treatment), rows normalised so
+    that a uniform profile stays uniform.  Applied to the continuum before its peak width and
+    height are set against the DEM's, whose Q carries that kernel."""
+    x = np.asarray(x, float)
+    Lx = float(x[-1] + 0.5 * (x[1] - x[0])) if Lx is None else Lx
+    K = np.zeros((x.size, x.size))
+    for img in (x, -x, 2 * Lx - x):                        # the profile and its two mirror images
+        d = x[:, None] - img[None, :]
+        K += np.where(np.abs(d) <= cut * w, np.exp(-0.5 * (d / w) ** 2), 0.0)
+    return K / K.sum(axis=1, keepdims=True)
+
+
 def peak_height(Q, q0) -> np.ndarray:
     """Largest excess (max_x Q - q0) / q0 over the last axis."""
     return (np.max(np.asarray(Q, float), axis=-1) - q0) / q0
@@ -232,15 +247,21 @@ def compare_with_paper(dem, cal, complete: dict | None = None, *, heights=PAPER_
     # -- peak numbers at the last window (and their spread over the last windows)
     tail = slice(max(0, tp.size - LAST_WINDOWS), tp.size)
     Qp_last = np.stack([res_p.Q[il, r] for r in rows_p])                 # (nh, nxp)
+    Kp, Kd = kernel_matrix(res_p.x, Lx=pr.HALF_WIDTH), kernel_matrix(dem.x, Lx=dem.Lx)
     per_h, prof = {}, {}
     for i, (h, k) in enumerate(zip(hs, keys)):
         q0, eps = base[i]
         wd = peak_width(dem.x, Qh[tail, i], q0, eps)
         hd = peak_height(Qh[tail, i], q0)
-        wp = float(peak_width(res_p.x, Qp_last[i], pr.Q0_PAPER))
-        hp = float(peak_height(Qp_last[i], pr.Q0_PAPER))
-        wc = float(peak_width(dem.x, Qc[-1, i], q0, eps))
-        hc = float(peak_height(Qc[-1, i], q0))
+        Qp_s, Qc_s = Qp_last[i] @ Kp.T, Qc[-1, i] @ Kd.T        # the models seen through the CG kernel
+        wp = float(peak_width(res_p.x, Qp_s, pr.Q0_PAPER))
+        hp = float(peak_height(Qp_s, pr.Q0_PAPER))
+        wc = float(peak_width(dem.x, Qc_s, q0, eps))
+        hc = float(peak_height(Qc_s, q0))
+        raw = {"width_paper_model_raw": _f(peak_width(res_p.x, Qp_last[i], pr.Q0_PAPER)),
+               "height_paper_model_raw": _f(peak_height(Qp_last[i], pr.Q0_PAPER)),
+               "width_calibrated_raw": _f(peak_width(dem.x, Qc[-1, i], q0, eps)),
+               "height_calibrated_raw": _f(peak_height(Qc[-1, i], q0))}
         xd_last = float(xc_dem[i, -1])
         far_d, far_change = far_field_change(dem.x, Qh[-1, i], Qh[0, i], xd_last, float(wd[-1]), dem.Lx)
         far_p, far_change_p = far_field_change(res_p.x, Qp_last[i], np.full(res_p.x.size, pr.Q0_PAPER),
@@ -259,9 +280,11 @@ def compare_with_paper(dem, cal, complete: dict | None = None, *, heights=PAPER_
             "height_paper_model": _f(hp), "height_calibrated": _f(hc),
             "far_field_from_x_dem": _f(far_d), "far_field_change_dem": _f(far_change),
             "far_field_from_x_paper_model": _f(far_p), "far_field_change_paper_model": _f(far_change_p),
+            **raw,
         }
         prof[k] = {"x_dem": dem.x, "Q_dem": Qh[-1, i] / q0, "Q_dem_0": Qh[0, i] / q0,
-                   "x_paper": res_p.x, "Q_paper": Qp_last[i] / pr.Q0_PAPER, "Q_cal": Qc[-1, i] / q0}
+                   "x_paper": res_p.x, "Q_paper": Qp_last[i] / pr.Q0_PAPER, "Q_cal": Qc[-1, i] / q0,
+                   "Q_paper_smoothed": Qp_s / pr.Q0_PAPER, "Q_cal_smoothed": Qc_s / q0}
 
     # -- peak locus at the last window, bulk rows
     bulk = (dem.z >= SURFACE_MARGIN) & (dem.z <= dem.H - SURFACE_MARGIN)
@@ -351,13 +374,15 @@ def criteria(m: dict) -> dict:
             out[f"dem_peak_wider_than_{model}_{k}"] = _verdict(
                 r, None if r is None else r - 1 > 2 * (s or 0.0),
                 "sigma_DEM / sigma_model - 1 > 2 x the spread of sigma_DEM over the last "
-                f"{LAST_WINDOWS} windows (sigma: RMS width of Q - Q0_z(1+eps_z) > 0)", spread=s)
+                f"{LAST_WINDOWS} windows (sigma: RMS width of Q - Q0_z(1+eps_z) > 0; the model seen through "
+                "the CG kernel, std 1 d_p along x)", spread=s, raw_ratio=_ratio(p["width_dem"], p[f"width_{model}_raw"]))
             r = _ratio(p["height_dem"], p[f"height_{model}"])
             s = _ratio(p["height_dem_spread"], p[f"height_{model}"])
             out[f"dem_peak_lower_than_{model}_{k}"] = _verdict(
                 r, None if r is None else 1 - r > 2 * (s or 0.0),
                 "1 - h_DEM / h_model > 2 x the spread of h_DEM over the last windows "
-                "(h: largest (Q - Q0)/Q0)", spread=s)
+                "(h: largest (Q - Q0)/Q0; the model through the CG kernel)", spread=s,
+                raw_ratio=_ratio(p["height_dem"], p[f"height_{model}_raw"]))
         c, e = p["far_field_change_dem"], p["eps_z"]
         out[f"far_field_unchanged_{k}"] = _verdict(
             c, None if c is None else abs(c) <= e,

@@ -14,6 +14,7 @@ def add_arguments(p):
     p.add_argument("--limit-mb", type=float, default=20.0, help="fail if DEST would exceed this (default 20 MB)")
     p.add_argument("--pipeline-command", metavar="CMD",
                    help="the command that made the run, for README.md (default: make validate SCENE=...)")
+    p.add_argument("--note", metavar="TEXT", help="a line for README.md's 'How it was made' (e.g. why a flag was set)")
     p.add_argument("--no-check", action="store_true", help="skip re-deriving fit and calibration from the "
                    "float32 fields (the check is on by default)")
 
@@ -28,7 +29,7 @@ def run(args) -> int:
     run_dir = resolve_run(args.run, need=lambda r: layout.report_dir(r) / "metrics.json",
                           what="the run's report; run `make validate SCENE=...` first")
     m = export_run(run_dir, args.dest, limit_bytes=int(args.limit_mb * 1e6), force=args.force,
-                   pipeline_command=args.pipeline_command, check=not args.no_check)
+                   pipeline_command=args.pipeline_command, check=not args.no_check, note=args.note)
     worst = max((v["rel_diff"] or 0.0 for v in m["float32_check"].values()), default=None)
     print(f"wetshear export: wrote {args.dest}: {len(m['files'])} files, {m['total_bytes'] / 1e6:.3g} MB "
           f"(fields {m['fields']['bytes_out'] / 1e6:.3g} MB from {m['fields']['bytes_in'] / 1e6:.3g} MB), "

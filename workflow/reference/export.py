@@ -73,7 +73,7 @@ def _write_json(path: Path, data) -> None:
 
 
 def export_run(run: Path, dest: Path, *, limit_bytes: int = LIMIT_BYTES, force: bool = False,
-               pipeline_command: str | None = None, check: bool = True) -> dict:
+               pipeline_command: str | None = None, check: bool = True, note: str | None = None) -> dict:
     """Export ``run`` into ``dest`` (see the module docstring); returns the manifest (export.json)."""
     t0 = time.perf_counter()
     run, dest = Path(run), Path(dest)
@@ -129,6 +129,7 @@ def export_run(run: Path, dest: Path, *, limit_bytes: int = LIMIT_BYTES, force: 
                     "float32_check": check_res, "limit_bytes": limit_bytes,
                     "pipeline_command": pipeline_command or f"make validate SCENE={run.name}"}
         commit = provenance.code_commit(records["run.json"].get("scene_file"))
+        commit["scene"] = provenance.scene_file_commit(run.name, commit.get("dem_commit"))
         manifest["commit"] = commit
         files = sorted(p for p in tmp.rglob("*") if p.is_file())
         manifest["files"] = [{"name": str(p.relative_to(tmp)), "bytes": p.stat().st_size, "sha256": _sha256(p)}
@@ -137,7 +138,7 @@ def export_run(run: Path, dest: Path, *, limit_bytes: int = LIMIT_BYTES, force: 
         manifest["wall_s"] = time.perf_counter() - t0
         readme = provenance.readme(run.name, records["run.json"], records["complete.json"], records["fit.json"],
                                    records["calibration.json"], records["metrics.json"], timings, manifest, commit,
-                                   manifest["pipeline_command"])
+                                   manifest["pipeline_command"], note)
         (tmp / "README.md").write_text(readme)
         _write_json(tmp / "export.json", manifest)
         total = sum(p.stat().st_size for p in tmp.rglob("*") if p.is_file())

@@ -16,6 +16,19 @@ def _git(*args) -> str | None:
     return out.stdout.strip() if out.returncode == 0 else None
 
 
+def scene_file_commit(scene: str, dem_commit: str | None) -> dict:
+    """The last commit that changed dem_inputs/scenes/SCENE.toml, and whether the DEM commit's
+    version of that file differs from it (a DEM run from a worktree whose scene file was edited
+    before the edit was committed)."""
+    rel = f"dem_inputs/scenes/{scene}.toml"
+    last = _git("log", "-1", "--format=%H", "--", rel)
+    same = None
+    if last and dem_commit:
+        a, b = _git("show", f"{last}:{rel}"), _git("show", f"{dem_commit}:{rel}")
+        same = a == b
+    return {"scene_file": rel, "scene_file_commit": last, "scene_file_same_at_dem_commit": same}
+
+
 def code_commit(scene_file: str | None) -> dict:
     """The commit of the code: that of the git worktree the DEM's scene file lives in (a DEM
     run from another worktree of this repository, ``git worktree list``), else this checkout's
@@ -40,6 +53,17 @@ def code_commit(scene_file: str | None) -> dict:
     return out
 
 
+def _scene_line(commit: dict) -> str:
+    sc = commit.get("scene")
+    if not sc or not sc.get("scene_file_commit"):
+        return ""
+    if sc.get("scene_file_same_at_dem_commit") is False:
+        return (f" The scene file differs there from its version of commit `{sc['scene_file_commit'][:12]}` "
+                f"(the last change of `{sc['scene_file']}`): the DEM ran with an edit committed later; the "
+                "values as run are those of run.json.")
+    return f" Scene file as of commit `{sc['scene_file_commit'][:12]}`."
+
+
 def _hms(s) -> str:
     if not isinstance(s, (int, float)):
         return "n/a"
@@ -47,7 +71,7 @@ def _hms(s) -> str:
 
 
 def readme(scene: str, rj: dict, cj: dict, fit: dict, cal: dict, metrics: dict, timings: dict, manifest: dict,
-           commit: dict, pipeline_command: str) -> str:
+           commit: dict, pipeline_command: str, note: str | None = None) -> str:
     """README.md of validation/SCENE from the run's records and the export manifest."""
     d_p = rj["d_p"]
     mach = cj.get("machine") or {}
@@ -67,7 +91,7 @@ def readme(scene: str, rj: dict, cj: dict, fit: dict, cal: dict, metrics: dict, 
         "## How it was made",
         "",
         f"- Code: commit `{commit.get('dem_commit')}` ({commit.get('dem_commit_subject')}; "
-        f"{commit.get('dem_commit_source')}).",
+        f"{commit.get('dem_commit_source')})." + _scene_line(commit),
         f"- DEM: `wetshear dem run {scene} --np {cj.get('ranks')}`: {cj.get('steps')} steps of "
         f"{cj.get('atoms')} atoms in {_hms(cj.get('wall_time_s'))} on {cj.get('ranks')} ranks, "
         f"{(cj.get('particle_steps_per_s') or 0) / 1e6:.3g} M particle-steps/s, finished "
@@ -79,6 +103,10 @@ def readme(scene: str, rj: dict, cj: dict, fit: dict, cal: dict, metrics: dict, 
         f"- Export: `wetshear export runs/{scene} validation/{scene}` at commit `{commit.get('export_head')}`"
         + ("" if commit.get("export_tree_clean") else " (with uncommitted changes in the working tree)")
         + f", {manifest['wall_s']:.3g} s.",
+    ]
+    if note:
+        lines += [f"- Note: {note}"]
+    lines += [
         "",
         "## Files",
         "",

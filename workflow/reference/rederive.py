@@ -59,15 +59,27 @@ def rederive_fit(run: Path, fit_ref: dict) -> dict:
 
 def rederive_calibration(run: Path, cal_ref: dict) -> dict:
     """calibration.json of ``run`` (its cg/fields.h5 and cg/fit.json) with the settings
-    ``cal_ref`` records."""
+    ``cal_ref`` records: the continuum set-up and the convention the fit was solved in
+    (``fit_convention``, else the set-up's), the bounds, margin, bootstrap count and the
+    kernel smoothing of the continuum; only the field estimator (C_liq itself; the others
+    need the DEM dumps, which are not shipped)."""
+    import inspect
+
     from workflow.analysis.calibrate import calibrate
     from workflow.analysis.inputs import load
 
     st = cal_ref["setup"]
-    return calibrate(load(run), nx=st["nx"], nz=st["nz"], W_min=st["W_min"], convention=st["convention"],
-                     initial=st["initial"], profile=st["profile"], c_lo=cal_ref["bounds"][0],
-                     c_hi=cal_ref["bounds"][1], n_boot=cal_ref["fit"]["bootstrap_samples"],
-                     margin=cal_ref["margin"]).to_json()
+    kw = dict(nx=st["nx"], nz=st["nz"], W_min=st["W_min"], convention=cal_ref.get("fit_convention") or st["convention"],
+              initial=st["initial"], profile=st["profile"], c_lo=cal_ref["bounds"][0], c_hi=cal_ref["bounds"][1],
+              n_boot=cal_ref["fit"]["bootstrap_samples"], margin=cal_ref["margin"])
+    params = inspect.signature(calibrate).parameters
+    if "smooth" in params and isinstance(cal_ref.get("smoothing"), dict):
+        kw["smooth"] = bool(cal_ref["smoothing"].get("requested", True))
+    if "estimators" in params:
+        kw["estimators"] = ("field",)
+    if "run_dir" in params:
+        kw["run_dir"] = Path(run)
+    return calibrate(load(run), **kw).to_json()
 
 
 def _number(d: dict, dotted: str):

@@ -93,7 +93,9 @@ def fig_profiles(m: dict, curves: dict, out: Path) -> Path:
         a.plot(p["x_dem"], p["Q_dem"], "k.", ms=3, label="DEM")
         a.plot(p["x_dem"], p["Q_dem_0"], color="0.7", lw=1, label="DEM first window")
         a.plot(p["x_paper"], p["Q_paper"], "C3--", lw=1, label="paper model")
+        a.plot(p["x_paper"], p["Q_paper_smoothed"], "C3:", lw=1.2, label="paper model, CG kernel")
         a.plot(p["x_dem"], p["Q_cal"], "C0-", label="calibrated model")
+        a.plot(p["x_dem"], p["Q_cal_smoothed"], "C0:", lw=1.2, label="calibrated, CG kernel")
         top = max(np.nanmax(p["Q_dem"]), np.nanmax(p["Q_cal"])) * 1.3
         if np.nanmax(p["Q_paper"]) > top:
             a.set_ylim(0, top)
@@ -134,7 +136,8 @@ def section_html(m: dict) -> str:
         "x_c: thresholded centroid (4.1); DEM and calibrated model at the heights by linear interpolation "
         "between CG rows, threshold Q0_z (1 + eps_z) of the first CG window; paper model: the full model (3.1) "
         "with C* = 3.099 (paper convention), the paper's (2.1) fit, uniform Q0, 400 x 100 cells, at its grid "
-        "rows nearest the heights.</p>",
+        "rows nearest the heights. Peak widths and heights of the models are taken after smoothing them with "
+        "the CG kernel (Gaussian, std 1 d_p along x), as the DEM field is; the raw ratios are listed too.</p>",
         _table([["W_top", f["W_top"], p["W_top"]], ["H (2.1)", f["H"], p["H"]], ["alpha", f["alpha"], p["alpha"]]]
                + [[f"W({v['z']:g})", v["W_run_fit"], v["W_paper_fit"]] for v in ph.values()],
                ["(2.1) fit", "this run", "paper"]),
@@ -148,8 +151,9 @@ def section_html(m: dict) -> str:
                ["height", "x_c(t_max) DEM", "paper model (computed)", "paper (reported, t*=72)",
                 "calibrated model", "mean |DEM - paper model| / paper model", "mean |DEM - calibrated| / calibrated"]),
         "<p>The paper's reported DEM behaviour (MODEL.md 5), each as a measured number against a stated rule:</p>",
-        _table([[esc(k), v["value"], v["holds"], esc(v["rule"])] for k, v in m["criteria"].items()],
-               ["claim", "measured", "holds", "rule"]),
+        _table([[esc(k), v["value"], v["holds"], v.get("raw_ratio"), esc(v["rule"])]
+                for k, v in m["criteria"].items()],
+               ["claim", "measured", "holds", "unsmoothed model", "rule"]),
     ]
     rows = []
     if cost.get("dem_wall_s"):
