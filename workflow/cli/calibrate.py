@@ -17,7 +17,8 @@ def add_arguments(p):
     p.add_argument("run", metavar="RUN", help="run directory (runs/SCENE) or scene name")
     p.add_argument("--nx", type=int, default=120, help="continuum cells in x over L/2 (default 120)")
     p.add_argument("--nz", type=int, default=48, help="continuum cells in z over H (default 48)")
-    add_convention(p, "erf", ", erf being the derivative of the fitted v_y")
+    add_convention(p, "paper", ", erf being the derivative of the fitted v_y; C_liq is reported in the paper's "
+                   "convention either way, C_liq_erf = sqrt(2) C_liq beside it")
     p.add_argument("--initial", choices=("dem", "uniform"), default="dem",
                    help="continuum initial state: the DEM one (default) or uniform Q0")
     p.add_argument("--profile", choices=("auto", "fit21", "measured"), default="auto",
@@ -25,7 +26,16 @@ def add_arguments(p):
                         "when it is sane, default)")
     p.add_argument("--c-range", default="0.01,100", help="search range of C_liq* (default 0.01,100)")
     p.add_argument("--bootstrap", type=int, default=200, help="bootstrap samples over snapshots (default 200)")
-    p.add_argument("--json", action="store_true", help="print the result as JSON")
+    p.add_argument("--estimators", metavar="LIST", default=None,
+                   help="C_liq estimators to evaluate beside the field fit: comma-separated among field, drain, "
+                        "xc, micro, or all (default all; micro needs the burst dumps, and is skipped with a note "
+                        "when they are missing unless named here)")
+    p.add_argument("--no-smooth", action="store_true",
+                   help="compare the continuum with the CG fields without applying the CG kernel and the time "
+                        "windows to it (the old comparison)")
+    p.add_argument("--json", action="store_true",
+                   help='print {"convention": "paper", "estimators": {NAME: {"C_liq", "C_liq_err", "conditioning", '
+                        '...}}} (calibration.json holds the same)')
 
 
 def run(args) -> int:
@@ -37,16 +47,29 @@ def run(args) -> int:
 
     run_dir = resolve_run(args.run, need=layout.fit_file, what="W(z) fit; run `wetshear fit RUN_DIR`")
     dem = load(run_dir)
+    from workflow.analysis.estimators import NAMES, parse_names
+
+    names = parse_names(args.estimators) if args.estimators is not None else list(NAMES)
     cal = calibrate(dem, nx=args.nx, nz=args.nz, convention=args.convention, initial=args.initial,
-                    profile=args.profile,
-                    c_lo=lo, c_hi=hi, n_boot=args.bootstrap).to_json()
+                    profile=args.profile, c_lo=lo, c_hi=hi, n_boot=args.bootstrap, smooth=not args.no_smooth,
+                    estimators=names, required=names if args.estimators is not None else ()).to_json()
     write_json(layout.calibration_file(run_dir), cal)
     if args.json:
-        json.dump(cal, sys.stdout, indent=2)
+        out = {"convention": cal["convention"], "estimators": {n: cal["estimators"][n] for n in names
+                                                               if n in cal["estimators"]}}
+        if cal["estimators_unavailable"]:
+            out["estimators_unavailable"] = cal["estimators_unavailable"]
+        json.dump(out, sys.stdout, indent=2)
         print()
     else:
-        print(f"C_liq* = {cal['C_liq']:.4g} +- {cal['C_liq_err']:.2g}  (C_liq = {cal['C_liq_m2']:.3g} m^2; "
-              f"{cal['fit']['n_snapshots']} snapshots, rms residual {cal['fit']['rms_residual']:.3g} Q0)"
+        print(f"C_liq* = {cal['C_liq']:.4g} +- {cal['C_liq_err']:.2g} (paper convention; erf {cal['C_liq_erf']:.4g}; "
+              f"C_liq = {cal['C_liq_m2']:.3g} m^2; {cal['fit']['n_snapshots']} snapshots, rms residual "
+              f"{cal['fit']['rms_residual']:.3g} Q0, {'kernel-consistent' if cal['smoothing']['applied'] else 'unsmoothed'})"
               + ("  WARNING: at the search bound" if cal["fit"]["at_bound"] else ""))
+        for n, e in cal["estimators"].items():
+            cond = ", ".join(f"{k} {v:+.0%}" for k, v in e["conditioning"].items() if v is not None)
+            print(f"  {n:6s} C_liq* = {e['C_liq']:.4g} +- {e['C_liq_err']:.2g}   conditioning: {cond}")
+        for n, why in cal["estimators_unavailable"].items():
+            print(f"  {n:6s} not evaluated: {why}")
         print(layout.calibration_file(run_dir))
     return 0
