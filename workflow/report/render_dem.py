@@ -312,7 +312,7 @@ def render_png(run: Path, out: Path, t_s: float | None = None, size=RENDER_SIZE,
                ao: bool = False) -> tuple[Path, Dump, float]:
     """Render the dump of ``run`` nearest ``t_s`` (s since shear start; None: the last), or
     ``dump``, to ``out``, a picture 10 in wide at ``dpi``; ``ao``: ambient occlusion (softer
-    depth cues; measured 4.6x the render time on the demo dump).
+    depth cues; 5-11 times the render time, measured on the demo dump).
 
     Returns (out, dump, wall seconds).  Raises OvitoMissing without OVITO."""
     require_ovito()
