@@ -236,6 +236,7 @@ def test_run_dir_shortcuts_use_the_run_layout(dumps, tmp_path):
         (run / "dem" / "dumps" / f.name[:-3]).write_bytes(__import__("gzip").decompress(f.read_bytes()))
     names = ["xi", "yi", "zi", "xj", "yj", "zj", "id_i", "id_j", "periodic", "bridge_volume"]
     (run / "dem" / "run.json").write_text(json.dumps({"dt": 2e-5, "d_p": 0.9e-3, "H": 0.008, "H_bed": 0.0085,
+                                                      "V": 0.01, "L": 0.03, "shear_start_time": 0.01,
                                                       "bridges_columns": names}))
     p = cli("cg", run, "--grid", "60,20", "--window", "3", "--json")
     assert p.returncode == 0, p.stderr
@@ -246,6 +247,11 @@ def test_run_dir_shortcuts_use_the_run_layout(dumps, tmp_path):
     assert len(cg.attrs["bridges_sources"]) == 6
     assert cg.attrs["bridge_columns"] == "xi=1,yi=2,zi=3,xj=4,yj=5,zj=6,idi=7,idj=8,vb=10"
     np.testing.assert_allclose(cg.integral("Q"), cg.scalars["liquid_in_domain"], rtol=1e-9)
+    # the run's wet-contact numbers: the snapshots after the shear start (t = step dt > 0.01 s)
+    from coarse_grain.hdf5 import read_contacts
+    nc = read_contacts(run / "cg" / "fields.h5")
+    assert nc.steps == [1000, 2000, 3000, 4000, 5000] and nc.types == (1,)
+    assert nc.z_edges[0] == 0 and nc.z_edges[-1] == pytest.approx(0.0085) and nc.n_wet_ends.sum() > 0
     p = cli("fit", run)
     assert p.returncode == 0, p.stderr
     fit = json.loads((run / "cg" / "fit.json").read_text())
