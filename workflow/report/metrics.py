@@ -65,6 +65,11 @@ def build_metrics(run: Path, dem, cal: dict, cmp: dict, cont: dict, times: Stage
         "scene": Path(run).name,
         "C_liq": cal["C_liq"], "C_liq_err": cal["C_liq_err"],
         "C_liq_m2": cal["C_liq_m2"], "C_liq_err_m2": cal["C_liq_err_m2"],
+        # C_liq is in the paper's (2.2) convention; C_liq_erf the same diffusivity with 1/sqrt(pi)
+        "C_liq_convention": cal.get("convention") or cal["setup"]["convention"],
+        "C_liq_erf": cal.get("C_liq_erf"), "C_liq_err_erf": cal.get("C_liq_err_erf"),
+        "C_liq_estimators": {n: {k: e.get(k) for k in ("C_liq", "C_liq_err", "C_liq_erf", "conditioning")}
+                             for n, e in (cal.get("estimators") or {}).items()},
         "calibration_rms_residual": cal["fit"]["rms_residual"],
         "fit": {"W_top": dem.W_top, "H": dem.H_fit, "alpha": dem.alpha, **dem.fit_err,
                 "band_fit_ok": dem.band_fit_ok, "band_fit_note": dem.band_fit_note,
