@@ -24,6 +24,7 @@ C_liq_erf = sqrt(2) C_liq.  Errors: bootstrap over burst intervals (hops) and ov
 from __future__ import annotations
 
 import math
+import warnings
 
 import numpy as np
 
@@ -62,7 +63,8 @@ def cg_shear_rate(dem):
     vy = np.asarray(vy, float)
     nt = vy.shape[0]
     late = vy[nt // 2:] if nt > 1 else vy
-    with np.errstate(invalid="ignore"):
+    with warnings.catch_warnings():               # rows above the bed are NaN in every window
+        warnings.simplefilter("ignore", RuntimeWarning)
         v = np.nanmean(late, axis=0)
     x = np.asarray(raw["x_full_m"], float)
     xh, P = fold_matrix(x)
