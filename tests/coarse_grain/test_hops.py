@@ -40,7 +40,8 @@ def _walk_frames(n=400, steps=60, D=2.0e-3, dt=0.01, seed=0):
     e = np.zeros(0, np.int64)
     frames = []
     for k in range(steps + 1):
-        frames.append(Frame(step=k, t=k * dt, ids=ids, type=np.ones(n, np.int64), x=x.copy(), z=z, centre_liquid=np.zeros(n),
+        frames.append(Frame(step=k, t=k * dt, ids=ids, type=np.ones(n, np.int64), x=x.copy(), z=z,
+                            centre_liquid=np.zeros(n),
                             bi=e, bj=e, bx=np.zeros(0), bz=np.zeros(0), vb=np.zeros(0)))
         x = x + np.sqrt(2 * D * dt) * rng.standard_normal(n)
     return frames

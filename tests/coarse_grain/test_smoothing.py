@@ -13,8 +13,9 @@ def test_weights_are_deposit_to_round_off(wall, px):
     g = Grid(-12.15, 12.15, -2.15, 9.0, 160, 70, 5.0, periodic_x=px)
     rng = np.random.default_rng(3)
     # points everywhere, many close to the edges (where the mirror / renormalisation acts)
-    x = np.concatenate([rng.uniform(g.x_lo, g.x_hi, 40), g.x_lo + rng.uniform(0, 0.5, 5), g.x_hi - rng.uniform(0, 0.5, 5)])
-    z = np.concatenate([rng.uniform(g.z_lo, g.z_hi, 40), g.z_lo + rng.uniform(0, 0.5, 5), g.z_hi - rng.uniform(0, 0.5, 5)])
+    edge = lambda lo, hi: np.concatenate([rng.uniform(lo, hi, 40), lo + rng.uniform(0, 0.5, 5),  # noqa: E731
+                                          hi - rng.uniform(0, 0.5, 5)])
+    x, z = edge(g.x_lo, g.x_hi), edge(g.z_lo, g.z_hi)
     wx = kernel_weights(x, Axis(g.x_lo, g.x_hi, g.nx, px), 1.0, wall=wall)
     wz = kernel_weights(z, Axis(g.z_lo, g.z_hi, g.nz), 1.0, wall=wall)
     assert np.allclose(wx.sum(axis=1), 1, atol=1e-13) and np.allclose(wz.sum(axis=1), 1, atol=1e-13)

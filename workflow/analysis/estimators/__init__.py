@@ -25,7 +25,8 @@ def parse_names(text: str) -> list[str]:
         return list(NAMES)
     bad = [n for n in names if n not in NAMES]
     if bad or not names:
-        raise UserError(f"--estimators: unknown estimator(s) {', '.join(bad) or repr(text)} (known: {', '.join(NAMES)})")
+        raise UserError(f"--estimators: unknown estimator(s) {', '.join(bad) or repr(text)} "
+                        f"(known: {', '.join(NAMES)})")
     return names
 
 

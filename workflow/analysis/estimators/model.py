@@ -68,8 +68,10 @@ def read_kernel(dem) -> CGKernel | None:
     L = dem.scales.length_to_nd
     try:
         return CGKernel(width=L(float(a["kernel_width"])), cut=float(a["kernel_cut"]), wall=str(a["wall_treatment"]),
-                        x=Axis(L(float(a["x_lo"])), L(float(a["x_hi"])), int(a["nx"]), bool(a.get("periodic_x", False))),
-                        z=Axis(L(float(a["z_lo"])), L(float(a["z_hi"])), int(a["nz"]), bool(a.get("periodic_z", False))),
+                        x=Axis(L(float(a["x_lo"])), L(float(a["x_hi"])), int(a["nx"]),
+                               bool(a.get("periodic_x", False))),
+                        z=Axis(L(float(a["z_lo"])), L(float(a["z_hi"])), int(a["nz"]),
+                               bool(a.get("periodic_z", False))),
                         x_mid=L(float(a.get("x_mid", 0.0))), half=bool(a.get("half", False)),
                         window=int(a.get("window", 1)))
     except (TypeError, ValueError) as exc:
