@@ -77,9 +77,8 @@ def kernel_weights(points, axis: Axis, width: float, cut: float = DEFAULT_CUT, w
         keep = (cells >= 0) & (cells < n)
         g[:, ~keep] = 0.0
         idx = np.clip(cells, 0, n - 1)
-    onehot = np.zeros((cells.size, n))
-    onehot[np.arange(cells.size), idx] = 1.0
-    W = g @ onehot
+    flat = (np.arange(p.size)[:, None] * n + idx[None, :]).ravel()
+    W = np.bincount(flat, weights=g.ravel(), minlength=p.size * n).reshape(p.size, n)
     tot = W.sum(axis=1)
     empty = tot <= 0
     if np.any(empty):
@@ -136,8 +135,18 @@ def half_cell_x_matrix(src_centres, src_size, axis: Axis, width: float, x_mid: f
 
 
 def apply(Mz: np.ndarray, F: np.ndarray, Mx: np.ndarray) -> np.ndarray:
-    """Mz @ F @ Mx.T over the last two axes of F (..., nz_src, nx_src) (two GEMMs)."""
-    return np.matmul(np.matmul(Mz, F), Mx.T)
+    """Mz @ F @ Mx.T over the last two axes of F (..., nz_src, nx_src): two large GEMMs on one
+    BLAS thread (many small threaded products stall on a busy machine)."""
+    from coarse_grain.blas import single_thread
+
+    F = np.asarray(F, float)
+    lead = F.shape[:-2]
+    nz, nx = F.shape[-2:]
+    with single_thread():
+        G = F.reshape(-1, nx) @ Mx.T                                        # (... nz, nxd)
+        G = G.reshape(-1, nz, Mx.shape[0]).transpose(1, 0, 2).reshape(nz, -1)
+        H = (Mz @ G).reshape(Mz.shape[0], -1, Mx.shape[0]).transpose(1, 0, 2)
+    return np.ascontiguousarray(H).reshape(lead + (Mz.shape[0], Mx.shape[0]))
 
 
 def window_groups(n_snapshots: int, window: int) -> list[np.ndarray]:
