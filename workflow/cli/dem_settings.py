@@ -12,7 +12,8 @@ from pathlib import Path
 
 from workflow.errors import UserError
 
-TABLE_KEYS = ("W_top", "alpha", "C_liq", "drain_late", "bridge_volume_dp3", "wet_contacts_per_particle")
+TABLE_KEYS = ("W_top", "alpha", "C_liq", "drain_late", "drain_late_z3.6", "drain_late_z5.4", "bridge_volume_dp3",
+              "wet_contacts_per_particle", "liquid_drift_max_rel")
 
 
 def add_arguments(p):
@@ -33,24 +34,30 @@ def _fmt(x, digits=3) -> str:
 
 
 def markdown(doc: dict) -> str:
-    """Two Markdown tables: per setting the mean (+- seed std) of each score and the cost; per
-    setting on an axis the difference from the axis' reference, starred when outside the seed
-    spread."""
-    keys = [k for k in TABLE_KEYS if k in doc["scores"]]
-    lines = ["| setting | axis | seeds | " + " | ".join(keys) + " | particle-steps | wall s (load 1 min) | M p-steps/s |",
-             "|" + "---|" * (len(keys) + 6)]
-    for name, g in sorted(doc["settings"].items()):
+    """Three Markdown tables: per setting the mean (+- seed std) of each score; per setting the
+    cost of each run; per setting on an axis the relative difference from the axis' reference,
+    marked * when outside the seed spread (? when undetermined)."""
+    keys = [k for k in TABLE_KEYS if k in doc["scores"]] + [k for k in doc["scores"]
+                                                            if k.startswith("C_liq_") and k != "C_liq_field"]
+    settings = sorted(doc["settings"].items())
+    lines = ["| setting | axis | seeds | " + " | ".join(keys) + " |", "|" + "---|" * (len(keys) + 3)]
+    for name, g in settings:
         cells = []
         for k in keys:
             s = g["scores"][k]
-            cells.append(_fmt(s["mean"]) + (f" +- {_fmt(s['std'], 2)}" if s["n"] > 1 else ""))
-        loads = ", ".join(_fmt(ld[0], 2) for ld in g["cost"]["load_avg_1_5_15"] if ld)
-        walls = ", ".join(f"{w:.0f}" for w in g["cost"]["wall_s"]["values"])
-        rates = ", ".join(f"{r / 1e6:.2f}" for r in g["cost"]["particle_steps_per_s"]["values"])
-        lines.append(f"| {name} | {g['axis']} | {','.join(map(str, g['seeds']))} | " + " | ".join(cells)
-                     + f" | {g['cost']['particle_steps']['mean']:.3g} | {walls} ({loads}) | {rates} |")
+            d = 2 if k == "liquid_drift_max_rel" else 3
+            cells.append(_fmt(s["mean"], d) + (f" +- {_fmt(s['std'], 2)}" if s["n"] > 1 else ""))
+        lines.append(f"| {name} | {g['axis']} | {','.join(map(str, g['seeds']))} | " + " | ".join(cells) + " |")
+    lines += ["", "| setting | particle-steps | wall s per run | M particle-steps/s per run | load (1 min) per run |",
+              "|---|---|---|---|---|"]
+    for name, g in settings:
+        c = g["cost"]
+        loads = ", ".join(_fmt(ld[0], 2) if ld else "-" for ld in c["load_avg_1_5_15"])
+        walls = ", ".join(f"{w:.0f}" for w in c["wall_s"]["values"])
+        rates = ", ".join(f"{r / 1e6:.2f}" for r in c["particle_steps_per_s"]["values"])
+        lines.append(f"| {name} | {c['particle_steps']['mean']:.3g} | {walls} | {rates} | {loads} |")
     lines += ["", "| setting | against | " + " | ".join(keys) + " |", "|" + "---|" * (len(keys) + 2)]
-    for name, g in sorted(doc["settings"].items()):
+    for name, g in settings:
         for axis, c in sorted(g.get("comparisons", {}).items()):
             if c["reference"] == name:
                 continue
@@ -58,7 +65,8 @@ def markdown(doc: dict) -> str:
             for k in keys:
                 d = c["scores"][k]
                 mark = {True: "", False: " *", None: " ?"}[d["within_seed_spread"]]
-                cells.append(f"{_fmt(d['rel'] * 100 if d['rel'] is not None else None, 2)} %{mark}")
+                rel = d["rel"]
+                cells.append(("-" if rel is None else f"{rel * 100:+.2g} %") + mark)
             lines.append(f"| {name} | {c['reference']} ({axis}) | " + " | ".join(cells) + " |")
     return "\n".join(lines)
 

@@ -8,7 +8,8 @@ from pathlib import Path
 
 from workflow.atomic import atomic_path
 
-PANELS = (("C_liq", "C* (field fit)"), ("W_top", "W_top (d_p)"), ("alpha", "alpha"),
+PANELS = (("C_liq", "C* (field fit)"), ("C_liq_drain", "C* (drain)"), ("C_liq_xc", "C* (x_c)"),
+          ("C_liq_micro", "C* (micro)"), ("W_top", "W_top (d_p)"), ("alpha", "alpha"),
           ("drain_late", "band-centre Q/Q0, late"), ("bridge_volume_dp3", "mean bridge volume (d_p^3)"),
           ("wet_contacts_per_particle", "wet contacts per particle"))
 MARKERS = {"baseline": "o", "dt": "s", "L_y": "^", "ranks": "D"}
