@@ -45,9 +45,10 @@ def run(a) -> int:
 
     from continuum import analytic as an
     from continuum.features import accumulated_liquid, peak_location
+    from continuum.grid import centres
 
     kw = dict(W=a.W, C_liq=a.C_liq, V=a.V, Q0=a.Q0, convention=a.convention)
-    x = (np.arange(a.nx) + 0.5) * a.Lx / a.nx
+    x = centres(a.nx, a.Lx)
     t0 = time.perf_counter()
     if a.kind == "drift":
         Q = an.drift_solution(x, np.asarray(times), **kw)

@@ -13,7 +13,8 @@ import numpy as np
 from workflow.report.output import report_file
 
 
-def _save(fig, path: Path) -> Path:
+def save_figure(fig, path: Path) -> Path:
+    """Write ``fig`` as a PNG (90 dpi) to ``path`` atomically (report_file) and close it."""
     import matplotlib.pyplot as plt
 
     with report_file(path) as tmp:
@@ -59,7 +60,7 @@ def fig_velocity(dem, out: Path, W_used=None) -> Path:
     b.set_ylim(0, 1.5 * max(float(np.max(dem.W_z)) if dem.W_z.size else dem.W_top, 1.0))
     b.set_xlabel("z / d_p"); b.set_ylabel("W / d_p"); b.legend(fontsize=7, loc="lower right")
     b.set_title("band width W(z)")
-    return _save(fig, out)
+    return save_figure(fig, out)
 
 
 def fig_fields(dem, Qc_dem, out: Path) -> Path:
@@ -81,7 +82,7 @@ def fig_fields(dem, Qc_dem, out: Path) -> Path:
     ax[2].set_title("continuum - DEM (/Q0)"); ax[2].set_xlabel("x / d_p")
     fig.colorbar(im2, ax=ax[2], shrink=0.8)
     ax[0].set_ylabel("z / d_p")
-    return _save(fig, out)
+    return save_figure(fig, out)
 
 
 def fig_profiles(dem, cmp, Qc_dem, cont, out: Path) -> Path:
@@ -98,7 +99,7 @@ def fig_profiles(dem, cmp, Qc_dem, cont, out: Path) -> Path:
         a.plot(cont["x"], hh["Q_simplified"][-1] / dem.Q0, "C1--", label="simplified 1D")
         a.set_title(f"Q(x) at {key}, t={dem.t[-1]:.1f}"); a.set_xlabel("x / d_p"); a.set_ylabel("Q/Q0")
         a.legend(fontsize=7)
-    return _save(fig, out)
+    return save_figure(fig, out)
 
 
 def _xc(x, Q, q0, eps=0.0):
@@ -141,7 +142,7 @@ def fig_trajectories(dem, cmp, cont, out: Path) -> Path:
     p.set_xlabel("t"); p.set_ylabel("phi / d_p"); p.set_title("accumulated liquid phi(t) (4.2)")
     p.legend(fontsize=6)
     b.set_xlabel("x_c / d_p"); b.set_ylabel("v_c"); b.set_title("peak velocity v_c(x_c)"); b.legend(fontsize=6)
-    return _save(fig, out)
+    return save_figure(fig, out)
 
 
 def fig_split(cont, out: Path) -> Path:
@@ -165,7 +166,7 @@ def fig_split(cont, out: Path) -> Path:
     a.set_xlabel("t"); a.set_ylabel("x_c / d_p"); a.set_title("drift / diffusion split"); a.legend(fontsize=6)
     b.set_xlabel("x / d_p"); b.set_ylabel("Pe = D' xi"); b.set_title("local Peclet number (dot: x_c at last t)")
     b.legend(fontsize=7)
-    return _save(fig, out)
+    return save_figure(fig, out)
 
 
 def fig_locus(cmp, out: Path) -> Path:
@@ -177,7 +178,7 @@ def fig_locus(cmp, out: Path) -> Path:
     a.plot(pl["x_c_dem"], pl["z"], "ko", ms=3, label="DEM")
     a.plot(pl["x_c_cont"], pl["z"], "C0-", label="continuum")
     a.set_xlabel("x_c / d_p"); a.set_ylabel("z / d_p"); a.set_title("peak locus x_c(z), last time"); a.legend()
-    return _save(fig, out)
+    return save_figure(fig, out)
 
 
 def fig_study(study, out: Path) -> Path:
@@ -198,7 +199,7 @@ def fig_study(study, out: Path) -> Path:
             if row == 1:
                 a.set_xlabel("wall time / s (this machine)")
     axs[0, 1].legend(fontsize=6, loc="center left", bbox_to_anchor=(1, 0.5))
-    return _save(fig, out)
+    return save_figure(fig, out)
 
 
 def fig_variants(variants, out: Path) -> Path:
@@ -211,4 +212,4 @@ def fig_variants(variants, out: Path) -> Path:
     a.bar(range(len(names)), errs, color=["0.5"] + [f"C{i}" for i in range(len(names) - 1)])
     a.set_xticks(range(len(names)), names, rotation=15, fontsize=7)
     a.set_ylabel("RMS(Q_cont - Q_DEM)/Q0, all t"); a.set_title("beyond the paper: DEM-continuum error")
-    return _save(fig, out)
+    return save_figure(fig, out)

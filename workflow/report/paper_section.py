@@ -14,7 +14,7 @@ from pathlib import Path
 import numpy as np
 
 from workflow.analysis import paper_comparison as pc
-from workflow.report.figures import _save
+from workflow.report.figures import save_figure
 
 
 @dataclass
@@ -59,7 +59,7 @@ def fig_W_locus(m: dict, curves: dict, out: Path) -> Path:
     b.plot(np.asarray(loc["x_c_calibrated"], float), loc["z"], "C0-", label="calibrated model")
     b.set_xlabel("x_c / d_p"); b.set_ylabel("z / d_p"); b.set_title(f"peak locus x_c(z), t*={m['t_max']:.1f}")
     b.legend(fontsize=7)
-    return _save(fig, out)
+    return save_figure(fig, out)
 
 
 def fig_trajectories(m: dict, curves: dict, out: Path) -> Path:
@@ -79,7 +79,7 @@ def fig_trajectories(m: dict, curves: dict, out: Path) -> Path:
                    label=f"paper: x_c(72) = {pc.PAPER_XC72[k]:g}")
     a.set_xlabel("t* (paper scale: t x 0.360 1/s)"); a.set_ylabel("x_c / d_p")
     a.set_title("peak trajectories against the paper"); a.legend(fontsize=6, ncol=2)
-    return _save(fig, out)
+    return save_figure(fig, out)
 
 
 def fig_profiles(m: dict, curves: dict, out: Path) -> Path:
@@ -104,7 +104,7 @@ def fig_profiles(m: dict, curves: dict, out: Path) -> Path:
         else:
             a.set_title(f"Q(x) at {k}, t*={m['t_max']:.1f}", fontsize=9)
         a.set_xlabel("x / d_p"); a.set_ylabel("Q / Q0"); a.legend(fontsize=7)
-    return _save(fig, out)
+    return save_figure(fig, out)
 
 
 def _num(v, fmt=".4g") -> str:
