@@ -250,7 +250,8 @@ def fit_unit_solver(dem, setup: ContinuumSetup, unit_solve, *, c_lo: float, c_hi
 def calibrate(dem, *, nx: int = 120, nz: int = 48, W_min: float = W_MIN, convention: str = "paper",
               initial: str = "dem", profile: str = "auto", c_lo: float = 1e-2, c_hi: float = 1e2, n_s: int = 320,
               n_boot: int = 200, margin: float = SURFACE_MARGIN, smooth: bool = True,
-              estimators=("field", "drain", "xc", "micro"), required=(), run_dir=None) -> CalibrationRecord:
+              estimators=("field", "drain", "xc", "micro"), required=(), run_dir=None,
+              t_range=None) -> CalibrationRecord:
     """Calibrate C_liq of ``dem`` (workflow.analysis.inputs.DemData); returns the calibration
     record (``.to_json()``: the calibration.json content).
 
@@ -259,7 +260,9 @@ def calibrate(dem, *, nx: int = 120, nz: int = 48, W_min: float = W_MIN, convent
     paper's convention of (2.2) whatever ``convention`` the continuum was solved in (only
     C_liq gdot enters, so C_paper = C k/k_paper; C_liq_erf = sqrt(2) C_liq); the other
     ``estimators`` (drain, xc, micro) are evaluated beside it; one in ``required`` that cannot
-    run (micro without burst dumps) is an error, the others are listed as unavailable."""
+    run (micro without burst dumps) is an error, the others are listed as unavailable.
+    ``t_range`` (T0, T1): fit only the snapshots of shear times [T0, T1] s, the continuum starting
+    from the DEM field at T0 (workflow.analysis.time_window; micro is unaffected)."""
     from dataclasses import replace as _replace
 
     from workflow.analysis import estimators as est
@@ -272,13 +275,19 @@ def calibrate(dem, *, nx: int = 120, nz: int = 48, W_min: float = W_MIN, convent
     if run_dir is None and dem.paths.get("run_json"):
         from pathlib import Path
         run_dir = Path(dem.paths["run_json"]).parent.parent
+    smooth_initial = "level"
+    if t_range is not None:
+        from workflow.analysis.time_window import restrict
+        dem = restrict(dem, *t_range)
+        if dem.raw["t_window_start_s"] > 0:
+            smooth_initial = "dem"              # a drained start: the continuum starts from the DEM field
     setup = build_setup(dem, nx=nx, nz=nz, W_min=W_min, convention=convention, initial=initial,
                         profile=profile)
     names = ["field"] + [n for n in estimators if n != "field"]
     hi = c_hi
     for attempt in range(3):                    # extend the range if the field optimum sits at the top
         ctx = build_context(dem, run_dir, setup, smooth=smooth, c_lo=c_lo, c_hi=hi, n_s=n_s, n_boot=n_boot,
-                            margin=margin)
+                            margin=margin, smooth_initial=smooth_initial)
         field = est.run(ctx, ["field"])[0]["field"]
         f = field.extras["fit"]
         if not (f["at_bound"] and f["C"] >= hi / 1.02) or attempt == 2:
@@ -312,4 +321,4 @@ def calibrate(dem, *, nx: int = 120, nz: int = 48, W_min: float = W_MIN, convent
         convention="paper", fit_convention=convention, C_liq_erf=field.C_liq_erf,
         C_liq_err_erf=field.C_liq_err * PAPER_OVER_ERF,
         smoothing=smoothing, estimators={n: r.to_json() for n, r in done.items()},
-        estimators_unavailable=missing)
+        estimators_unavailable=missing, t_range=list(t_range) if t_range is not None else None)

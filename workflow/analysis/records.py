@@ -177,6 +177,7 @@ class CalibrationRecord:
     smoothing: dict = field(default_factory=dict)      # the kernel-consistent comparison used
     estimators: dict = field(default_factory=dict)     # name -> EstimatorResult.to_json()
     estimators_unavailable: dict = field(default_factory=dict)   # name -> why it could not run
+    t_range: list | None = None        # [T0, T1] s since shear start of a windowed fit (None: whole run)
 
     def to_json(self) -> dict:
         out = {f.name: getattr(self, f.name) for f in fields(self)}

@@ -33,6 +33,10 @@ def add_arguments(p):
     p.add_argument("--no-smooth", action="store_true",
                    help="compare the continuum with the CG fields without applying the CG kernel and the time "
                         "windows to it (the old comparison)")
+    p.add_argument("--t-range", metavar="T0,T1", default=None,
+                   help="fit only shear times T0..T1 (seconds since shear start), the continuum starting from "
+                        "the DEM field at T0; written to calibrate/calibration_tT0-T1.json (the run's "
+                        "calibration.json is left alone)")
     p.add_argument("--json", action="store_true",
                    help='print {"convention": "paper", "estimators": {NAME: {"C_liq", "C_liq_err", "conditioning", '
                         '...}}} (calibration.json holds the same)')
@@ -49,11 +53,19 @@ def run(args) -> int:
     dem = load(run_dir)
     from workflow.analysis.estimators import NAMES, parse_names
 
+    t_range = None
+    if args.t_range is not None:
+        from workflow.analysis.time_window import parse_range
+        t_range = parse_range(args.t_range)
     names = parse_names(args.estimators) if args.estimators is not None else list(NAMES)
     cal = calibrate(dem, nx=args.nx, nz=args.nz, convention=args.convention, initial=args.initial,
                     profile=args.profile, c_lo=lo, c_hi=hi, n_boot=args.bootstrap, smooth=not args.no_smooth,
-                    estimators=names, required=names if args.estimators is not None else ()).to_json()
-    write_json(layout.calibration_file(run_dir), cal)
+                    estimators=names, required=names if args.estimators is not None else (),
+                    t_range=t_range).to_json()
+    out_file = layout.calibration_file(run_dir)
+    if t_range is not None:
+        out_file = out_file.with_name(f"calibration_t{t_range[0]:g}-{t_range[1]:g}.json")
+    write_json(out_file, cal)
     if args.json:
         out = {"convention": cal["convention"], "estimators": {n: cal["estimators"][n] for n in names
                                                                if n in cal["estimators"]}}
@@ -71,5 +83,5 @@ def run(args) -> int:
             print(f"  {n:6s} C_liq* = {e['C_liq']:.4g} +- {e['C_liq_err']:.2g}   conditioning: {cond}")
         for n, why in cal["estimators_unavailable"].items():
             print(f"  {n:6s} not evaluated: {why}")
-        print(layout.calibration_file(run_dir))
+        print(out_file)
     return 0
