@@ -23,6 +23,8 @@ COMMANDS: dict[str, tuple[str, str]] = {
     "cg": ("workflow.cli.cg", "coarse-grain LIGGGHTS dumps into HDF5 fields"),
     "fit": ("workflow.cli.fit", "fit v_y(x) by erf -> W(z) and (W_top, H, alpha)"),
     "calibrate": ("workflow.cli.calibrate", "calibrate C_liq of the continuum model against a DEM run"),
+    "ensemble": ("workflow.cli.ensemble", "aggregate the calibrations of a scene's seed runs (mean, standard "
+                 "error, spread over seeds)"),
     "continuum": ("workflow.cli.continuum", "the calibrated continuum runs of a run (continuum RUN), or the "
                   "full (2D) / simplified (1D) continuum model on its own (continuum --model ...)"),
     "study": ("workflow.cli.study", "speed-accuracy study of every tier"),

@@ -1,0 +1,46 @@
+"""Seed ensembles of C_liq (issue 12, section 3; docs/workflow.md "Seeds and ensembles").
+
+``aggregate({run: calibration.json dict})``: per estimator (field, drain, xc, micro) the per-run
+C_liq* and fit errors, and over the runs the mean, the standard error of the mean (std/sqrt(n)),
+the sample std (ddof = 1) and the min and max - the run-to-run spread beside the per-run fit
+errors.  All C_liq* non-dimensional, paper convention of (2.2).
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from workflow.errors import UserError
+
+NAMES = ("field", "drain", "xc", "micro")
+
+
+def aggregate(cals: dict) -> dict:
+    """The ensemble.json content of ``cals`` ({run name: calibration.json dict}, >= 1 run)."""
+    if not cals:
+        raise UserError("ensemble: no calibrated runs to aggregate")
+    out = {}
+    for name in NAMES:
+        runs = [r for r, c in cals.items() if name in c.get("estimators", {})]
+        if not runs:
+            continue
+        c = np.array([float(cals[r]["estimators"][name]["C_liq"]) for r in runs])
+        e = np.array([float(cals[r]["estimators"][name].get("C_liq_err", np.nan)) for r in runs])
+        n = c.size
+        std = float(c.std(ddof=1)) if n > 1 else float("nan")
+        out[name] = {"runs": runs, "C_liq": c.tolist(), "C_liq_err": e.tolist(), "n": n,
+                     "mean": float(c.mean()), "sem": std / np.sqrt(n) if n > 1 else float("nan"),
+                     "std": std, "min": float(c.min()), "max": float(c.max()),
+                     "rel_std": std / float(c.mean()) if n > 1 else float("nan"),
+                     "mean_fit_err": float(np.nanmean(e)) if np.isfinite(e).any() else float("nan")}
+    return {"convention": "paper", "units": "C_liq* non-dimensional (C_liq / d_p^2)",
+            "runs": list(cals), "estimators": out}
+
+
+def spread_text(ens: dict, name: str) -> str:
+    """'0.041 +- 0.004 (std 0.007 over 4 seeds)' for estimator ``name``, '' when absent."""
+    e = ens.get("estimators", {}).get(name)
+    if not e:
+        return ""
+    if e["n"] < 2:
+        return f"{e['mean']:.3g} (1 run)"
+    return f"{e['mean']:.3g} +- {e['sem']:.2g} (std {e['std']:.2g} over {e['n']} seeds)"

@@ -1,0 +1,46 @@
+"""`wetshear ensemble SCENE --seeds 1,2,3`: aggregate the calibrations of the seed runs
+runs/SCENE-sN (each calibrated by `wetshear calibrate`) into runs/SCENE-ensemble/ensemble.json:
+per estimator the mean, standard error and spread over seeds beside the per-run fit errors
+(workflow.analysis.ensemble)."""
+from __future__ import annotations
+
+from workflow import layout
+from workflow.atomic import write_json
+from workflow.errors import UserError
+
+
+def add_arguments(p):
+    p.add_argument("scene", metavar="SCENE", help="scene name; the seed runs are runs/SCENE-sN")
+    p.add_argument("--seeds", required=True, metavar="LIST", help="comma-separated seeds, e.g. 1,2,3")
+    p.add_argument("--extra", default="", metavar="RUNS",
+                   help="further calibrated run names to include (e.g. the scene's default-seed run)")
+
+
+def run(args) -> int:
+    from workflow.analysis.ensemble import NAMES, aggregate, spread_text
+    from workflow.analysis.records import read_json
+
+    try:
+        seeds = [int(s) for s in args.seeds.split(",") if s.strip()]
+    except ValueError:
+        raise UserError(f"--seeds {args.seeds!r}: give comma-separated integers, e.g. 1,2,3") from None
+    if not seeds:
+        raise UserError("--seeds: no seed given")
+    names = [f"{args.scene}-s{s}" for s in seeds] + [r.strip() for r in args.extra.split(",") if r.strip()]
+    cals = {}
+    for name in names:
+        path = layout.calibration_file(layout.runs_root() / name)
+        if not path.is_file():
+            raise UserError(f"{path}: missing; run `wetshear calibrate {name}` first")
+        cals[name] = read_json(path, f"calibration; run `wetshear calibrate {name}`")
+    ens = aggregate(cals)
+    out = layout.runs_root() / f"{args.scene}-ensemble" / "ensemble.json"
+    out.parent.mkdir(parents=True, exist_ok=True)
+    write_json(out, ens)
+    for n in NAMES:
+        if n in ens["estimators"]:
+            e = ens["estimators"][n]
+            print(f"  {n:6s} C_liq* = {spread_text(ens, n)}; min {e['min']:.3g}, max {e['max']:.3g}; "
+                  f"mean fit error {e['mean_fit_err']:.2g}")
+    print(out)
+    return 0
