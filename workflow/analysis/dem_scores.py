@@ -133,11 +133,14 @@ def drain_scores(run: Path, rj: dict, fit: dict) -> dict:
     t_since = t - float(rj["shear_start_time"])
     gdot_c = math.sqrt(2 / math.pi) * float(rj["V"]) / (fit["W_top"] * d_p) * math.exp(-1.5)
     curves = {}
-    for frac in COMPARISON_FRACTIONS:
-        zc = frac * H_fill
-        curves[f"z{zc / d_p:.1f}"] = band_centre_liquid(Q, x, z, W, Q0, [int(np.argmin(np.abs(z - zc)))])
     bulk = (z >= BULK_MARGIN_DP * d_p) & (z <= H_bed - BULK_MARGIN_DP * d_p)
-    curves["bulk"] = band_centre_liquid(Q, x, z, W, Q0, bulk)
+    rows = {f"z{frac * H_fill / d_p:.1f}": [int(np.argmin(np.abs(z - frac * H_fill)))]
+            for frac in COMPARISON_FRACTIONS}
+    for key, sel in {**rows, "bulk": bulk}.items():
+        try:
+            curves[key] = band_centre_liquid(Q, x, z, W, Q0, sel)
+        except ValueError as exc:   # band_centre_liquid's own check: no cell in the band centre
+            raise UserError(f"{path}: drain {key}: {exc} (fit W_top = {fit['W_top']:g} d_p)") from None
     shear_s = float(rj["dump_times_since_shear_start"][-1]) if rj.get("dump_times_since_shear_start") \
         else float(t_since[-1])
     late = t_since >= LATE_FRACTION * shear_s

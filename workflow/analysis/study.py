@@ -30,6 +30,7 @@ from workflow import layout
 from workflow.analysis.cell_problem import CellProblem
 from workflow.analysis.compare import (WALL_MARGIN, default_heights, features, mean_relative_error,
                                        nearest_rows, row_baseline)
+from workflow.errors import UserError
 
 #: the error measures of every tier (study.json "error_ref" / "error_dem" keys)
 QUANTITIES = ("x_c", "phi", "profile")
@@ -206,7 +207,8 @@ def other_dem_profiles(p: Problem, main_scales, other_run: Path):
     o = load(other_run)
     t_o = main_scales.time_to_nd(o.scales.time_to_si(o.t))
     if t_o[-1] < p.t[-1] * 0.999:
-        raise ValueError(f"{other_run}: its DEM ends at t = {t_o[-1]:.3g}, before the study's {p.t[-1]:.3g}")
+        raise UserError(f"--dem-runs {other_run}: its DEM ends at t = {t_o[-1]:.3g}, before the study's "
+                        f"{p.t[-1]:.3g} (non-dimensional, the main run's units); rerun it longer or drop it")
     x_o = main_scales.length_to_nd(o.scales.length_to_si(o.x))
     z_o = main_scales.length_to_nd(o.scales.length_to_si(o.z))
     It = interp_matrix(t_o, p.t)

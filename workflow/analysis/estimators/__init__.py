@@ -32,8 +32,10 @@ def parse_names(text: str) -> list[str]:
 
 def run(ctx, names, *, required=()) -> tuple[dict, dict]:
     """({name: EstimatorResult}, {name: reason}) for ``names``; an estimator that cannot run
-    (micro without burst dumps) is listed with its reason unless it is in ``required``."""
+    (estimators.result.Unavailable: micro without burst dumps, ...) is listed with its reason
+    unless it is in ``required``."""
     from workflow.analysis.estimators import drain, field, micro, xc
+    from workflow.analysis.estimators.result import Unavailable
 
     mods = {"field": field, "drain": drain, "xc": xc, "micro": micro}
     done, missing = {}, {}
@@ -41,7 +43,7 @@ def run(ctx, names, *, required=()) -> tuple[dict, dict]:
         t0 = time.perf_counter()
         try:
             res = mods[name].estimate(ctx)
-        except micro.Unavailable as exc:
+        except Unavailable as exc:
             if name in required:
                 raise UserError(str(exc)) from None
             missing[name] = str(exc)

@@ -15,7 +15,7 @@ import math
 import numpy as np
 
 from workflow.analysis.estimators.fitting import fit_scalar, near
-from workflow.analysis.estimators.result import EstimatorResult, relative_change
+from workflow.analysis.estimators.result import EstimatorResult, Unavailable, relative_change
 
 SCALES = (1.1, 0.9)
 
@@ -27,7 +27,8 @@ def region(ctx, factor: float = 1.0) -> np.ndarray:
     rows = (dem.z >= ctx.margin) & (dem.z <= dem.H - ctx.margin)
     mask = rows[:, None] & (dem.x[None, :] < W[:, None] / math.sqrt(2))
     if not mask.any():
-        raise ValueError("drain: no CG point in the band centre |x| < W/sqrt(2)")
+        raise Unavailable(f"{dem.paths['cg']}: drain: no CG point in the band centre |x| < W/sqrt(2) "
+                          f"with {ctx.margin:g} <= z <= H - {ctx.margin:g} (grid too coarse or bed too shallow)")
     return mask
 
 

@@ -32,14 +32,10 @@ from coarse_grain.dump_reader import DumpFormatError, expand_glob
 from coarse_grain.hops import hop_statistics, read_frames, self_diffusion
 from coarse_grain.smoothing import fold_matrix
 from workflow import layout
-from workflow.analysis.estimators.result import EstimatorResult, relative_change
+from workflow.analysis.estimators.result import EstimatorResult, Unavailable, relative_change
 from workflow.errors import UserError
 
 SCALES = (1.1, 0.9)
-
-
-class Unavailable(Exception):
-    """The run has no burst stage (no dense dumps): the estimator cannot run."""
 
 
 def burst_paths(run_dir) -> tuple[list[str], list[str]]:

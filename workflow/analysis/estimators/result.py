@@ -11,6 +11,12 @@ from workflow.atomic import json_safe
 PAPER_OVER_ERF = math.sqrt(2.0)
 
 
+class Unavailable(Exception):
+    """The run's data cannot give this estimate (no burst dumps, no CG point in the band centre,
+    no liquid peak): estimators.run lists the estimator with the reason, or, when it was asked
+    for by name, raises it as a UserError."""
+
+
 @dataclass
 class EstimatorResult:
     """One estimate of C_liq* (non-dimensional, C_liq/d_p^2).

@@ -18,7 +18,7 @@ import numpy as np
 
 from workflow.analysis.compare import default_heights, features, height_key, nearest_rows, row_baseline
 from workflow.analysis.estimators.fitting import fit_scalar
-from workflow.analysis.estimators.result import EstimatorResult, relative_change
+from workflow.analysis.estimators.result import EstimatorResult, Unavailable, relative_change
 
 SCALES = (1.1, 0.9)
 SHIFT = 0.3          # d_p
@@ -56,7 +56,8 @@ def estimate(ctx) -> EstimatorResult:
     dem = ctx.dem
     rows, base, xd = peak_data(ctx)
     if not np.isfinite(xd[1:]).any():
-        raise ValueError("xc: the DEM has no liquid above the threshold at either height")
+        raise Unavailable(f"{dem.paths['cg']}: xc: the DEM's Q has no liquid above the threshold "
+                          f"(1 + eps) Q0_z at either comparison height after the initial window")
     kw = dict(c_lo=ctx.c_lo, c_hi=ctx.c_hi, smooth=False, n_grid=N_GRID)
     fit = fit_scalar(residual_fn(ctx), n_boot=ctx.n_boot, **kw)
     cond = {}
