@@ -72,17 +72,22 @@ def build_report(run: Path, *, out_dir: Path | None = None, paper: bool | None =
     extra = (paper_section(dem, load_calibration(run), rdir, read_json(cj, "DEM run summary") if cj.exists() else None)
              if wanted(dem, paper) else None)
     figs += extra.figs if extra else []
+    from workflow.report.cliq_section import cliq_section, load_ensemble   # the four C_liq estimators
+    cliq = cliq_section(cal, rdir, load_ensemble(layout.runs_root(), run.name))
+    figs += cliq.figs
     from workflow.report.pictures import pictures_section     # DEM snapshots (OVITO), Q/Q0 animation
     pictures = pictures_section(run, rdir, dem, Qc_dem, cmp)
 
     times = stage_walls(run, cal, cont, study)
     times.walls["report"] = time.perf_counter() - t_start
     metrics = build_metrics(run, dem, cal, cmp, cont, times, study, variants)
+    metrics["C_liq_estimators"] = cliq.metrics
     if extra:
         metrics["paper_comparison"] = extra.metrics
     with report_file(rdir / "metrics.json") as tmp:
         tmp.write_text(json.dumps(metrics, indent=2) + "\n")
-    page = render_html(run, metrics, cal, study, variants, figs, sections=[pictures] + ([extra.html] if extra else []))
+    page = render_html(run, metrics, cal, study, variants, figs,
+                       sections=[pictures, cliq.html] + ([extra.html] if extra else []))
     with report_file(rdir / "index.html") as tmp:
         tmp.write_text(page)
     return rdir / "index.html"

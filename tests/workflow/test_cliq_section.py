@@ -1,0 +1,25 @@
+"""The report's C_liq section on the shipped paper-width calibration and a synthetic ensemble."""
+import json
+from pathlib import Path
+
+from workflow.report.cliq_section import cliq_section, load_ensemble
+
+ROOT = Path(__file__).resolve().parents[2]
+
+
+def test_section_on_the_shipped_calibration(tmp_path):
+    cal = json.loads((ROOT / "validation" / "paper72" / "calibration.json").read_text())
+    ens = {"estimators": {"field": {"mean": 0.05, "sem": 0.005, "std": 0.01, "min": 0.04, "max": 0.06, "n": 4}}}
+    sec = cliq_section(cal, tmp_path, ens)
+    assert [p.name for p, _ in sec.figs] == ["cliq_estimators.png", "cliq_xc_vs_C.png"]
+    assert all(p.stat().st_size > 5000 for p, _ in sec.figs)
+    assert "<h2>C_liq</h2>" in sec.html and "over 4 seeds" in sec.html
+    assert set(sec.metrics) >= {"field", "drain", "xc", "micro", "ensemble"}
+    assert sec.metrics["field"] == cal["estimators"]["field"]["C_liq"]
+
+
+def test_load_ensemble_drops_the_seed_suffix(tmp_path):
+    (tmp_path / "tiny-ensemble").mkdir()
+    (tmp_path / "tiny-ensemble" / "ensemble.json").write_text('{"estimators": {}}')
+    assert load_ensemble(tmp_path, "tiny-s3") == {"estimators": {}}
+    assert load_ensemble(tmp_path, "demo") is None

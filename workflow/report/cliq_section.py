@@ -1,0 +1,115 @@
+"""The report's "C_liq" section (issue 12; docs/workflow.md "C_liq estimators", "Is C_liq constant?").
+
+Two figures from calibration.json (and ensemble.json of the scene's seed runs when it exists):
+the four estimates of C_liq* (field, drain, xc, micro; paper convention) with their errors, the
+seed spread beside them and the paper's 3.099 as a line, on a log axis; and x_c at the run's last
+window against C* (the ln C dependence that makes the paper's x_c-based calibration
+ill-conditioned).  The paragraph states the measured reasons the paper's value may differ.
+"""
+from __future__ import annotations
+
+import html
+from pathlib import Path
+
+import numpy as np
+
+from workflow.report.figures import save_figure
+from workflow.report.paper_section import Section
+
+PAPER_C = 3.099          # Roy et al. 2021, paper convention
+NAMES = ("field", "drain", "xc", "micro")
+
+WHY = ("Why the paper's 3.099 may differ (measured on the shipped paper-width run, 200 s of shear; "
+       "docs/workflow.md \"Is C_liq constant?\"): the DEM's liquid mobility is not constant. Fitted on "
+       "windows of shear time, the field and drain estimators give C* = 0.029 over 0-10 s, 0.018 over "
+       "0-20 s and fall by a further order of magnitude later, so a constant-C fit over a long run is "
+       "dominated by the late, drained band; the burst-based micro estimate at the end of a run falls the "
+       "same way (0.04-0.06 after 6 s on tiny, about 0.002 after 200 s). x_c(t) depends on C only through "
+       "about ln C (second figure), so a fit to x_c, as the paper's, moves by factors of several for a "
+       "0.3 d_p shift of x_c or a 10 % change of W.")
+
+
+def load_ensemble(runs_root: Path, scene: str) -> dict | None:
+    """ensemble.json of runs/SCENE-ensemble (the base scene name, a -sN suffix dropped), or None."""
+    import json
+    import re
+
+    base = re.sub(r"-s\d+$", "", scene or "")
+    p = Path(runs_root) / f"{base}-ensemble" / "ensemble.json"
+    return json.loads(p.read_text()) if base and p.is_file() else None
+
+
+def fig_estimates(cal: dict, ens: dict | None, out: Path) -> Path:
+    """C_liq* of each estimator with its error bar (log axis), the seed ensemble's mean +- std
+    beside it, and the paper's value as a line."""
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(6, 3.6))
+    est = cal.get("estimators", {})
+    for i, n in enumerate(NAMES):
+        if n in est:
+            c, e = float(est[n]["C_liq"]), float(est[n].get("C_liq_err") or 0.0)
+            ax.errorbar([i - 0.1], [c], yerr=[[min(e, 0.95 * c)], [e]], fmt="o", color="C0", capsize=3,
+                        label="this run" if i == 0 else None)
+        if ens and n in ens.get("estimators", {}):
+            s = ens["estimators"][n]
+            sd = s["std"] if np.isfinite(s["std"]) else 0.0
+            ax.errorbar([i + 0.1], [s["mean"]], yerr=[[min(sd, 0.95 * s["mean"])], [sd]], fmt="s", color="C1",
+                        capsize=3, label=f"seed ensemble (mean +- std, {s['n']} runs)" if i == 0 else None)
+    ax.axhline(PAPER_C, color="C3", ls="--", label="paper, C* = 3.099")
+    ax.set_yscale("log")
+    ax.set_xticks(range(len(NAMES)), NAMES)
+    ax.set_ylabel("C_liq* (paper convention)")
+    ax.set_title("four estimators of C_liq*")
+    ax.legend(fontsize=7)
+    return save_figure(fig, out)
+
+
+def fig_xc_vs_C(cal: dict, out: Path, t_star=None) -> Path | None:
+    """x_c at the run's last window against C* (log axis), from calibration.json's xc
+    ``x_c_last_vs_C``; the fitted C* and the paper's as vertical lines."""
+    import matplotlib.pyplot as plt
+
+    xc = cal.get("estimators", {}).get("xc", {})
+    curve = xc.get("x_c_last_vs_C")
+    if not curve:
+        return None
+    fig, ax = plt.subplots(figsize=(6, 3.6))
+    C = np.asarray(curve["C_liq"], float)
+    for key in [k for k in curve if k.startswith("z=")]:
+        ax.plot(C, np.asarray(curve[key], float), "-o", ms=3, label=f"continuum, {key} d_p")
+    ax.axvline(xc["C_liq"], color="C0", ls=":", label="xc estimate")
+    ax.axvline(PAPER_C, color="C3", ls="--", label="paper 3.099")
+    ax.set_xscale("log")
+    ax.set_xlabel("C_liq* (paper convention)")
+    ax.set_ylabel("x_c / d_p")
+    when = f"t* = {t_star:.3g}" if t_star is not None else f"t = {curve['t']:.3g}"
+    ax.set_title(f"x_c at the last window ({when}) against C*")
+    ax.legend(fontsize=7)
+    return save_figure(fig, out)
+
+
+def cliq_section(cal: dict, rdir: Path, ens: dict | None = None, t_star=None) -> Section:
+    """The C_liq section: figures, a table of the estimates (and the seed spread) and the paragraph."""
+    from workflow.analysis.ensemble import spread_text
+
+    figs = [(fig_estimates(cal, ens, Path(rdir) / "cliq_estimators.png"),
+             "C_liq*: the four estimators (paper convention), seed spread, the paper's 3.099")]
+    f2 = fig_xc_vs_C(cal, Path(rdir) / "cliq_xc_vs_C.png", t_star)
+    if f2:
+        figs.append((f2, "x_c at the last window against C*: the ln C dependence"))
+    rows = []
+    for n in NAMES:
+        e = cal.get("estimators", {}).get(n)
+        if e:
+            spread = spread_text(ens, n) if ens else ""
+            rows.append(f"<tr><td>{n}</td><td>{e['C_liq']:.3g}</td><td>{e['C_liq_err']:.2g}</td>"
+                        f"<td>{html.escape(spread) or '-'}</td></tr>")
+    table = ("<table><tr><th>estimator</th><th>C_liq*</th><th>fit error</th><th>over seeds</th></tr>"
+             + "".join(rows) + "</table>")
+    body = "<h2>C_liq</h2>" + table + f"<p>{html.escape(WHY)}</p>"
+    m = {n: cal["estimators"][n]["C_liq"] for n in NAMES if n in cal.get("estimators", {})}
+    if ens:
+        m["ensemble"] = {n: {k: v[k] for k in ("mean", "sem", "std", "min", "max", "n")}
+                         for n, v in ens["estimators"].items()}
+    return Section(metrics=m, figs=figs, html=body)
