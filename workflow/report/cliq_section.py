@@ -13,10 +13,11 @@ from pathlib import Path
 
 import numpy as np
 
+from continuum import profiles as pr
 from workflow.report.figures import save_figure
 from workflow.report.paper_section import Section
 
-PAPER_C = 3.099          # Roy et al. 2021, paper convention
+PAPER_C = pr.C_LIQ       # 3.099: Roy et al. 2021, paper convention
 NAMES = ("field", "drain", "xc", "micro")
 
 WHY = ("Why the paper's 3.099 may differ (measured on the shipped paper-width run, 200 s of shear; "
