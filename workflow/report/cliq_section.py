@@ -62,7 +62,8 @@ def fig_estimates(cal: dict, ens: dict | None, out: Path) -> Path:
     ax.set_xticks(range(len(NAMES)), NAMES)
     ax.set_ylabel("C_liq* (paper convention)")
     ax.set_title("four estimators of C_liq*")
-    ax.legend(fontsize=7)
+    ax.set_ylim(top=3 * PAPER_C)
+    ax.legend(fontsize=7, loc="center right")
     return save_figure(fig, out)
 
 
