@@ -107,6 +107,9 @@ def expand_glob(pattern: str, what: str = "dump") -> list[str]:
     paths = sorted(glob.glob(pattern), key=natural_key)
     if not paths:
         raise FileNotFoundError(f"no {what} files match '{pattern}'")
+    dirs = [p for p in paths if os.path.isdir(p)]
+    if dirs:
+        raise ValueError(f"{dirs[0]}: is a directory, not a file ({what} pattern '{pattern}')")
     return paths
 
 

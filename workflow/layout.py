@@ -17,9 +17,15 @@ Every other module asks these functions for a path; none builds one itself.
 from __future__ import annotations
 
 import os
+import re
 from pathlib import Path
 
+from workflow.errors import UserError
+
 ROOT = Path(__file__).resolve().parent.parent
+
+#: a scene or run name: one path component of these characters, not starting with '.'
+NAME_PATTERN = re.compile(r"[A-Za-z0-9_.-]+")
 
 
 def runs_root() -> Path:
@@ -27,8 +33,30 @@ def runs_root() -> Path:
     return Path(os.environ.get("WETSHEAR_RUNS", ROOT / "runs"))
 
 
+def check_name(name, what: str = "scene name") -> str:
+    """``name`` if it is a safe run name (NAME_PATTERN, not starting with '.'), else UserError.
+
+    A scene's name becomes its run folder (and a path of the shipped reference data): a name
+    such as "../x" or "a/b" would put a run, and a --force deletion, outside the runs root."""
+    if not isinstance(name, str) or not NAME_PATTERN.fullmatch(name) or name.startswith("."):
+        raise UserError(f"{what} {name!r}: must be one path component of letters, digits, '_', '.', '-' "
+                        "and not start with '.'")
+    return name
+
+
+def check_inside(path: Path, root: Path | None = None) -> Path:
+    """``path`` if it resolves (symlinks followed) to a folder strictly inside ``root`` (default:
+    the runs root); UserError otherwise.  Checked before anything is written or deleted."""
+    root = runs_root() if root is None else Path(root)
+    real, base = Path(path).resolve(), root.resolve()
+    if real == base or base not in real.parents:
+        raise UserError(f"{path}: resolves to {real}, outside the runs root {base}; refusing to write there")
+    return Path(path)
+
+
 def run_dir(scene: str) -> Path:
-    return runs_root() / scene
+    """runs_root()/SCENE for a safe name (check_name) that resolves inside the runs root."""
+    return check_inside(runs_root() / check_name(scene))
 
 
 def dem_dir(run: Path) -> Path:
@@ -106,6 +134,36 @@ def timing_file(run: Path, stage: str) -> Path:
 
 def report_dir(run: Path) -> Path:
     return Path(run) / "report"
+
+
+# ---- one process per stage and run: lock files, the outputs whose stale temporaries a stage
+# removes (workflow/locks.py, docs/workflow.md "One process per run folder") ------------------
+
+def calibrate_dir(run: Path) -> Path:
+    return calibration_file(run).parent
+
+
+#: stage -> the folder that holds its lock file and its outputs
+STAGE_DIRS = {"dem": dem_dir, "cg": cg_dir, "fit": cg_dir, "calibrate": calibrate_dir,
+              "continuum": continuum_dir, "study": continuum_dir, "variants": continuum_dir,
+              "report": report_dir}
+
+
+def lock_file(run: Path, stage: str) -> Path:
+    """The lock file of ``stage`` in ``run`` (dem: dem/.dem.lock); it holds the PID of the holder."""
+    return STAGE_DIRS[stage](run) / f".{stage}.lock"
+
+
+def stage_temp_targets(run: Path, stage: str) -> tuple[list[Path], list[Path]]:
+    """(files, folders): the stage's atomically written outputs, whose stale temporaries
+    (workflow.atomic.temp_glob) the next run of the stage removes, and the folders of which it
+    removes every temporary (the DEM runner's and the report's own folders)."""
+    files = {"cg": [cg_file(run), cg_file(run).with_suffix(".xdmf")], "fit": [fit_file(run)],
+             "calibrate": [calibration_file(run)], "continuum": [calibrated_file(run)],
+             "study": [study_file(run)], "variants": [variants_file(run)]}.get(stage, [])
+    folders = {"dem": [dem_dir(run), chunks_dir(run), thermo_dir(run)],
+               "report": [report_dir(run)]}.get(stage, [])
+    return files, folders
 
 
 def scenes_dir() -> Path:
@@ -186,7 +244,7 @@ def settled_file(run: Path) -> Path:
 
 def validation_dir(scene: str) -> Path:
     """The reference data of a scene shipped with the repository (README.md there)."""
-    return ROOT / "validation" / scene
+    return check_inside(ROOT / "validation" / check_name(scene), ROOT / "validation")
 
 
 def reference_files(run: Path) -> dict[str, Path]:

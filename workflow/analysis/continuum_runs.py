@@ -19,7 +19,7 @@ from workflow.analysis.calibrate import build_setup, solve_setup
 from workflow.analysis.compare import default_heights, nearest_rows, row_baseline
 from workflow.analysis.inputs import load
 from workflow.analysis.records import CalibrationRecord
-from workflow.atomic import atomic_path
+from workflow.atomic import atomic_path, dumps
 from workflow.errors import UserError
 
 N_FINE = 49
@@ -91,11 +91,11 @@ def run_calibrated(run: Path) -> Path:
                 g["Q_simplified"], g["Q_drift"], g["Q_diffusion"] = simp[h][0], drift[h], diff[h]
             f.attrs["C_liq"] = C
             f.attrs["units"] = "non-dimensional (MODEL.md 2): x, z / d_p; t * gdot_c^s; Q volume fraction"
-            f.attrs["scales"] = json.dumps(dem.scales.as_attrs())
+            f.attrs["scales"] = dumps(dem.scales.as_attrs())
             for k, v in dem.scales.as_attrs().items():
                 f.attrs[f"scale_{k}"] = v
-            f.attrs["setup"] = json.dumps(asdict(setup.record()))
-            f.attrs["wall_s"] = json.dumps(walls)
+            f.attrs["setup"] = dumps(asdict(setup.record()))  # NaN/inf -> null
+            f.attrs["wall_s"] = dumps(walls)
             f.attrs["scheme"] = str(getattr(res_dem, "scheme", "fast"))
     return out
 

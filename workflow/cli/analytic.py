@@ -5,14 +5,15 @@ Features per requested time as JSON (--json): x_c, phi and (drift) the estimate 
 """
 from __future__ import annotations
 
-import json
 import math
 import time
 
 import numpy as np
 
 from continuum import profiles as pr
-from workflow.cli.args import add_convention, finite_or_none, output_times, require_positive
+from workflow.atomic import dumps
+from workflow.cli.args import (BAND_WIDTH_RANGE, add_convention, finite_or_none, in_range,
+                               output_times, require_positive)
 from workflow.cli.continuum import T_END
 from workflow.errors import UserError
 
@@ -36,12 +37,13 @@ def add_arguments(p) -> None:
 def run(a) -> int:
     if a.kind not in ("drift", "diffusion"):
         raise UserError(f"unknown analytic solution {a.kind!r} (use drift or diffusion)")
-    if not (math.isfinite(a.W) and a.W > 0):
-        raise UserError(f"--W must be positive, got {a.W}")
+    in_range(a, "W", *BAND_WIDTH_RANGE, "the shear-band width in particle diameters")
     if a.nx < 2:
         raise UserError(f"--nx must be >= 2, got {a.nx}")
     require_positive(a, "Lx", "C_liq", "V", "Q0")
     times = output_times(a.times, a.t_end)
+    from workflow.memory import SIMPLIFIED_BYTES_PER_CELL, require
+    require(float(a.nx) * (SIMPLIFIED_BYTES_PER_CELL + 16.0 * len(times)), f"--nx {a.nx}")
 
     from continuum import analytic as an
     from continuum.features import accumulated_liquid, peak_location
@@ -70,7 +72,7 @@ def run(a) -> int:
            "mass": (Q.sum(axis=1) * a.Lx / a.nx).tolist(), "x_c0": float(pr.initial_peak_location(a.W)),
            "units": "non-dimensional: lengths in d_p, time in 1/gdot_c^s"}
     if a.json:
-        print(json.dumps(out))
+        print(dumps(out))
     else:
         for f in feats:
             print(" ".join(f"{k}={v}" for k, v in f.items()))

@@ -32,7 +32,7 @@ def floats(text: str, name: str) -> list[float]:
 
 
 def pair(text: str | None, name: str, kind=float):
-    """Two comma-separated values LO,HI of option ``name`` (None stays None)."""
+    """Two comma-separated finite values LO,HI of option ``name`` (None stays None)."""
     if text is None:
         return None
     parts = text.split(",")
@@ -42,7 +42,18 @@ def pair(text: str | None, name: str, kind=float):
         raise UserError(f"{name}: expected two comma-separated numbers, got '{text}'") from None
     if len(vals) != 2:
         raise UserError(f"{name}: expected two comma-separated values, got '{text}'")
+    if not all(math.isfinite(v) for v in vals):
+        raise UserError(f"{name}: values must be finite, got '{text}'")
     return vals
+
+
+def check_finite(args, parser) -> None:
+    """Every float option of the parsed ``args`` is finite (NaN, inf refused, naming the option)."""
+    for action in parser._actions:
+        v = getattr(args, action.dest, None)
+        if isinstance(v, float) and not math.isfinite(v):
+            name = action.option_strings[0] if action.option_strings else action.dest
+            raise UserError(f"{name} must be a finite number, got {v}")
 
 
 def output_times(times: str | None, t_end: float) -> list[float]:
@@ -66,6 +77,57 @@ def require_positive(a, *names: str) -> None:
         v = getattr(a, name)
         if not (math.isfinite(v) and v > 0):
             raise UserError(f"--{name.replace('_', '-')} must be positive, got {v}")
+
+
+def output_file(path, name: str, suffixes: tuple[str, ...] = ()):
+    """The Path of output option ``name``: not an existing directory (and, given ``suffixes``,
+    named like one of them); checked before any work."""
+    from pathlib import Path
+
+    if path is None:
+        return None
+    p = Path(path)
+    if p.is_dir():
+        raise UserError(f"{name} {p}: is a directory; give a file name")
+    if suffixes and not p.name.endswith(suffixes):
+        raise UserError(f"{name} {p}: expected a {' or '.join(suffixes)} file name")
+    if p.parent.exists() and not p.parent.is_dir():
+        raise UserError(f"{name} {p}: {p.parent} is not a directory")
+    return p
+
+
+def input_file(path, name: str):
+    """The Path of input ``name``: an existing regular file."""
+    from pathlib import Path
+
+    p = Path(path)
+    if p.is_dir():
+        raise UserError(f"{name} {p}: is a directory, not a file")
+    if not p.is_file():
+        raise UserError(f"{name} {p}: no such file")
+    return p
+
+
+#: a shear-band width W in d_p: from a tenth of a particle to 100 particles (the paper's band is
+#: 1.5 - 3.5 d_p wide); below, W^3 underflows (analytic drift: W = 1e-300 divided by zero)
+BAND_WIDTH_RANGE = (0.1, 100.0)
+#: the exponent alpha of W(z) = W_top [1 - (1 - z/H)^2]^alpha (2.1): > 0, or W grows downwards and
+#: is infinite at the plate; the DEM fits give 0.3 - 1.1 (the paper 0.88, workflow.analysis.inputs
+#: accepts a fit up to 1.5)
+ALPHA_RANGE = (0.0, 10.0)
+#: C_liq* search range of `calibrate --c-range`: the scan (241 log-spaced values) and the 320 scaled
+#: times resolve at most 6 decades (0.025 decades per scan value); C* lies near 3 (paper: 3.099)
+C_RANGE_LIMITS, C_RANGE_MAX_DECADES = (1e-4, 1e4), 6.0
+
+
+def in_range(a, name: str, lo: float, hi: float, why: str, *, lo_open: bool = False) -> None:
+    """Attribute ``name`` of the parsed ``a`` lies in [lo, hi] ((lo, hi] with lo_open); the message
+    gives the range and ``why`` (what the bounds mean)."""
+    v = getattr(a, name)
+    ok = (lo < v if lo_open else lo <= v) and v <= hi
+    if not ok:
+        rng = f"{'(' if lo_open else '['}{lo:g}, {hi:g}]"
+        raise UserError(f"--{name.replace('_', '-')} = {v:g} is outside the valid range {rng}: {why}")
 
 
 def finite_or_none(v) -> float | None:

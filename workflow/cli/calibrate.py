@@ -3,14 +3,14 @@
 `wetshear continuum RUN`."""
 from __future__ import annotations
 
-import json
-import sys
+import math
 
 from workflow import layout
-from workflow.atomic import write_json
-from workflow.cli.args import add_convention, pair
+from workflow.atomic import dumps, write_json
+from workflow.cli.args import C_RANGE_LIMITS, C_RANGE_MAX_DECADES, add_convention, pair
 from workflow.cli.run_arg import resolve_run
 from workflow.errors import UserError
+from workflow.locks import acquire
 
 
 def add_arguments(p):
@@ -44,12 +44,23 @@ def add_arguments(p):
 
 def run(args) -> int:
     lo, hi = pair(args.c_range, "--c-range")
+    (c_min, c_max), decades = C_RANGE_LIMITS, C_RANGE_MAX_DECADES
+    if not (c_min <= lo < hi <= c_max and math.log10(hi / lo) <= decades):
+        raise UserError(f"--c-range {args.c_range}: give {c_min:g} <= LO < HI <= {c_max:g} spanning at most "
+                        f"{decades:g} decades (C_liq* is non-dimensional, about 3 in the paper; the scan "
+                        "resolves 0.025 decades)")
     if args.bootstrap < 0:
         raise UserError(f"--bootstrap must be >= 0, got {args.bootstrap}")
+    for name in ("nx", "nz"):
+        if getattr(args, name) < 2:
+            raise UserError(f"--{name} must be >= 2, got {getattr(args, name)}")
+    from workflow.memory import FULL_BYTES_PER_CELL, require
+    require(float(args.nx) * args.nz * FULL_BYTES_PER_CELL * 4, f"--nx {args.nx} --nz {args.nz}")
     from workflow.analysis.calibrate import calibrate
     from workflow.analysis.inputs import load
 
     run_dir = resolve_run(args.run, need=layout.fit_file, what="W(z) fit; run `wetshear fit RUN_DIR`")
+    acquire(run_dir, "calibrate")  # one calibrate per run folder (workflow/locks.py)
     dem = load(run_dir)
     from workflow.analysis.estimators import NAMES, parse_names
 
@@ -71,8 +82,7 @@ def run(args) -> int:
                                                                if n in cal["estimators"]}}
         if cal["estimators_unavailable"]:
             out["estimators_unavailable"] = cal["estimators_unavailable"]
-        json.dump(out, sys.stdout, indent=2)
-        print()
+        print(dumps(out, indent=2))
     else:
         print(f"C_liq* = {cal['C_liq']:.4g} +- {cal['C_liq_err']:.2g} (paper convention; erf {cal['C_liq_erf']:.4g}; "
               f"C_liq = {cal['C_liq_m2']:.3g} m^2; {cal['fit']['n_snapshots']} snapshots, rms residual "

@@ -8,12 +8,12 @@
 from __future__ import annotations
 
 import json
-import math
 import os
 import sys
 from pathlib import Path
 
-from workflow.cli.args import pair
+from workflow.atomic import dumps
+from workflow.cli.args import output_file, pair
 from workflow.errors import UserError, user_errors
 
 
@@ -96,6 +96,22 @@ def _run_defaults(args):
     return atoms, bridges, out, dt, ztop
 
 
+def _lock_run(arg: str, comm, rank: int) -> None:
+    from workflow.cli.run_arg import resolve_run
+    from workflow.locks import acquire
+
+    err = None
+    if rank == 0:
+        try:
+            acquire(resolve_run(arg, need=None), "cg")
+        except UserError as exc:
+            err = str(exc)
+    if comm is not None:
+        err = comm.bcast(err, root=0)
+    if err:
+        raise UserError(err)
+
+
 def build_config(args, ztop=None, dt=None):
     from coarse_grain.bridges import BridgeColumns
     from coarse_grain.fields import CGConfig
@@ -139,6 +155,7 @@ def _run(args, comm, rank) -> int:
         raise UserError(f"give RUN_DIR ({args.run}) or --atoms/--bridges, not both: the run names its own dumps")
     if args.run:
         atoms_glob, bridges_glob, out, dt, ztop = _run_defaults(args)
+        _lock_run(args.run, comm, rank)  # one cg per run folder (workflow/locks.py)
     else:
         atoms_glob, bridges_glob, out = args.atoms, args.bridges, args.out
         if not atoms_glob or not out:
@@ -148,6 +165,9 @@ def _run(args, comm, rank) -> int:
     cfg, ztop = build_config(args, ztop, dt)
     if not str(out).endswith((".h5", ".hdf5")):
         raise UserError(f"--out: expected a .h5 file name, got '{out}'")
+    output_file(out, "--out")
+    from workflow.memory import CG_BYTES_PER_CELL, require
+    require(float(cfg.nx) * float(cfg.nz) * CG_BYTES_PER_CELL, f"--grid {cfg.nx},{cfg.nz}")
     # validate before the long work: the dump files, the columns of the first snapshots, the grid
     # (coarse_grain reports bad input as FileNotFoundError / DumpFormatError / ValueError)
     with user_errors(FileNotFoundError, ValueError):
@@ -200,8 +220,7 @@ def _run(args, comm, rank) -> int:
                   f"{', '.join(attrs['liquid_columns'] + (['bridges'] if bridges else []))}; "
                   f"{100 * in_grid:.1f} % of it in the grid)")
     if args.json:
-        print(json.dumps({k: (None if isinstance(v, float) and not math.isfinite(v) else v)
-                          for k, v in summary.items()}))
+        print(dumps(summary))
     else:
         print(f"wetshear cg: wrote {out}: {nt} windows of {cfg.window} snapshots, "
               f"{grid.nx} x {grid.nz} cells, w = {summary['kernel_width']:.4g}, {liquid}")

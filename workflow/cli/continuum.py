@@ -12,7 +12,6 @@ requested times.  Defaults are the paper's values (continuum.profiles, MODEL.md 
 """
 from __future__ import annotations
 
-import json
 import math
 import sys
 import warnings
@@ -21,7 +20,9 @@ import numpy as np
 
 from continuum import profiles as pr
 from continuum.solvers import PAPER_DT
-from workflow.cli.args import add_convention, finite_or_none, floats, output_times, require_positive
+from workflow.atomic import dumps
+from workflow.cli.args import (ALPHA_RANGE, BAND_WIDTH_RANGE, add_convention, finite_or_none, floats,
+                               in_range, output_file, output_times, require_positive)
 from workflow.errors import UserError
 
 #: the paper's comparison heights z = 3.6, 5.4 and final time (MODEL.md 5: x_c(t) up to t = 72)
@@ -81,6 +82,8 @@ def run_stage(a) -> int:
     from workflow.cli.run_arg import resolve_run
 
     run_dir = resolve_run(a.run, need=layout.calibration_file, what="calibration; run `wetshear calibrate RUN`")
+    from workflow.locks import acquire
+    acquire(run_dir, "continuum")  # one continuum stage per run folder (workflow/locks.py)
     print(run_calibrated(run_dir))
     return 0
 
@@ -105,16 +108,26 @@ def _validate(a):
     if a.W is not None:
         if model == "full":
             raise UserError("--W applies to the simplified model (use --model simplified or drop --model)")
-        if not (math.isfinite(a.W) and a.W > 0):
-            raise UserError(f"--W must be positive, got {a.W}")
+        in_range(a, "W", *BAND_WIDTH_RANGE, "the shear-band width in particle diameters")
         if a.z is not None:
             raise UserError("give either --W or --z for the simplified model, not both")
+    for name in ("W_top", "W_min"):
+        in_range(a, name, *BAND_WIDTH_RANGE, "a shear-band width in particle diameters")
+    in_range(a, "alpha", *ALPHA_RANGE, "the exponent of W(z) (2.1); alpha <= 0 makes W grow downwards "
+             "and infinite at the plate", lo_open=True)
     times = output_times(a.times, a.t_end)
     zs = floats(a.z, "--z") if a.z is not None else list(DEFAULT_Z)
     if any(not (0.0 <= z <= a.H) for z in zs):
         raise UserError(f"--z values must lie in [0, H={a.H:g}], got {zs}")
     if a.out is not None and not a.out.endswith((".h5", ".hdf5")):
         raise UserError(f"--out must name an HDF5 file (*.h5), got {a.out!r}")
+    output_file(a.out, "--out")
+    from workflow.memory import FULL_BYTES_PER_CELL, SIMPLIFIED_BYTES_PER_CELL, require
+    if model == "full":
+        require(float(a.nx) * a.nz * (FULL_BYTES_PER_CELL + 16.0 * len(times)), f"--nx {a.nx} --nz {a.nz}")
+    else:
+        require(float(a.nx) * (SIMPLIFIED_BYTES_PER_CELL + 16.0 * len(times)) * (1 if a.W is not None else len(zs)),
+                f"--nx {a.nx}")
     return model, times, zs
 
 
@@ -170,7 +183,7 @@ def run(a) -> int:
         _write_h5(a.out, model, results, a, times)
         out["out"] = a.out
     if a.json:
-        print(json.dumps(out))
+        print(dumps(out))
     else:
         for f in feats:
             zt = "-" if f["z"] is None else f"{f['z']:.3f}"

@@ -39,10 +39,20 @@ def run(args) -> int:
         if args.seed <= 0:
             raise UserError(f"--seed {args.seed}: must be a positive integer")
         scene = dataclasses.replace(scene, seed=args.seed, name=f"{scene.name}-s{args.seed}")
-    if args.check:
+    if args.check:  # the checks every run makes before its folder is written (workflow/dem/preflight.py)
+        from workflow import layout
+        from workflow.dem.preflight import check
+
+        if args.ranks < 1:
+            raise UserError(f"--np {args.ranks}: the number of MPI ranks must be >= 1")
+        run_dir = layout.run_dir(scene.name)
+        est, warnings = check(scene, args.ranks, runs_root=layout.runs_root())
         print(f"{scene.name}: {scene.n_free} free particles, t_c = {scene.collision_time_s:.4g} s, "
               f"dt = {scene.timestep_s:.4g} s, steps: dump {scene.dump_steps}, "
-              f"checkpoint {scene.checkpoint_steps}")
+              f"checkpoint {scene.checkpoint_steps}; run folder {run_dir}")
+        print(f"{scene.name}: {est.line()}")
+        for w in warnings:
+            print(f"wetshear dem: warning: {w}", file=sys.stderr)
         return 0
     try:
         run_scene(scene, ranks=args.ranks, resume=args.resume, force=args.force)

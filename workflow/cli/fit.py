@@ -7,11 +7,11 @@ Lengths in the dump's unit; z measured from the bottom of the CG grid (or --z0).
 """
 from __future__ import annotations
 
-import json
 import math
 from pathlib import Path
 
-from workflow.cli.args import add_convention
+from workflow.atomic import dumps
+from workflow.cli.args import add_convention, output_file
 from workflow.errors import UserError, user_errors
 
 
@@ -39,8 +39,10 @@ def run(args) -> int:
     from coarse_grain.hdf5 import read_fields
 
     src = Path(args.source)
-    out = Path(args.out) if args.out else None
+    out = output_file(args.out, "--out")
+    gdot = output_file(args.gdot, "--gdot", (".h5", ".hdf5"))
     z0 = args.z0
+    run_dir = None
     if src.is_dir() or not src.suffix:
         from workflow import layout
         from workflow.cli.run_arg import resolve_run
@@ -52,20 +54,25 @@ def run(args) -> int:
         z0 = 0.0 if z0 is None else z0  # wetshear runs: plate top at z = 0
     if not 0 < args.bed_fraction <= 1:
         raise UserError(f"--bed-fraction must be in (0, 1], got {args.bed_fraction}")
+    if run_dir is not None:
+        from workflow.locks import acquire
+        acquire(run_dir, "fit")  # one fit per run folder (workflow/locks.py)
     with user_errors(ValueError, FileNotFoundError):      # not an HDF5 file, missing, no window in range
         cg = read_fields(src)
         fit = fit_shear_band(cg, t_min=args.t_min, t_max=args.t_max, z0=z0,
                              bed_fraction=args.bed_fraction, deconvolve=args.deconvolve, z_min=args.z_min)
     data = fit.to_json()
     data["source"] = str(src)
+    if gdot is not None and not fit.band.ok:  # refused before any output is written
+        raise UserError(f"--gdot: the W(z) fit failed ({fit.band.reason}); no shear rate to write")
     if out is not None:
         from workflow.atomic import write_json
 
         write_json(out, data)
-    if args.gdot:
-        _write_gdot(Path(args.gdot), cg, fit, args.convention)
+    if gdot is not None:
+        _write_gdot(gdot, cg, fit, args.convention)
     if args.json:
-        print(json.dumps(data))
+        print(dumps(data))
     else:
         b = fit.band
         fmt = lambda v, e: f"{v:.4g} +- {e:.2g}" if math.isfinite(v) else "n/a"  # noqa: E731

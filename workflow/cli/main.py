@@ -11,9 +11,12 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import os
 import sys
 
+from workflow.cli.args import check_finite
 from workflow.errors import UserError
+from workflow.locks import release_all
 
 # command name -> (module, one-line help).  The pipeline's stages (docs/workflow.md) are the
 # commands dem, cg, fit, calibrate, continuum, study, variants and report; the modules are
@@ -58,7 +61,7 @@ def build_parser() -> argparse.ArgumentParser:
         mod = importlib.import_module(modname)
         p = sub.add_parser(name, help=helptext, description=helptext)
         mod.add_arguments(p)
-        p.set_defaults(_run=mod.run)
+        p.set_defaults(_run=mod.run, _parser=p)
     return parser
 
 
@@ -69,6 +72,7 @@ def main(argv: list[str] | None = None) -> int:
         parser.print_help()
         return 2
     try:
+        check_finite(args, args._parser)  # no NaN/inf reaches a command through a float option
         return int(args._run(args) or 0)
     except UserError as exc:
         msg = exc.args[0] if exc.args else str(exc)
@@ -77,6 +81,11 @@ def main(argv: list[str] | None = None) -> int:
     except KeyboardInterrupt:
         print(f"wetshear {args.command}: interrupted", file=sys.stderr)
         return 130
+    except BrokenPipeError:  # stdout closed early (`wetshear ... | head`): stop quietly
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 141
+    finally:
+        release_all()  # the stage locks the command took (workflow/locks.py)
 
 
 if __name__ == "__main__":

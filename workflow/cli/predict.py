@@ -5,9 +5,9 @@ whose measured difference from the finest one is within P (workflow.analysis.dem
 from __future__ import annotations
 
 import json
-import sys
 from pathlib import Path
 
+from workflow.atomic import dumps
 from workflow.errors import UserError
 
 
@@ -25,20 +25,29 @@ def add_arguments(p):
     p.add_argument("--json", action="store_true", help="print the decision as JSON")
 
 
+def _read_object(path: Path, what: str) -> dict:
+    """The JSON object (a dict) in ``path``; UserError naming the file otherwise."""
+    try:
+        doc = json.loads(path.read_text())
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
+        raise UserError(f"{path}: not valid JSON ({exc})") from None
+    if not isinstance(doc, dict):
+        raise UserError(f"{path}: expected a JSON object ({what}), got a {type(doc).__name__}")
+    return doc
+
+
 def _run_dem_settings(args) -> int:
     from workflow.analysis.predict import predict_dem_setting
 
     path = Path(args.dem_settings)
+    if path.is_dir():
+        raise UserError(f"--dem-settings {path}: is a directory, not a dem_settings.json file")
     if not path.is_file():
         raise UserError(f"{path}: missing (DEM settings); run `wetshear dem-settings RUN ...` first")
-    try:
-        doc = json.loads(path.read_text())
-    except (json.JSONDecodeError, UnicodeDecodeError) as exc:
-        raise UserError(f"{path}: not valid JSON ({exc})") from None
+    doc = _read_object(path, "DEM settings")
     out = predict_dem_setting(doc, args.tolerance, args.quantity or "C_liq", where=str(path))
     if args.json:
-        json.dump(out, sys.stdout, indent=2)
-        print()
+        print(dumps(out, indent=2))
     else:
         print(out["setting"] if out["setting"] else "none")
         print(out["reason"])
@@ -61,16 +70,14 @@ def run(args) -> int:
         path = layout.study_file(resolve_run(args.run, need=None))
     else:
         raise UserError("give RUN or --study FILE")
+    if path.is_dir():
+        raise UserError(f"--study {path}: is a directory, not a study.json file")
     if not path.exists():
         raise UserError(f"{path}: missing (speed-accuracy study); run `wetshear study RUN` first")
-    try:
-        study = json.loads(path.read_text())
-    except json.JSONDecodeError as exc:
-        raise UserError(f"{path}: not valid JSON ({exc})") from None
+    study = _read_object(path, "speed-accuracy study")
     out = predict(study, args.tolerance, args.quantity, args.against)
     if args.json:
-        json.dump(out, sys.stdout, indent=2)
-        print()
+        print(dumps(out, indent=2))
     else:
         print(out["tier"] if out["tier"] else "none")
         print(out["reason"])

@@ -23,6 +23,8 @@ def run(args) -> int:
     if not src.is_dir():
         raise UserError(f"{src}: no shipped reference data of scene {args.scene!r}")
     out = Path(args.out) if args.out else layout.run_dir(args.scene)
+    from workflow.locks import acquire
+    acquire(out, "report")  # one report per run folder (workflow/locks.py)
     r = rebuild_report(src, out, study=not args.no_study, variants=not args.no_variants)
     print(f"wetshear reference-report: {r['index']} in {r['wall_s']['total']:.3g} s ("
           + ", ".join(f"{k} {v:.3g} s" for k, v in r["wall_s"].items() if k != "total") + ")")

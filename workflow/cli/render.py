@@ -53,6 +53,9 @@ def run(args) -> int:
     _check(args)
     run_dir = resolve_run(args.run, need=layout.run_json,
                           what="a DEM run; run `wetshear dem run SCENE`")
+    if args.out is None:  # into the run's report/: one writer at a time (workflow/locks.py)
+        from workflow.locks import acquire
+        acquire(run_dir, "report")
     if args.movie:
         out = args.out or layout.report_dir(run_dir) / "dem_shear.gif"
 

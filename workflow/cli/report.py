@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from workflow import layout
+from workflow.locks import acquire
 
 
 def add_arguments(p):
@@ -20,6 +21,7 @@ def run(args) -> int:
     run_dir = resolve_run(args.run, need=layout.calibrated_file,
                           what="calibrated continuum runs; run `wetshear calibrate RUN` then "
                                "`wetshear continuum RUN`")
+    acquire(run_dir, "report")  # one report per run folder (workflow/locks.py)
     out = build_report(run_dir, paper=args.paper)
     print(out)
     print(layout.report_dir(run_dir) / "metrics.json")

@@ -5,6 +5,7 @@ from __future__ import annotations
 from workflow import layout
 from workflow.atomic import write_json
 from workflow.errors import UserError
+from workflow.locks import acquire
 
 
 def add_arguments(p):
@@ -23,6 +24,7 @@ def run(args) -> int:
     if args.max_paper_steps < 0:
         raise UserError(f"--max-paper-steps must be >= 0, got {args.max_paper_steps}")
     run_dir = resolve_run(args.run, need=layout.calibration_file, what="calibration; run `wetshear calibrate RUN`")
+    acquire(run_dir, "study")  # one study per run folder (workflow/locks.py)
     others = [resolve_run(r, what="a complete DEM run; run `wetshear cg` and `wetshear fit` on it too")
               for r in args.dem_runs.split(",") if r.strip()]
     for o in others:

@@ -6,6 +6,7 @@ from __future__ import annotations
 import json
 
 from workflow import layout
+from workflow.locks import acquire
 
 
 def add_arguments(p):
@@ -17,6 +18,7 @@ def run(args) -> int:
     from workflow.cli.run_arg import resolve_run
 
     run_dir = resolve_run(args.run, need=layout.calibration_file, what="calibration; run `wetshear calibrate RUN`")
+    acquire(run_dir, "variants")  # one variants stage per run folder (workflow/locks.py)
     out = write_variants(run_dir)
     print(json.loads(out.read_text())["note"])
     print(out)

@@ -4,8 +4,9 @@ A run is a sequence of chunks, each one LIGGGHTS process: chunk 0 builds the cel
 the particles, every later chunk starts from the restart file the previous chunk wrote.  An
 uninterrupted run and a run resumed after a kill therefore execute the very same processes and
 end in the same state.  Stages: fill (insertion + fall), settle, shear (walls move); the films
-are set at the start of the first shear chunk (value computed from the settled bed, see
-`film_volume`).
+are set at the start of the first shear chunk from the settled bed, computed inside LIGGGHTS
+(template films.liggghts, `films_values`): the runner and the exported one-file deck
+(workflow/dem/export.py) then set the very same bits.
 
 Coordinates: x across the slit (x = 0), free cell |x| < L/2; y periodic in [0, L_y); z up with
 the top of the (mean) glued bottom layer at z = 0.  Glued particles: type 2 (x < 0, moves at
@@ -13,7 +14,6 @@ the top of the (mean) glued bottom layer at z = 0.  Glued particles: type 2 (x <
 """
 from __future__ import annotations
 
-import math
 import re
 from dataclasses import dataclass
 from pathlib import Path
@@ -23,6 +23,7 @@ import numpy as np
 from workflow import layout
 from workflow.layout import templates_dir
 from workflow.dem.scene import Scene
+from workflow.errors import UserError
 
 INSERT_VOLUME_FRACTION = 0.25  # of the insertion region (random sequential insertion)
 FREE_TYPE, LEFT_TYPE, RIGHT_TYPE = 1, 2, 3
@@ -94,12 +95,9 @@ def glued_positions(scene: Scene) -> tuple[np.ndarray, np.ndarray]:
     L, Ly, H = scene.width_m, scene.periodic_length_m, scene.fill_height_m
     rng = np.random.default_rng(scene.seed)
     amp = scene.wall_roughness_dp * d
-    ny = max(1, int(math.floor(Ly / d + 1e-9)))
+    nx, ny, nz = (int(n) for n in _glued_lattice(scene))
     y = (np.arange(ny) + 0.5) * (Ly / ny)
-    nx = max(1, int(math.floor(0.5 * L / d + 1e-9)))
     xs = (np.arange(nx) + 0.5) * (0.5 * L / nx)
-    top = H + scene.side_wall_extra_height_dp * d
-    nz = max(1, int(math.ceil((top + 0.5 * d) / d)))
     zs = -0.5 * d + np.arange(1, nz + 1) * d       # side column above the bottom row
     pos, typ = [], []
     for sign, t in ((-1.0, LEFT_TYPE), (1.0, RIGHT_TYPE)):
@@ -114,6 +112,22 @@ def glued_positions(scene: Scene) -> tuple[np.ndarray, np.ndarray]:
         pos += [bottom, side]
         typ += [np.full(len(bottom), t), np.full(len(side), t)]
     return np.concatenate(pos), np.concatenate(typ)
+
+
+def _glued_lattice(scene: Scene) -> tuple[float, float, float]:
+    """Lattice sites of one half (floats, so that an absurd cell gives a large number, not an
+    overflow): nx bottom sites across, ny along y, nz side sites above the bottom row."""
+    d = scene.diameter_m
+    top = scene.fill_height_m + scene.side_wall_extra_height_dp * d
+    return (max(1.0, float(np.floor(0.5 * scene.width_m / d + 1e-9))),
+            max(1.0, float(np.floor(scene.periodic_length_m / d + 1e-9))),
+            max(1.0, float(np.ceil((top + 0.5 * d) / d))))
+
+
+def glued_count(scene: Scene) -> float:
+    """Number of glued particles ``glued_positions`` makes, without making them (a float)."""
+    nx, ny, nz = _glued_lattice(scene)
+    return 2.0 * ny * (nx + nz + 1.0)
 
 
 def box_bounds(scene: Scene) -> dict[str, float]:
@@ -134,24 +148,65 @@ def box_bounds(scene: Scene) -> dict[str, float]:
     }
 
 
-def film_volume(scene: Scene, z_free: np.ndarray) -> tuple[float, float, float]:
-    """Film per free particle [m^3], Q0 and bed height H_bed [m] for settled centres z_free [m].
+#: the thermo header of the `run 0` of films.liggghts; the row after it holds step, film, H_bed, n_free
+FILMS_HEADER = ["Step", "wsfilm", "wshbed", "wsnfree"]
 
-    Q0 := total liquid / (L L_y H_bed), H_bed := 2 <z_i> over the free particles (for a bed of
-    uniform density from the plate top z = 0 to H_bed the mean centre height is H_bed / 2).
+
+def films_values(scene: Scene) -> dict[str, object]:
+    """Placeholders of films.liggghts: the film per free particle is computed by LIGGGHTS as
+    fixed_film + q0 L L_y H_bed / n_free, H_bed = 2 <z_i> over the free particles.
+
+    Q0 := total liquid / (L L_y H_bed); for a bed of uniform density from the plate top z = 0 to
+    H_bed the mean centre height is H_bed / 2.  <z_i> is the free particles' centre of mass
+    (`xcm(free,z)`: they all have one mass).  A scene gives either the liquid content (q0; then
+    fixed_film = 0) or the film itself (fixed_film; then q0 = 0): adding an exact zero keeps the
+    value bit for bit.  Computed in LIGGGHTS, not in Python from settled.txt: that file holds 6
+    significant digits, so a Python value differs from LIGGGHTS' in the 7th digit and the
+    exported deck (which has no Python) could not set the same films (docs/scenes.md).
     """
-    n = len(z_free)
-    h_bed = 2.0 * float(np.mean(z_free))
-    vol = scene.width_m * scene.periodic_length_m * h_bed
+    fixed = scene.film_volume_per_particle_m3
+    return {"fixed_film": float(fixed) if fixed is not None else 0.0,
+            "q0": 0.0 if fixed is not None else float(scene.liquid_content_m3_m3),
+            "L": scene.width_m, "Ly": scene.periodic_length_m}
+
+
+class FilmsReader:
+    """Reads LIGGGHTS' output line by line; ``feed`` returns {"film_volume_m3", "H_bed_m",
+    "n_free"} at the row after films.liggghts' thermo header (FILMS_HEADER), else None."""
+
+    def __init__(self):
+        self._armed = False
+
+    def feed(self, line: str) -> dict | None:
+        words = line.split()
+        if words == FILMS_HEADER:
+            self._armed = True
+            return None
+        if not self._armed or len(words) != len(FILMS_HEADER):
+            return None
+        self._armed = False
+        try:
+            return {"film_volume_m3": float(words[1]), "H_bed_m": float(words[2]),
+                    "n_free": int(float(words[3]))}
+        except ValueError:
+            return None
+
+
+def films_record(scene: Scene, films: dict) -> tuple[float, float, float]:
+    """Film per free particle [m^3], Q0 and H_bed [m] of the films LIGGGHTS set (parse_films_line)."""
+    film, h_bed, n = films["film_volume_m3"], films["H_bed_m"], films["n_free"]
     if scene.film_volume_per_particle_m3 is not None:
-        film = scene.film_volume_per_particle_m3
-        return film, film * n / vol, h_bed
-    q0 = scene.liquid_content_m3_m3
-    return q0 * vol / n, q0, h_bed
+        return film, film * n / (scene.width_m * scene.periodic_length_m * h_bed), h_bed
+    return film, scene.liquid_content_m3_m3, h_bed
 
 
 # ---- rendering ---------------------------------------------------------------------------
 _PLACEHOLDER = re.compile(r"@([A-Za-z0-9_]+)@")
+#: what a placeholder may become besides a number: words, numbers and paths separated by spaces.
+#: No newline, '&' (line continuation), '#', '$' (variables), quotes or ';': a scene value can
+#: never add a LIGGGHTS command (LIGGGHTS has `shell`).  The scene itself admits only numbers and
+#: the words of CONTACT_MODELS / LIQUID_MODES, and a name of workflow.layout.NAME_PATTERN.
+_SAFE_TEXT = re.compile(r"[A-Za-z0-9_./+\- ]*")
 
 
 def render_template(name: str, values: dict[str, object]) -> str:
@@ -163,7 +218,14 @@ def render_template(name: str, values: dict[str, object]) -> str:
         if key not in values:
             raise KeyError(f"template {name}.liggghts: no value for @{key}@")
         v = values[key]
-        return repr(v) if isinstance(v, float) else str(v)
+        if isinstance(v, (int, float)) and not isinstance(v, bool):
+            return repr(v) if isinstance(v, float) else str(v)
+        out = str(v)
+        if not _SAFE_TEXT.fullmatch(out):
+            raise UserError(f"template {name}.liggghts: @{key}@ = {out!r} holds characters a LIGGGHTS input "
+                            "must not get from a scene or a path (only letters, digits, '_', '.', '/', '+', '-', "
+                            "spaces)")
+        return out
 
     return _PLACEHOLDER.sub(sub, text)
 
@@ -238,16 +300,23 @@ def glued_file_text(scene: Scene) -> str:
     return "\n".join(lines) + "\n"
 
 
-def render_chunk(scene: Scene, chunk: Chunk, *, run: Path, restart_in: Path | None,
-                 restart_out: Path, film: float | None = None, q0: float | None = None,
-                 liquid_block: str = "") -> str:
+def chunk_paths(run: Path) -> dict[str, Path]:
+    """The files a chunk of the run in ``run`` names (the layout's paths under it)."""
+    return {"glued_file": layout.glued_file(run), "dumps_dir": layout.dumps_dir(run),
+            "burst_dir": layout.burst_dumps_dir(run), "settled_file": layout.settled_file(run)}
+
+
+def render_chunk(scene: Scene, chunk: Chunk, *, run: Path | None = None, restart_in: Path | None,
+                 restart_out: Path, liquid_block: str = "", paths: dict[str, Path] | None = None) -> str:
     """The complete LIGGGHTS input of one chunk of the run in ``run`` (give it absolute: the
-    input names its files by the layout's paths under it)."""
+    input names its files by the layout's paths under it), or with ``paths`` (chunk_paths'
+    keys) instead, e.g. relative ones for the exported deck (workflow/dem/export.py)."""
+    paths = chunk_paths(run) if paths is None else paths
     vals = model_values(scene)
     vals.update(chunk=chunk.index, stage=chunk.stage, step0=chunk.step0, step1=chunk.step1,
-                nsteps=chunk.nsteps, glued_file=layout.glued_file(run),
+                nsteps=chunk.nsteps, glued_file=paths["glued_file"],
                 restart_in=restart_in, restart_out=restart_out,
-                dumps_dir=layout.dumps_dir(run), settled_file=layout.settled_file(run))
+                dumps_dir=paths["dumps_dir"], settled_file=paths["settled_file"])
     parts = ["header"]
     parts.append("box_create" if chunk.index == 0 else "box_restart")
     parts.append("model_hooke" if scene.contact_model == "hooke" else "model_hertz")
@@ -258,13 +327,12 @@ def render_chunk(scene: Scene, chunk: Chunk, *, run: Path, restart_in: Path | No
         text.append(render_template("fill", vals))
     sheared = chunk.stage in ("shear", "burst")
     if chunk.stage == "burst":  # the shear continued, dumped densely into dumps/burst/
-        vals.update(dump_steps=scene.burst_dump_steps, dumps_dir=layout.burst_dumps_dir(run))
+        vals.update(dump_steps=scene.burst_dump_steps, dumps_dir=paths["burst_dir"])
     if sheared and scene.liquid_mode != "off":
         text.append(render_template("bridges_compute", vals))
     if sheared:
         if chunk.stage == "shear" and chunk.first_of_stage and scene.liquid_mode != "off":
-            vals.update(film=float(film), q0=float(q0))
-            text.append(render_template("wet", vals))
+            text.append(render_template("films", {**vals, **films_values(scene)}))
         text.append(render_template("shear", vals))
     text.append(render_template("output", vals))
     if sheared:

@@ -12,6 +12,7 @@ stops the run with `DemRunError`.
 """
 from __future__ import annotations
 
+import hashlib
 import json
 import os
 import shutil
@@ -25,12 +26,14 @@ import numpy as np
 
 from coarse_grain.progress import Progress
 from workflow import layout as rp
+from workflow import locks
 from workflow.atomic import atomic_path, write_json
 from workflow.dem.deck import (ATOM_COLUMNS, BRIDGE_COLUMNS, FREE_TYPE, LEFT_TYPE, RIGHT_TYPE,
-                                THERMO_COLUMNS, Chunk, film_volume, glued_file_text, liquid_block,
-                                plan_chunks, render_chunk, stage_bounds)
+                                THERMO_COLUMNS, Chunk, FilmsReader, films_record, glued_file_text,
+                                liquid_block, plan_chunks, render_chunk, stage_bounds)
 from workflow.errors import UserError
 from workflow.layout import dem_complete, dem_dir, dumps_dir, plugin_library, run_dir, run_json
+from workflow.dem import preflight
 from workflow.dem.scene import Scene
 
 LIQUID_TOLERANCE = 1e-9
@@ -58,8 +61,26 @@ def check_tools(scene: Scene) -> tuple[str, str, Path | None]:
     return mpirun, liggghts, lib
 
 
+def _run_files(dem: Path) -> list[Path]:
+    """The entries of dem/ other than its lock file (the lock is not part of the run)."""
+    lock = rp.lock_file(dem.parent, "dem").name
+    return [p for p in dem.iterdir() if p.name != lock] if dem.is_dir() else []
+
+
+def _clear_dem(run: Path) -> None:
+    """--force: delete the DEM outputs of ``run`` (everything in dem/ but the held lock file),
+    after checking that dem/ resolves inside the runs root."""
+    dem = rp.check_inside(dem_dir(run))
+    for p in _run_files(dem):
+        if p.is_dir() and not p.is_symlink():
+            shutil.rmtree(p)
+        else:
+            p.unlink()
+
+
 def prepare_run_dir(scene: Scene, *, resume: bool, force: bool) -> tuple[Path, dict]:
-    """Decide fresh start / resume; never touch a finished run unless `force`."""
+    """Decide fresh start / resume; never touch a finished run unless `force`.  Call it holding
+    the run's lock (run_scene)."""
     run = run_dir(scene.name)
     dem = dem_dir(run)
     state_path = rp.state_file(run)
@@ -67,26 +88,96 @@ def prepare_run_dir(scene: Scene, *, resume: bool, force: bool) -> tuple[Path, d
         if resume:  # nothing left to do (the pipeline always passes --resume)
             return run, None
         raise UserError(f"{dem} holds a finished run (complete.json); use --force to run again")
-    if force and dem.exists():
-        shutil.rmtree(dem)
+    if force:
+        _clear_dem(run)
     if resume and state_path.exists():
-        state = json.loads(state_path.read_text())
+        try:
+            state = json.loads(state_path.read_text())
+        except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
+            raise UserError(f"{state_path}: unreadable ({exc}); use --force to start over") from None
+        if not isinstance(state, dict) or not isinstance(state.get("next_chunk"), int):
+            raise UserError(f"{state_path}: not a runner state (no next_chunk); use --force to start over")
         if state.get("scene_digest") != scene.digest():
             raise UserError(f"{dem}: the scene {scene.source} changed since this run started; "
                             "use --force to start over")
         return run, state
-    if dem.exists() and any(dem.iterdir()) and not resume:
+    if _run_files(dem):
+        if resume:  # files of a run but no state: resuming would silently start from scratch
+            raise UserError(f"{dem} holds files of a run but no {state_path.name}: it cannot be resumed; "
+                            "use --force to start over")
         raise UserError(f"{dem} holds an unfinished run; use --resume to continue it "
                         "or --force to start over")
     for d in (dem, dumps_dir(run), rp.burst_dumps_dir(run), rp.chunks_dir(run), rp.logs_dir(run),
               rp.restarts_dir(run), rp.thermo_dir(run)):
         d.mkdir(parents=True, exist_ok=True)
-    rp.glued_file(run).write_text(glued_file_text(scene))
     state = {"scene": scene.name, "scene_digest": scene.digest(), "next_chunk": 0,
              "liquid_reference": None, "film_volume_m3": None, "Q0": None, "H_bed_m": None,
-             "wall_time_s": 0.0, "chunk_wall_s": {}, "ranks": None, "max_liquid_drift": 0.0}
+             "wall_time_s": 0.0, "chunk_wall_s": {}, "ranks": None, "max_liquid_drift": 0.0,
+             "checkpoints": {}}
     write_json(state_path, state)
+    _write_glued(scene, run)
     return run, state
+
+
+def _write_glued(scene: Scene, run: Path) -> None:
+    with atomic_path(rp.glued_file(run)) as tmp:
+        tmp.write_text(glued_file_text(scene))
+
+
+# ---- checkpoints: the last two are kept; a damaged last one falls back to the one before -----
+def _digest(path: Path) -> str:
+    h = hashlib.sha256()
+    with open(path, "rb") as f:
+        for block in iter(lambda: f.read(1 << 20), b""):
+            h.update(block)
+    return h.hexdigest()
+
+
+def _record_checkpoint(run: Path, state: dict, index: int) -> None:
+    """Size and SHA-256 of the restart chunk ``index`` wrote, in state["checkpoints"]."""
+    path = rp.chunk_restart(run, index)
+    state.setdefault("checkpoints", {})[str(index)] = {"bytes": path.stat().st_size, "sha256": _digest(path)}
+
+
+def checkpoint_problem(run: Path, state: dict, index: int) -> str | None:
+    """Why the restart of chunk ``index`` cannot be resumed from (None: usable).  It must exist and
+    have the size and SHA-256 recorded when its chunk finished (a state without a record: a
+    non-empty file)."""
+    path = rp.chunk_restart(run, index)
+    if not path.is_file():
+        return f"{path} is missing"
+    size = path.stat().st_size
+    rec = state.get("checkpoints", {}).get(str(index))
+    if rec is None:
+        return None if size > 0 else f"{path} is empty"
+    if size != rec["bytes"]:
+        return f"{path} holds {size} bytes, {rec['bytes']} were written"
+    if _digest(path) != rec["sha256"]:
+        return f"{path} differs from the file written (SHA-256)"
+    return None
+
+
+def _usable_start(run: Path, state: dict, err) -> int:
+    """The first chunk to run on --resume: state's next_chunk if its input checkpoint is usable,
+    else one chunk earlier (from the checkpoint before, with a warning); UserError if neither."""
+    k = state["next_chunk"]
+    if k == 0:
+        return 0
+    bad = checkpoint_problem(run, state, k - 1)
+    if bad is None:
+        return k
+    older = checkpoint_problem(run, state, k - 2) if k >= 2 else None
+    if older is not None:
+        raise UserError(f"cannot resume {dem_dir(run)}: the last checkpoint is unusable ({bad}) and so "
+                        f"is the one before ({older}); use --force to start over")
+    print(f"wetshear dem: warning: the last checkpoint is unusable ({bad}); resuming from "
+          + (f"the previous one, {rp.chunk_restart(run, k - 2).name} (chunk {k - 1} runs again)" if k >= 2
+             else "the start (chunk 0 runs again)"), file=err, flush=True)
+    rp.chunk_restart(run, k - 1).unlink(missing_ok=True)
+    state.get("checkpoints", {}).pop(str(k - 1), None)
+    state["next_chunk"] = k - 1
+    write_json(rp.state_file(run), state)
+    return k - 1
 
 
 # ---- one chunk ---------------------------------------------------------------------------
@@ -131,8 +222,9 @@ def mpirun_command(mpirun: str, liggghts: str, lib: Path | None, ranks: int,
 
 
 def run_chunk(scene: Scene, run: Path, chunk: Chunk, state: dict, cmd: list[str],
-              progress: Progress) -> list[list[float]]:
-    """Run one chunk; return its thermo rows.  Raises DemRunError on failure or liquid drift."""
+              progress: Progress, pass_fds: tuple[int, ...] = ()) -> list[list[float]]:
+    """Run one chunk; return its thermo rows.  Raises DemRunError on failure or liquid drift.
+    ``pass_fds``: descriptors mpirun inherits (the run's lock, held while LIGGGHTS runs)."""
     env = dict(os.environ)
     if hasattr(os, "geteuid") and os.geteuid() == 0:
         env.setdefault("OMPI_ALLOW_RUN_AS_ROOT", "1")
@@ -141,15 +233,19 @@ def run_chunk(scene: Scene, run: Path, chunk: Chunk, state: dict, cmd: list[str]
     errors: list[str] = []
     progress.mark(chunk.step0)
     ref = state.get("liquid_reference")
+    films_reader = FilmsReader()
     t0 = time.monotonic()
     with open(rp.chunk_log(run, chunk.index), "w", buffering=1) as log:
         proc = subprocess.Popen(cmd, cwd=dem_dir(run), env=env, stdout=subprocess.PIPE,
-                                stderr=subprocess.STDOUT, text=True, bufsize=1)
+                                stderr=subprocess.STDOUT, text=True, bufsize=1, pass_fds=pass_fds)
         try:
             for line in proc.stdout:
                 log.write(line)
                 if "ERROR" in line:
                     errors.append(line.strip())
+                films = films_reader.feed(line)
+                if films is not None:
+                    _take_films(scene, state, films)
                 row = _parse_thermo(line)
                 if row is None:
                     continue
@@ -194,8 +290,20 @@ def run_chunk(scene: Scene, run: Path, chunk: Chunk, state: dict, cmd: list[str]
     return rows
 
 
+def _take_films(scene: Scene, state: dict, films: dict) -> None:
+    """The films LIGGGHTS set at the start of the shear (deck.films_values) into the state."""
+    if films["n_free"] != state.get("n_free"):
+        raise DemRunError(f"LIGGGHTS set films on {films['n_free']} free particles, settled.txt "
+                          f"holds {state.get('n_free')}")
+    film, q0, h_bed = films_record(scene, films)
+    state.update(film_volume_m3=film, Q0=q0, H_bed_m=h_bed)
+
+
 def _check_reference(scene: Scene, state: dict, ref: float):
     """The liquid right after the films were set must be n_free * film (nothing lost on setup)."""
+    if state.get("film_volume_m3") is None:
+        raise DemRunError("the first shear chunk printed no films (the thermo row of films.liggghts) "
+                          "before its first thermo row")
     expected = state["film_volume_m3"] * state["n_free"]
     if abs(ref - expected) > LIQUID_TOLERANCE * expected:
         raise DemRunError(f"total liquid after setting films is {ref:.17g} m^3, expected "
@@ -204,16 +312,32 @@ def _check_reference(scene: Scene, state: dict, ref: float):
 
 # ---- whole run ---------------------------------------------------------------------------
 def run_scene(scene: Scene, *, ranks: int = 1, resume: bool = False, force: bool = False,
-              out=sys.stdout) -> Path:
-    """Run (or resume) the scene; return the run dir (runs/SCENE)."""
+              out=sys.stdout, err=sys.stderr) -> Path:
+    """Run (or resume) the scene; return the run dir (runs/SCENE).
+
+    Before anything is written: the checks of `--check` (workflow/dem/preflight.py) and the
+    tools.  The whole run, mpirun included, holds the run's lock (workflow/locks.py): a second
+    run, --resume or --force on the same folder stops with exit 2 naming this process."""
     if ranks < 1:
         raise UserError(f"--np {ranks}: the number of MPI ranks must be >= 1")
+    run = run_dir(scene.name)
+    estimate, warnings = preflight.check(scene, ranks, runs_root=rp.runs_root())
+    for w in warnings:
+        print(f"wetshear dem: warning: {w}", file=err, flush=True)
     mpirun, liggghts, lib = check_tools(scene)
-    run, state = prepare_run_dir(scene, resume=resume, force=force)
-    if state is None:
-        print(f"dem {scene.name}: {dem_complete(run)} exists: the run is already complete",
-              file=out, flush=True)
-        return run
+    with locks.hold(run, "dem") as lock:
+        run, state = prepare_run_dir(scene, resume=resume, force=force)
+        if state is None:
+            print(f"dem {scene.name}: {dem_complete(run)} exists: the run is already complete",
+                  file=out, flush=True)
+            return run
+        print(f"dem {scene.name}: {estimate.line()}", file=out, flush=True)
+        _run_chunks(scene, run, state, ranks, (mpirun, liggghts, lib), lock, out, err)
+    return run
+
+
+def _run_chunks(scene: Scene, run: Path, state: dict, ranks: int, tools, lock, out, err) -> None:
+    mpirun, liggghts, lib = tools
     chunks = plan_chunks(scene)
     bounds = stage_bounds(chunks)
     total = chunks[-1].step1
@@ -223,7 +347,9 @@ def run_scene(scene: Scene, *, ranks: int = 1, resume: bool = False, force: bool
     state["ranks"] = ranks
     state["n_chunks"] = len(chunks)
     progress = Progress(total, f"dem {scene.name}", enabled=True, stream=out, every=2.0, unit="steps")
-    first = state["next_chunk"]
+    first = _usable_start(run, state, err)
+    if first == 0 and not rp.glued_file(run).is_file():
+        _write_glued(scene, run)
     if first > 0:
         print(f"dem {scene.name}: resuming after chunk {first - 1} "
               f"(step {chunks[first - 1].step1} of {total})", file=out, flush=True)
@@ -235,40 +361,41 @@ def run_scene(scene: Scene, *, ranks: int = 1, resume: bool = False, force: bool
         text = render_chunk(scene, chunk, run=run.resolve(),
                             restart_in=restart_in.resolve() if restart_in else None,
                             restart_out=rp.chunk_restart(run, chunk.index).resolve(),
-                            film=state.get("film_volume_m3"), q0=state.get("Q0"),
                             liquid_block=liquid_block(scene))
         inp = rp.chunk_input(run, chunk.index)
         with atomic_path(inp) as tmp:
             tmp.write_text(text)
         shutil.copyfile(inp, rp.input_copy(run))
         cmd = mpirun_command(mpirun, liggghts, lib, ranks, inp.resolve())
-        rows = run_chunk(scene, run, chunk, state, cmd, progress)
+        rows = run_chunk(scene, run, chunk, state, cmd, progress, pass_fds=(lock.fd,))
+        if chunk.stage == "shear" and chunk.first_of_stage:   # now with the films LIGGGHTS set
+            write_json(run_json(run), run_record(scene, run, state, chunks, bounds))
         with atomic_path(rp.chunk_thermo(run, chunk.index)) as tmp:
             np.savetxt(tmp, np.array(rows), fmt="%.17g", header=" ".join(THERMO_COLUMNS))
+        _record_checkpoint(run, state, chunk.index)
+        state["checkpoints"].pop(str(chunk.index - 2), None)
         state["next_chunk"] = chunk.index + 1
         write_json(rp.state_file(run), state)
         progress.update(chunk.step1, _sim_time(scene, chunk, chunk.step1), force=True)
-        old = rp.chunk_restart(run, chunk.index - 1)
-        if chunk.index >= 1 and old.exists():
-            old.unlink()  # keep only the last checkpoint
+        if chunk.index >= 2:  # keep the last two checkpoints (a fallback for a damaged last one)
+            rp.chunk_restart(run, chunk.index - 2).unlink(missing_ok=True)
     progress.close()
     thermo = merge_thermo(run, len(chunks))
     write_json(run_json(run), run_record(scene, run, state, chunks, bounds))
     write_json(dem_complete(run), completion_record(scene, state, chunks, thermo))
     print(f"dem {scene.name}: complete in {state['wall_time_s']:.1f} s on {ranks} rank(s); "
           f"outputs in {dem_dir(run)}", file=out, flush=True)
-    return run
 
 
 def _set_films(scene: Scene, run: Path, state: dict):
+    """Before the first shear chunk: the free particles of the settled bed (and, in a dry run,
+    H_bed = 2 <z> of settled.txt).  A wet run's films, Q0 and H_bed are computed by LIGGGHTS in
+    that chunk (deck.films_values) and taken from its output (_take_films)."""
     settled = np.loadtxt(rp.settled_file(run), skiprows=9, ndmin=2)
     z = settled[settled[:, 1] == FREE_TYPE, 4]
     state["n_free"] = int(len(z))
     if scene.liquid_mode == "off":
         state["H_bed_m"] = 2.0 * float(np.mean(z))
-        return
-    film, q0, h_bed = film_volume(scene, z)
-    state.update(film_volume_m3=film, Q0=q0, H_bed_m=h_bed)
 
 
 def merge_thermo(run: Path, n_chunks: int) -> np.ndarray:

@@ -22,7 +22,7 @@ from dataclasses import asdict, dataclass
 from pathlib import Path
 
 from workflow.errors import UserError
-from workflow.layout import scenes_dir
+from workflow.layout import check_name, scenes_dir
 
 LIQUID_MODES = ("off", "passive", "full")
 CONTACT_MODELS = ("hooke", "hertz")
@@ -90,6 +90,9 @@ _ALIASES = {
                "film_volume_per_particle_dp3": "film_volume_per_particle_m3"},
 }
 MAX_TIMESTEP_FRACTION = 0.2
+#: below t_c/1000 a run only costs more (the paper uses t_c/50; 1e-12 t_c passed once and made
+#: LIGGGHTS stop on a step count beyond its 32-bit run length)
+MIN_TIMESTEP_FRACTION = 1e-3
 
 
 @dataclass(frozen=True)
@@ -407,6 +410,9 @@ def _time(v: _Values) -> dict:
     frac = v.get("time", "timestep_fraction_tc")
     if frac > MAX_TIMESTEP_FRACTION:
         v.fail(f"time.timestep_fraction_tc = {frac!r} is above {MAX_TIMESTEP_FRACTION} t_c (unstable contacts)")
+    if frac < MIN_TIMESTEP_FRACTION:
+        v.fail(f"time.timestep_fraction_tc = {frac!r} is below {MIN_TIMESTEP_FRACTION:g} t_c; it must lie in "
+               f"[{MIN_TIMESTEP_FRACTION:g}, {MAX_TIMESTEP_FRACTION:g}] (the paper uses 0.02)")
     shear_s = v.get("time", "shear_duration_s", required=True)
     dump_s = v.get("time", "dump_interval_s", required=True)
     thermo_s = v.get("time", "thermo_interval_s")
@@ -441,6 +447,14 @@ def _check_steps(v: _Values, scene: Scene) -> None:
 
 def scene_from_dict(raw: dict, name: str = "scene", source: str = "<dict>") -> Scene:
     """A validated Scene from the tables of a scene file (``source`` names it in messages)."""
+    try:
+        return _scene_from_dict(raw, name, source)
+    except (OverflowError, ZeroDivisionError) as exc:  # e.g. diameter_m = 1e200: d_p^3 overflows
+        raise UserError(f"{source}: the scene's values are out of the floating-point range ({exc}); "
+                        "check the units of the keys") from None
+
+
+def _scene_from_dict(raw: dict, name: str, source: str) -> Scene:
     v = _Values(raw, source)
     particles = _particles(v)
     d_p = particles["diameter_m"]
@@ -449,7 +463,13 @@ def scene_from_dict(raw: dict, name: str = "scene", source: str = "<dict>") -> S
     cell = _cell(v, d_p, liquid["liquid_content_m3_m3"], liquid["film_volume_per_particle_m3"])
     V = v.get("shear", "velocity_m_s", allow_zero=True)
     timing = _time(v)
-    scene = Scene(name=str(raw.get("name", name)), source=source, **particles, **contact, **liquid, **cell,
+    given = "name" in raw
+    scene_name = raw.get("name", name)
+    try:  # the name becomes the run folder (workflow.layout.check_name)
+        check_name(scene_name, "scene name" + (" (top-level key 'name')" if given else " (the file name)"))
+    except UserError as exc:
+        v.fail(str(exc))
+    scene = Scene(name=scene_name, source=source, **particles, **contact, **liquid, **cell,
                   shear_velocity_m_s=V, **timing, seed=_seed(v))
     _check_steps(v, scene)
     return scene

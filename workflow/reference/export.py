@@ -22,6 +22,7 @@ from pathlib import Path
 
 from workflow import layout
 from workflow.analysis.records import read_json
+from workflow.atomic import dumps
 from workflow.errors import UserError
 from workflow.reference import provenance
 from workflow.reference.fields import write_shipped_fields
@@ -69,7 +70,7 @@ def _sha256(p: Path) -> str:
 
 
 def _write_json(path: Path, data) -> None:
-    path.write_text(json.dumps(data, indent=2) + "\n")
+    path.write_text(dumps(data, indent=2) + "\n")  # NaN/inf -> null
 
 
 def export_run(run: Path, dest: Path, *, limit_bytes: int = LIMIT_BYTES, force: bool = False,

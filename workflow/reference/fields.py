@@ -14,7 +14,7 @@ from pathlib import Path
 
 import numpy as np
 
-from workflow.atomic import atomic_path
+from workflow.atomic import atomic_path, dumps
 
 FIELD_DTYPE = np.float32
 COMPRESSION = {"compression": "gzip", "compression_opts": 9, "shuffle": True}
@@ -25,7 +25,7 @@ def _portable_attr(val, portable):
         val = val.decode()
     if isinstance(val, str) and val[:1] in "[{":
         try:
-            return json.dumps(portable(json.loads(val)))
+            return dumps(portable(json.loads(val)))
         except json.JSONDecodeError:
             return val
     return portable(val) if isinstance(val, str) else val

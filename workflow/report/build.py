@@ -9,7 +9,6 @@ listed in the page and in metrics.json.
 """
 from __future__ import annotations
 
-import json
 import time
 from pathlib import Path
 
@@ -18,6 +17,7 @@ from continuum.grid import regrid
 from workflow.analysis.compare import compare_fields
 from workflow.analysis.continuum_runs import load_calibration, read_calibrated
 from workflow.analysis.inputs import load, read_json
+from workflow.atomic import dumps
 from workflow.errors import UserError
 from workflow.report import figures as F
 from workflow.report.html import render_html
@@ -85,7 +85,7 @@ def build_report(run: Path, *, out_dir: Path | None = None, paper: bool | None =
     if extra:
         metrics["paper_comparison"] = extra.metrics
     with report_file(rdir / "metrics.json") as tmp:
-        tmp.write_text(json.dumps(metrics, indent=2) + "\n")
+        tmp.write_text(dumps(metrics, indent=2) + "\n")  # NaN/inf -> null
     page = render_html(run, metrics, cal, study, variants, figs,
                        sections=[pictures, cliq.html] + ([extra.html] if extra else []))
     with report_file(rdir / "index.html") as tmp:
