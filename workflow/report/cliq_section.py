@@ -23,11 +23,13 @@ NAMES = ("field", "drain", "xc", "micro")
 WHY = ("Why the paper's 3.099 may differ (measured on the shipped paper-width run, 200 s of shear; "
        "docs/workflow.md \"Is C_liq constant?\"): the DEM's liquid mobility is not constant. Fitted on "
        "windows of shear time, the field and drain estimators give C* = 0.029 over 0-10 s, 0.018 over "
-       "0-20 s and fall by a further order of magnitude later, so a constant-C fit over a long run is "
-       "dominated by the late, drained band; the burst-based micro estimate at the end of a run falls the "
-       "same way (0.04-0.06 after 6 s on tiny, about 0.002 after 200 s). x_c(t) depends on C only through "
-       "about ln C (second figure), so a fit to x_c, as the paper's, moves by factors of several for a "
-       "0.3 d_p shift of x_c or a 10 % change of W.")
+       "0-20 s, 0.010 over 0-40 s and below 1e-4 on every window after 20 s, where the band-centre liquid "
+       "stops draining and refills (0.86 Q0 at 30 s, 0.93 Q0 at 200 s); a constant-C fit over a long run is "
+       "dominated by those late windows. The burst-based micro estimate falls the same way: 0.06 after 6 s "
+       "(tiny), 0.019 after 40 s (demo), 0.002 after 200 s (paper72), its rupture rate from 0.4-0.7 to 0.16 "
+       "to 0.0011 per unit strain. x_c(t) depends on C only through about ln C (second figure), so a fit to "
+       "x_c, as the paper's, moves by tens of per cent to factors of 2 for a 0.3 d_p shift of x_c or a 10 % "
+       "change of W.")
 
 
 def load_ensemble(runs_root: Path, scene: str) -> dict | None:
