@@ -30,6 +30,7 @@ import numpy as np
 
 from continuum import profiles as pr
 from workflow.analysis.compare import SURFACE_MARGIN, WALL_MARGIN, features, mean_relative_error, row_baseline
+from workflow.analysis.records import CalibrationRecord
 from workflow.analysis.units import Scales
 
 # ---- the paper's numbers (MODEL.md 1, 2, 5, 6) -------------------------------------------
@@ -37,7 +38,7 @@ WIDTH_DP = 60                    # cell width L / d_p
 W_TOP_SI = 8.9e-3                # m: the W_top behind gdot_c^s = 0.360 1/s (MODEL.md 6)
 PAPER_FIT = {"W_top": pr.W_TOP, "H": pr.H_FILL, "alpha": pr.ALPHA}
 PAPER_C = pr.C_LIQ               # 3.099, paper convention
-PAPER_HEIGHTS = (3.6, 5.4)       # d_p (MODEL.md 5)
+PAPER_HEIGHTS = tuple(f * pr.H_FILL for f in pr.COMPARISON_HEIGHT_FRACTIONS)   # d_p: 3.6, 5.4 (MODEL.md 5)
 PAPER_T_MAX = 72.0
 PAPER_XC72 = {"z=3.6": 8.86, "z=5.4": 10.50}   # MODEL.md 5, full model at its grid rows 3.56 / 5.40
 PAPER_W = {"z=3.6": 3.0, "z=5.4": 3.5}         # MODEL.md 2.1: "W(3.6) ~ 3, W(5.4) ~ 3.5"
@@ -69,12 +70,11 @@ def applies(L_m: float, d_p_m: float) -> bool:
     return abs(L_m / d_p_m - WIDTH_DP) <= 0.01 * WIDTH_DP
 
 
-def calibrated_c(cal: dict) -> dict:
-    """C* of a calibration.json in both conventions: {"paper", "erf", "convention"} (the
-    convention the calibration fitted in: a top-level ``convention`` if the file has one, else
-    its continuum set-up's)."""
-    conv = cal.get("convention") or cal["setup"]["convention"]
-    C = float(cal["C_liq"])
+def calibrated_c(cal: CalibrationRecord) -> dict:
+    """C* of a calibration in both conventions: {"paper", "erf", "convention"} (the convention
+    the calibration fitted in: the record's ``convention``, else its continuum set-up's)."""
+    conv = cal.convention or cal.setup.convention
+    C = float(cal.C_liq)
     if conv == "paper":
         return {"paper": C, "erf": C * math.sqrt(2.0), "convention": conv}
     return {"paper": C / math.sqrt(2.0), "erf": C, "convention": conv}
@@ -316,7 +316,7 @@ def compare_with_paper(dem, cal, complete: dict | None = None, *, heights=PAPER_
     if time_paper_scheme:
         cost["paper_scheme"] = paper_scheme_rate()
 
-    C = calibrated_c(cal.to_json())
+    C = calibrated_c(cal)
     fit = {"run": {"W_top": dem.W_top, "H": dem.H_fit, "alpha": dem.alpha, **dem.fit_err},
            "paper": dict(PAPER_FIT)}
     metrics = {

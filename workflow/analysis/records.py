@@ -187,7 +187,11 @@ class CalibrationRecord:
 
     @classmethod
     def from_json(cls, path: Path) -> "CalibrationRecord":
-        d = read_json(path, "calibration; run `wetshear calibrate RUN_DIR`")
+        return cls.from_dict(read_json(path, "calibration; run `wetshear calibrate RUN_DIR`"), path)
+
+    @classmethod
+    def from_dict(cls, d: dict, path: Path) -> "CalibrationRecord":
+        """The record of the content ``d`` of the calibration.json ``path`` (named in errors)."""
         vals = {f.name: _field(d, f.name, path) for f in fields(cls)
                 if f.name in d or (f.default is MISSING and f.default_factory is MISSING)}
         try:

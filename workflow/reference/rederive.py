@@ -13,6 +13,7 @@ import shutil
 from pathlib import Path
 
 from workflow import layout
+from workflow.analysis.records import CalibrationRecord
 
 #: compared number -> relative tolerance (the report shows W_top, H, alpha, C* with 4
 #: significant digits, the uncertainties with 2, the rms residual with 3)
@@ -57,7 +58,7 @@ def rederive_fit(run: Path, fit_ref: dict) -> dict:
     return fit
 
 
-def rederive_calibration(run: Path, cal_ref: dict) -> dict:
+def rederive_calibration(run: Path, cal_ref: CalibrationRecord) -> dict:
     """calibration.json of ``run`` (its cg/fields.h5 and cg/fit.json) with the settings
     ``cal_ref`` records: the continuum set-up and the convention the fit was solved in
     (``fit_convention``, else the set-up's), the bounds, margin, bootstrap count and the
@@ -68,13 +69,13 @@ def rederive_calibration(run: Path, cal_ref: dict) -> dict:
     from workflow.analysis.calibrate import calibrate
     from workflow.analysis.inputs import load
 
-    st = cal_ref["setup"]
-    kw = dict(nx=st["nx"], nz=st["nz"], W_min=st["W_min"], convention=cal_ref.get("fit_convention") or st["convention"],
-              initial=st["initial"], profile=st["profile"], c_lo=cal_ref["bounds"][0], c_hi=cal_ref["bounds"][1],
-              n_boot=cal_ref["fit"]["bootstrap_samples"], margin=cal_ref["margin"])
+    st = cal_ref.setup
+    kw = dict(nx=st.nx, nz=st.nz, W_min=st.W_min, convention=cal_ref.fit_convention or st.convention,
+              initial=st.initial, profile=st.profile, c_lo=cal_ref.bounds[0], c_hi=cal_ref.bounds[1],
+              n_boot=cal_ref.fit.bootstrap_samples, margin=cal_ref.margin)
     params = inspect.signature(calibrate).parameters
-    if "smooth" in params and isinstance(cal_ref.get("smoothing"), dict):
-        kw["smooth"] = bool(cal_ref["smoothing"].get("requested", True))
+    if "smooth" in params and cal_ref.smoothing:
+        kw["smooth"] = bool(cal_ref.smoothing.get("requested", True))
     if "estimators" in params:
         kw["estimators"] = ("field",)
     if "run_dir" in params:
@@ -111,5 +112,6 @@ def rederive_and_compare(where: Path, scene: str, files: dict[str, Path], ref_fi
     calibration, compare with ``ref_fit`` / ``ref_cal``."""
     run = stage_run(where, scene, {k: files[k] for k in ("fields.h5", "run.json")})
     new_fit = rederive_fit(run, ref_fit)
-    new_cal = rederive_calibration(run, ref_cal)
+    ref = CalibrationRecord.from_dict(ref_cal, Path(where) / "reference calibration.json")
+    new_cal = rederive_calibration(run, ref)
     return compare(ref_fit, new_fit, ref_cal, new_cal)
