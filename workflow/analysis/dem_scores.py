@@ -16,7 +16,6 @@ A run is scored on what its earlier pipeline stages wrote (no DEM is run here):
 from __future__ import annotations
 
 import glob
-import json
 import math
 from pathlib import Path
 
@@ -24,27 +23,16 @@ import numpy as np
 
 from coarse_grain.bridges import BridgeColumns
 from coarse_grain.dump_reader import DumpFormatError, iter_file
+from continuum import profiles as pr
 from workflow import layout
+from workflow.analysis.records import read_json
 from workflow.dem.deck import FREE_TYPE
 from workflow.errors import UserError
 
-W_FLOOR_DP = 1.5            # MODEL.md 2: W >= 1.5 d_p
-COMPARISON_FRACTIONS = (0.45, 0.675)   # the paper's z = 3.6 and 5.4 of H = 8 (MODEL.md 5)
+W_FLOOR_DP = pr.W_MIN       # MODEL.md 2: W >= 1.5 d_p
+COMPARISON_FRACTIONS = pr.COMPARISON_HEIGHT_FRACTIONS   # the paper's z = 3.6 and 5.4 of H = 8 (MODEL.md 5)
 LATE_FRACTION = 0.75        # "late" = CG windows centred in the last quarter of the shear
 BULK_MARGIN_DP = 1.0        # bulk rows: 1 d_p from the plate and from the surface
-
-
-def _read(path: Path, what: str) -> dict:
-    path = Path(path)
-    if not path.exists():
-        raise UserError(f"{path}: missing ({what}); run the earlier pipeline stage first")
-    try:
-        data = json.loads(path.read_text())
-    except json.JSONDecodeError as exc:
-        raise UserError(f"{path}: not valid JSON ({exc})") from None
-    if not isinstance(data, dict):
-        raise UserError(f"{path}: expected a JSON object")
-    return data
 
 
 def _num(d: dict, key: str, path) -> float:
@@ -90,7 +78,7 @@ def bridge_counts(free_ids: np.ndarray, id_i: np.ndarray, id_j: np.ndarray, vb: 
 def fit_scores(run: Path, d_p: float) -> dict:
     """W_top, H, alpha of the (2.1) fit (d_p; alpha dimensionless) with their errors."""
     path = layout.fit_file(run)
-    fit = _read(path, "W(z) fit; run `wetshear fit RUN`")
+    fit = read_json(path, "W(z) fit; run `wetshear fit RUN`")
     out = {"band_fit_ok": bool(fit.get("band_fit_ok", True))}
     for key, scale in (("W_top", d_p), ("H", d_p), ("alpha", 1.0)):
         out[key] = _num(fit, key, path) / scale
@@ -103,7 +91,7 @@ def calibration_scores(run: Path) -> dict:
     as ``C_liq``, each entry NAME of "estimators" (workflow.analysis.estimators) as
     ``C_liq_NAME``; ``convention`` the shear-rate convention they are in."""
     path = layout.calibration_file(run)
-    cal = _read(path, "calibration; run `wetshear calibrate RUN`")
+    cal = read_json(path, "calibration; run `wetshear calibrate RUN`")
     conv = cal.get("convention") or (cal.get("setup") or {}).get("convention") or "erf"
     out = {"convention": conv, "C_liq": _num(cal, "C_liq", path), "C_liq_err": _num(cal, "C_liq_err", path)}
     for name, est in (cal.get("estimators") or {}).items():
@@ -128,8 +116,7 @@ def drain_scores(run: Path, rj: dict, fit: dict) -> dict:
             nsnap = f["scalars/n_snapshots"][()] if "scalars/n_snapshots" in f else np.ones(len(t))
     except (OSError, KeyError) as exc:
         raise UserError(f"{path}: cannot read Q, x, z, t ({exc})") from None
-    W = np.maximum(fit["W_top"] * np.clip(1 - (1 - z / d_p / fit["H"]) ** 2, 0, None) ** fit["alpha"],
-                   W_FLOOR_DP) * d_p
+    W = pr.band_width(z / d_p, fit["W_top"], fit["H"], fit["alpha"], W_FLOOR_DP) * d_p   # (2.1)
     t_since = t - float(rj["shear_start_time"])
     gdot_c = math.sqrt(2 / math.pi) * float(rj["V"]) / (fit["W_top"] * d_p) * math.exp(-1.5)
     curves = {}
@@ -204,8 +191,8 @@ def setting_of(rj: dict, complete: dict, run: Path) -> dict:
 def score_run(run: Path, bridge_stride: int = 1) -> dict:
     """Every score of one run (see the module docstring); SI cost, d_p lengths."""
     run = Path(run)
-    rj = _read(layout.run_json(run), "DEM run description")
-    complete = _read(layout.dem_complete(run), "a complete DEM run")
+    rj = read_json(layout.run_json(run), "DEM run description")
+    complete = read_json(layout.dem_complete(run), "a complete DEM run")
     d_p = float(rj["d_p"])
     fit = fit_scores(run, d_p)
     out = {"run": run.name, "seed": int(complete.get("seed", rj.get("seed", 0)) or 0),

@@ -13,26 +13,10 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
-from dataclasses import asdict, dataclass
 
 import numpy as np
 
-
-@dataclass
-class ScalarFit:
-    C: float
-    C_err: float
-    C_err_jacobian: float
-    C_err_bootstrap: float
-    rss: float
-    n_points: int
-    n_snapshots: int
-    rms_residual: float
-    at_bound: bool
-    bootstrap_samples: int
-
-    def as_dict(self) -> dict:
-        return {k: (float(v) if isinstance(v, (float, np.floating)) else v) for k, v in asdict(self).items()}
+from workflow.analysis.records import FitResult
 
 
 def sse_table(residual: Callable, C_values) -> np.ndarray:
@@ -55,7 +39,7 @@ def _parabola(obj: np.ndarray, lgrid: np.ndarray, k: np.ndarray) -> np.ndarray:
 
 
 def fit_scalar(residual: Callable, *, c_lo: float, c_hi: float, n_grid: int = 241, n_boot: int = 200,
-               smooth: bool = True, seed: int = 0, boot_span: float = 3.0) -> ScalarFit:
+               smooth: bool = True, seed: int = 0, boot_span: float = 3.0) -> FitResult:
     """Least-squares C of ``residual`` (see the module docstring)."""
     from scipy.optimize import minimize_scalar
 
@@ -100,7 +84,7 @@ def fit_scalar(residual: Callable, *, c_lo: float, c_hi: float, n_grid: int = 24
         err_b = float(np.std(est, ddof=1))
     errs = [e for e in (err_j, err_b) if math.isfinite(e)]
     err = max(errs) if errs else float("nan")
-    return ScalarFit(C=C, C_err=err, C_err_jacobian=err_j, C_err_bootstrap=err_b, rss=float(r0 @ r0), n_points=n,
+    return FitResult(C=C, C_err=err, C_err_jacobian=err_j, C_err_bootstrap=err_b, rss=float(r0 @ r0), n_points=n,
                      n_snapshots=int(nt), rms_residual=math.sqrt(float(r0 @ r0) / n) if n else float("nan"),
                      at_bound=at_bound, bootstrap_samples=n_boot if math.isfinite(err_b) else 0)
 
