@@ -8,7 +8,7 @@ naming the runner's PID, and nothing of the run is deleted.  Then the runner is 
 SIGKILL (with mpirun and LIGGGHTS): its lock file stays behind with its PID, but the kernel has
 released the lock.  Its last checkpoint is truncated; `--resume` takes the lock, says that the last checkpoint
 is unusable, resumes from the one before it, re-runs the chunk in between, bit-identically, and
-completes.
+completes; the killed run's stale temporary files are removed.
 """
 from __future__ import annotations
 
@@ -118,6 +118,11 @@ def test_second_process_refused_then_kill_and_fallback_resume(tmp_path, liggghts
                     if thermo_before[0, 0] <= int(p.name.split(".")[1]) < thermo_before[-1, 0]}
     assert dumps_before, "the chunk run again wrote dumps"
 
+    stale = [state_file(run).parent / ".state.json.killed.tmp", chunk_thermo(run, k).parent / ".chunk.009.txt.x.tmp",
+             run / "dem" / "chunks" / ".chunk.009.liggghts.y.tmp"]
+    for f in stale:  # what a killed runner leaves between writing a temporary file and renaming it
+        f.write_text("half written")
+
     resumed = subprocess.run(WETSHEAR + ["dem", "run", str(scene), "--resume"], cwd=ROOT, env=_env(runs),
                              capture_output=True, text=True, timeout=900)
     assert resumed.returncode == 0, resumed.stdout[-2000:] + resumed.stderr[-2000:]
@@ -126,6 +131,7 @@ def test_second_process_refused_then_kill_and_fallback_resume(tmp_path, liggghts
     assert "bytes" in warn[0] and before.name in warn[0], warn[0]
     assert f"resuming after chunk {k - 2}" in resumed.stdout, resumed.stdout[-2000:]
     assert dem_complete(run).exists() and not lock.exists()
+    assert not any(f.exists() for f in stale), "the stale temporary files of the killed run were removed"
 
     # the chunk run again from the checkpoint before is the chunk the killed run had finished: its
     # thermo rows and its dumps (the one at its last step is rewritten by the next chunk's start)

@@ -5,7 +5,6 @@ other setting's difference from the finest one, and dem_settings.json for
 speed-accuracy trade"; workflow.analysis.dem_settings)."""
 from __future__ import annotations
 
-import json
 import math
 import sys
 from pathlib import Path
@@ -75,11 +74,14 @@ def run(args) -> int:
     from workflow import layout
     from workflow.analysis.dem_scores import score_run
     from workflow.analysis.dem_settings import build
-    from workflow.atomic import json_safe, write_json
+    from workflow.atomic import dumps, json_safe, write_json
+    from workflow.cli.args import output_file
     from workflow.cli.run_arg import resolve_run
 
     if args.bridge_stride < 1:
         raise UserError(f"--bridge-stride must be >= 1, got {args.bridge_stride}")
+    output_file(args.out, "--out")
+    output_file(args.figure, "--figure")
     dirs = [resolve_run(r, need=layout.calibration_file, what="calibration; run `wetshear calibrate RUN`")
             for r in args.runs]
     names = [d.name for d in dirs]
@@ -98,8 +100,7 @@ def run(args) -> int:
         from workflow.report.dem_settings_figure import fig_dem_settings
         fig_dem_settings(doc, doc["runs"], Path(args.figure))
     if args.json:
-        json.dump(doc, sys.stdout, indent=2)
-        print()
+        print(dumps(doc, indent=2))
     elif args.markdown:
         print(markdown(doc))
     else:
