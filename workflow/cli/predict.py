@@ -46,12 +46,18 @@ def _run_dem_settings(args) -> int:
         raise UserError(f"{path}: missing (DEM settings); run `wetshear dem-settings RUN ...` first")
     doc = _read_object(path, "DEM settings")
     out = predict_dem_setting(doc, args.tolerance, args.quantity or "C_liq", where=str(path))
-    if args.json:
+    return _print_choice(out, "setting", args.json)
+
+
+def _print_choice(out: dict, key: str, as_json: bool) -> int:
+    """Print a prediction: JSON, or the chosen ``out[key]`` (or "none") and the reason; exit
+    status 0 when something was chosen, 1 when nothing meets the tolerance."""
+    if as_json:
         print(dumps(out, indent=2))
     else:
-        print(out["setting"] if out["setting"] else "none")
+        print(out[key] if out[key] else "none")
         print(out["reason"])
-    return 0 if out["setting"] else 1
+    return 0 if out[key] else 1
 
 
 def run(args) -> int:
@@ -76,9 +82,4 @@ def run(args) -> int:
         raise UserError(f"{path}: missing (speed-accuracy study); run `wetshear study RUN` first")
     study = _read_object(path, "speed-accuracy study")
     out = predict(study, args.tolerance, args.quantity, args.against)
-    if args.json:
-        print(dumps(out, indent=2))
-    else:
-        print(out["tier"] if out["tier"] else "none")
-        print(out["reason"])
-    return 0 if out["tier"] else 1
+    return _print_choice(out, "tier", args.json)
