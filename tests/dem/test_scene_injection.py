@@ -71,8 +71,7 @@ def test_cli_refuses_the_string_fields(tmp_path, field):
 def _render_all(scene) -> str:
     run = Path("/nonexistent/runs") / scene.name
     return "\n".join(render_chunk(scene, c, run=run, restart_in=run / "in.restart" if c.index else None,
-                                  restart_out=run / "out.restart", film=1e-11, q0=0.0069,
-                                  liquid_block=liquid_block(scene))
+                                  restart_out=run / "out.restart", liquid_block=liquid_block(scene))
                      for c in plan_chunks(scene))
 
 
