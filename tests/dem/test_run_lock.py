@@ -148,3 +148,42 @@ def test_second_process_refused_then_kill_and_fallback_resume(tmp_path, liggghts
     assert np.all(np.diff(steps) == steps[1] - steps[0]), "every thermo row once"
     done = json.loads(dem_complete(run).read_text())
     assert done["steps"] == steps[-1] and done["liquid_drift_max_rel"] <= 1e-9
+
+
+def _refused(args, runs: Path, *words):
+    proc = subprocess.run(WETSHEAR + args, cwd=ROOT, env=_env(runs), capture_output=True, text=True, timeout=300)
+    lines = proc.stderr.strip().splitlines()
+    assert proc.returncode == 2 and len(lines) == 1 and "Traceback" not in proc.stderr, proc.stderr
+    for w in words:
+        assert w in lines[0], (w, lines[0])
+    return lines[0]
+
+
+def test_resume_without_state_json_is_refused(tmp_path, liggghts, plugin_lib):
+    """A dem/ folder with files but no state.json: --resume must not silently start from scratch."""
+    scene = small_scene(tmp_path / "small.toml")
+    runs = tmp_path / "runs"
+    dem = runs / "small" / "dem"
+    (dem / "dumps").mkdir(parents=True)
+    (dem / "dumps" / "atoms.720.txt").write_text("a dump of the lost run\n")
+    _refused(["dem", "run", str(scene), "--resume"], runs, "no state.json", "--force")
+    assert (dem / "dumps" / "atoms.720.txt").exists() and not state_file(runs / "small").exists()
+
+
+def test_no_usable_checkpoint_is_refused(tmp_path, liggghts, plugin_lib):
+    """The state says three chunks are done, but both checkpoints it would resume from are gone."""
+    from workflow.dem.scene import load_scene
+
+    scene = small_scene(tmp_path / "small.toml")
+    runs = tmp_path / "runs"
+    run = runs / "small"
+    state_file(run).parent.mkdir(parents=True)
+    state_file(run).write_text(json.dumps({"scene": "small", "scene_digest": load_scene(str(scene)).digest(),
+                                           "next_chunk": 3, "chunk_wall_s": {}, "ranks": 1, "max_liquid_drift": 0.0,
+                                           "checkpoints": {"1": {"bytes": 10, "sha256": "0"},
+                                                           "2": {"bytes": 10, "sha256": "0"}}}))
+    chunk_restart(run, 2).parent.mkdir(parents=True)
+    chunk_restart(run, 2).write_text("cut")
+    _refused(["dem", "run", str(scene), "--resume"], runs, "cannot resume", "chunk.002.restart holds 3 bytes",
+             "chunk.001.restart is missing", "--force")
+    assert json.loads(state_file(run).read_text())["next_chunk"] == 3, "the state is left as it was"
