@@ -93,5 +93,11 @@ def run(args) -> int:
             print(f"  {n:6s} C_liq* = {e['C_liq']:.4g} +- {e['C_liq_err']:.2g}   conditioning: {cond}")
         for n, why in cal["estimators_unavailable"].items():
             print(f"  {n:6s} not evaluated: {why}")
+        from workflow.analysis.ensemble import spread_text
+        from workflow.report.cliq_section import load_ensemble
+        ens = load_ensemble(layout.runs_root(), run_dir.name)   # runs/SCENE-ensemble (wetshear ensemble)
+        for n in cal["estimators"] if ens else ():
+            if spread_text(ens, n):
+                print(f"  {n:6s} over the seed runs: {spread_text(ens, n)}")
         print(out_file)
     return 0
