@@ -10,7 +10,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from workflow.dem.deck import glued_positions, film_volume, plan_chunks, render_chunk, Chunk
+from workflow.dem.deck import FilmsReader, films_record, glued_positions, plan_chunks, render_chunk, Chunk
 from workflow.errors import UserError
 from workflow.dem.scene import DEFAULTS, load_scene, scene_from_dict
 
@@ -108,12 +108,19 @@ def test_geometry_two_l_shaped_halves():
 
 
 def test_q0_definition():
+    """The films LIGGGHTS computes (films.liggghts) are read back exactly; Q0 = liquid / (L L_y H_bed)."""
+    import dataclasses
     s = load_scene("tiny")
-    z = np.random.default_rng(0).uniform(0.0, s.fill_height_m, 500)
-    film, q0, h_bed = film_volume(s, z)
-    assert q0 == s.liquid_content_m3_m3
-    assert h_bed == pytest.approx(2 * z.mean())
-    assert film * len(z) == pytest.approx(q0 * s.width_m * s.periodic_length_m * h_bed)
+    reader = FilmsReader()
+    assert reader.feed("    7200 6.4587839685580106e-11 0.013305914990920764 688 ") is None  # no header yet
+    assert reader.feed("    Step         wsfilm         wshbed        wsnfree ") is None
+    films = reader.feed("    7200 6.4587839685580106e-11 0.013305914990920764 688 ")
+    assert films == {"film_volume_m3": 6.4587839685580106e-11, "H_bed_m": 0.013305914990920764, "n_free": 688}
+    film, q0, h_bed = films_record(s, films)
+    assert q0 == s.liquid_content_m3_m3 and h_bed == films["H_bed_m"]
+    assert film * 688 == pytest.approx(q0 * s.width_m * s.periodic_length_m * h_bed, rel=1e-12)
+    fixed = dataclasses.replace(s, film_volume_per_particle_m3=film, liquid_content_m3_m3=None)
+    assert films_record(fixed, films)[1] == pytest.approx(q0, rel=1e-12)
 
 
 def test_chunks_cover_the_run_once():
@@ -139,10 +146,13 @@ def test_rendered_input_has_plugin_processors_and_dumps(tmp_path):
     first_shear = next(c for c in chunks if c.stage == "shear")
     from workflow.dem.deck import liquid_block
     text = render_chunk(s, first_shear, run=tmp_path, restart_in=tmp_path / "a",
-                        restart_out=tmp_path / "b", film=1e-11, q0=6.9e-3, liquid_block=liquid_block(s))
+                        restart_out=tmp_path / "b", liquid_block=liquid_block(s))
     assert "processors      * * 1" in text
     assert "cohesion liquid/migration" in text
-    assert "set             group free property/atom liquidFilmVolume 1e-11" in text
+    # the films from the settled bed, computed by LIGGGHTS: film = Q0 L L_y (2 <z>) / n_free
+    assert ("variable        wsfilm equal 0.0+0.0069*0.044000000000000004*0.011000000000000001"
+            "*v_wshbed/v_wsnfree") in text and "wshbed equal 2.0*xcm(free,z)" in text
+    assert "set             group free property/atom liquidFilmVolume v_wsfilma" in text
     assert "id type x y z vx vy vz radius mass f_liquidFilmVolume f_liquidBridgeShare" in text
     assert "pair/gran/local pos id history" in text
     assert "@" not in text

@@ -65,7 +65,9 @@ def test_liquid_total_constant_1_rank(tiny_run):
     assert len(total) > 20
     assert np.max(np.abs(total - ref)) / ref <= 1e-9
     assert np.all(th[:, TCOL["lost_total"]] == 0.0)
-    assert np.all(th[wet, TCOL["film_min"]] >= 0.0)
+    # no negative film beyond round-off: a film emptied into bridges can end at -1e-26 m^3 beside
+    # films of 6e-11 m^3 (the rule of coarse_grain.checks: |v| <= 1e-12 x the largest film is zero)
+    assert np.all(th[wet, TCOL["film_min"]] >= -1e-12 * info["film_volume_per_particle"])
 
 
 def test_dumps_hold_all_the_liquid(tiny_run):
