@@ -83,5 +83,12 @@ reference-report: $(STAMP)/venv
 export-reference: $(STAMP)/venv
 	$(PY) -m workflow.cli export $(or $(WETSHEAR_RUNS),runs)/$(REF_SCENE) validation/$(REF_SCENE) --force
 
+# Plain LIGGGHTS decks of the shipped scenes (dem_inputs/decks/SCENE/: `wetshear dem export`;
+# tests/dem/test_export_deck.py checks that they are up to date with the scenes and templates).
+DECK_SCENES := $(sort $(basename $(notdir $(wildcard dem_inputs/scenes/*.toml))))
+.PHONY: decks
+decks: $(STAMP)/venv
+	@for s in $(DECK_SCENES); do $(PY) -m workflow.cli dem export $$s --out dem_inputs/decks/$$s --force || exit 1; done
+
 # The scene -> DEM -> CG -> fit -> calibrate -> continuum -> report pipeline (file-dependent targets).
 -include workflow/pipeline.mk

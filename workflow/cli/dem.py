@@ -1,4 +1,5 @@
-"""`wetshear dem run SCENE [--np N] [--resume] [--force]`: a split-bottom scene on LIGGGHTS."""
+"""`wetshear dem run SCENE [--np N] [--resume] [--force]`: a split-bottom scene on LIGGGHTS
+(and `dem export` / `dem adopt`: one plain deck of a scene, workflow/cli/dem_deck.py)."""
 from __future__ import annotations
 
 import dataclasses
@@ -26,9 +27,14 @@ def add_arguments(parser) -> None:
                    "the run goes to runs/SCENE-sN/ so that seed ensembles sit side by side")
     p.add_argument("--check", action="store_true",
                    help="only validate the scene and print its derived values (no run)")
+    from workflow.cli import dem_deck      # dem export SCENE --out DIR, dem adopt DIR NAME
+    dem_deck.add_arguments(sub)
 
 
 def run(args) -> int:
+    if args.dem_command != "run":
+        from workflow.cli import dem_deck
+        return dem_deck.run(args)
     from workflow.dem.runner import DemRunError, run_scene
     from workflow.dem.scene import load_scene
 

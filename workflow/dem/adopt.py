@@ -1,0 +1,195 @@
+"""Adopt a finished exported deck as a run: `wetshear dem adopt DIR NAME`.
+
+DIR is a folder `wetshear dem export` wrote (workflow/dem/export.py) in which the deck ran to the
+end (plain `mpirun ... liggghts -in in.split_bottom`, on any machine).  Adopting it makes
+runs/NAME/dem/ what `wetshear dem run` would have made: the dumps, settled.txt, the glued file,
+thermo.txt (the thermo rows of the deck's log, at a chunk boundary the restarted row), run.json
+and complete.json; the log goes to dem/logs/deck.log.  Files are hard-linked where the file
+system allows it, else copied; DIR is left as it is.
+
+Checks before anything is written: deck.json is the export's (its scene values give its digest),
+in.split_bottom and the glued file are unedited (SHA-256), the log's thermo reaches the last step
+of the last chunk, and every dump run.json lists exists.
+"""
+from __future__ import annotations
+
+import json
+import os
+import re
+import shutil
+import time
+from dataclasses import fields, replace
+from pathlib import Path
+
+import numpy as np
+
+from workflow import layout as rp
+from workflow import locks
+from workflow.atomic import atomic_path, write_json
+from workflow.dem import runner
+from workflow.dem.deck import THERMO_COLUMNS, FilmsReader, plan_chunks, stage_bounds
+from workflow.dem.export import DECK_NAME, RECORD_NAME, SCHEMA, _sha256, deck_paths
+from workflow.dem.scene import Scene
+from workflow.errors import UserError
+
+LOG_NAME = "log.liggghts"
+_LOOP = re.compile(r"^Loop time of (\S+) on (\d+) procs for (\d+) steps")
+
+
+def read_record(folder: Path) -> tuple[dict, Scene]:
+    """deck.json of ``folder`` and the Scene it describes; UserError when it is not the export's."""
+    path = folder / RECORD_NAME
+    try:
+        rec = json.loads(path.read_text())
+    except FileNotFoundError:
+        raise UserError(f"{path}: missing; DIR must be a folder written by `wetshear dem export`") from None
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
+        raise UserError(f"{path}: unreadable ({exc})") from None
+    if not isinstance(rec, dict) or rec.get("schema") != SCHEMA:
+        raise UserError(f"{path}: not a deck record (schema {rec.get('schema') if isinstance(rec, dict) else None!r}, "
+                        f"expected {SCHEMA!r})")
+    vals = rec.get("scene_values")
+    names = {f.name for f in fields(Scene)}
+    if not isinstance(vals, dict) or set(vals) != names:
+        raise UserError(f"{path}: scene_values does not hold the fields of a scene")
+    scene = Scene(**vals)
+    if scene.digest() != rec.get("scene_digest"):
+        raise UserError(f"{path}: scene_values were edited (digest {scene.digest()}, recorded "
+                        f"{rec.get('scene_digest')}); export the scene again instead")
+    return rec, scene
+
+
+def _check_unedited(folder: Path, rec: dict) -> None:
+    for name, key in ((rec.get("deck", DECK_NAME), "deck_sha256"), (rec.get("glued_file"), "glued_sha256")):
+        path = folder / str(name)
+        if not path.is_file():
+            raise UserError(f"{path}: missing")
+        if _sha256(path.read_text()) != rec.get(key):
+            raise UserError(f"{path}: differs from the exported file (SHA-256): an edited deck is not the "
+                            "scene of deck.json; export the edited scene instead")
+
+
+def read_logs(logs: list[Path]) -> dict:
+    """Thermo rows of the logs in order (a later row wins at a repeated step: the restarted one),
+    the films, the rank count and the summed loop seconds."""
+    lines = []
+    for log in logs:
+        try:
+            lines += log.read_text(errors="replace").splitlines()
+        except FileNotFoundError:
+            raise UserError(f"{log}: missing: run the deck in its folder first (README.md), or give its "
+                            "log(s) with --log") from None
+    by_step: dict[int, list[float]] = {}
+    films, reader = None, FilmsReader()
+    ranks, loop_s = set(), 0.0
+    where = ", ".join(map(str, logs))
+    for line in lines:
+        got = reader.feed(line)
+        if got is not None:
+            films = got
+        m = _LOOP.match(line)
+        if m:
+            loop_s += float(m.group(1))
+            ranks.add(int(m.group(2)))
+            continue
+        row = runner._parse_thermo(line)
+        if row is not None:
+            by_step[int(row[0])] = row
+    if not by_step:
+        raise UserError(f"{where}: holds no thermo rows of the deck")
+    if len(ranks) > 1:
+        raise UserError(f"{where}: the runs of the deck used different rank counts {sorted(ranks)}")
+    table = np.array([by_step[s] for s in sorted(by_step)])
+    return {"thermo": table, "films": films, "ranks": ranks.pop() if ranks else None, "loop_s": loop_s}
+
+
+def _check_dumps(folder: Path, record: dict) -> None:
+    """settled.txt and every atom dump run.json lists (shear and burst) must be in ``folder``."""
+    paths = deck_paths()
+    if not (folder / paths["settled_file"]).is_file():
+        raise UserError(f"{folder / paths['settled_file']}: missing: the deck has not run its settle stage")
+    want = [folder / paths["dumps_dir"] / f"atoms.{s}.txt" for s in record["dump_steps"]]
+    if record["burst"]:
+        want += [folder / paths["burst_dir"] / f"atoms.{s}.txt" for s in record["burst"]["dump_steps"]]
+    missing = [p for p in want if not p.is_file()]
+    if missing:
+        raise UserError(f"{missing[0]}: missing ({len(missing)} of the {len(want)} atom dumps of the run are)")
+
+
+def _link_or_copy(src: Path, dst: Path) -> None:
+    dst.parent.mkdir(parents=True, exist_ok=True)
+    try:
+        os.link(src, dst)
+    except OSError:
+        shutil.copy2(src, dst)
+
+
+def adopt(folder: Path, name: str, *, logs: list[Path] | None = None, force: bool = False) -> Path:
+    """Make runs/NAME a DEM run from the finished deck in ``folder``; returns the run folder.
+    ``logs``: the deck's LIGGGHTS logs in the order they were written (default
+    folder/log.liggghts; a resumed deck wrote a second one, README.md)."""
+    folder = Path(folder)
+    if not folder.is_dir():
+        raise UserError(f"{folder}: not a folder")
+    rec, scene = read_record(folder)
+    _check_unedited(folder, rec)
+    scene = replace(scene, name=rp.check_name(name, "run name"))
+    chunks = plan_chunks(scene)
+    bounds = stage_bounds(chunks)
+    logs = [Path(p) for p in logs] if logs else [folder / LOG_NAME]
+    got = read_logs(logs)
+    thermo = got["thermo"]
+    steps = set(thermo[:, 0].astype(int))
+    gap = next((c for c in chunks if c.step0 not in steps or c.step1 not in steps), None)
+    if gap is not None:
+        last = int(thermo[-1, 0])
+        why = (f"the thermo ends at step {last} of {chunks[-1].step1}: the deck has not finished (resume "
+               "it with -var start K, README.md)" if last < chunks[-1].step1 else
+               f"no thermo of chunk {gap.index} (steps {gap.step0} -> {gap.step1}): give every log of a "
+               "resumed deck, in order, with --log")
+        raise UserError(f"{', '.join(map(str, logs))}: {why}")
+    log_path = logs[-1]
+    run = rp.run_dir(scene.name)
+    _check_dumps(folder, runner.run_record(scene, run, {}, chunks, bounds))
+    with locks.hold(run, "dem"):
+        dem = rp.dem_dir(run)
+        if dem.exists() and any(p.name != rp.lock_file(run, "dem").name for p in dem.iterdir()):
+            if not force:
+                raise UserError(f"{dem} exists already; use --force to replace it")
+            runner._clear_dem(run)
+        src_dumps = folder / deck_paths()["dumps_dir"]
+        settled = folder / deck_paths()["settled_file"]  # checked by _check_dumps
+        for d in (rp.dumps_dir(run), rp.logs_dir(run)):
+            d.mkdir(parents=True, exist_ok=True)
+        _link_or_copy(settled, rp.settled_file(run))
+        state = {"n_free": None}
+        runner._set_films(scene, run, state)
+        if scene.liquid_mode != "off":
+            if got["films"] is None:
+                raise UserError(f"{', '.join(map(str, logs))}: hold no films row (films.liggghts)")
+            runner._take_films(scene, state, got["films"])
+        record = runner.run_record(scene, run, state, chunks, bounds)
+        record["scene_file"] = rec.get("scene_file")
+        for p in sorted(src_dumps.rglob("*.txt")):
+            _link_or_copy(p, rp.dumps_dir(run) / p.relative_to(src_dumps))
+        _link_or_copy(folder / rec["glued_file"], rp.glued_file(run))
+        _link_or_copy(folder / rec.get("deck", DECK_NAME), rp.dem_dir(run) / DECK_NAME)
+        for k, log in enumerate(logs):
+            _link_or_copy(log, rp.logs_dir(run) / (f"deck.{k}.log" if len(logs) > 1 else "deck.log"))
+        with atomic_path(rp.thermo_file(run)) as tmp:
+            np.savetxt(tmp, thermo, fmt="%.17g", header=" ".join(THERMO_COLUMNS))
+        s0 = bounds["shear"][0]
+        liquid = thermo[:, THERMO_COLUMNS.index("liquid_total")]
+        shear = thermo[:, 0] >= s0
+        ref = float(liquid[shear][0]) if scene.liquid_mode != "off" else None
+        state.update(wall_time_s=got["loop_s"], ranks=got["ranks"], liquid_reference=ref,
+                     max_liquid_drift=float(np.max(np.abs(liquid[shear] - ref)) / ref) if ref else 0.0)
+        write_json(rp.run_json(run), record)
+        done = runner.completion_record(scene, state, chunks, thermo)
+        done.update(machine=None, finished_utc=time.strftime("%Y-%m-%dT%H:%M:%SZ",
+                                                             time.gmtime(log_path.stat().st_mtime)),
+                    adopted={"from": str(folder.resolve()), "deck_sha256": rec["deck_sha256"],
+                             "wall_time_note": "sum of the deck's LIGGGHTS loop times",
+                             "finished_note": "the time the deck's log was last written"})
+        write_json(rp.dem_complete(run), done)
+    return run
