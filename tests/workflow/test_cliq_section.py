@@ -23,3 +23,24 @@ def test_load_ensemble_drops_the_seed_suffix(tmp_path):
     (tmp_path / "tiny-ensemble" / "ensemble.json").write_text('{"estimators": {}}')
     assert load_ensemble(tmp_path, "tiny-s3") == {"estimators": {}}
     assert load_ensemble(tmp_path, "demo") is None
+
+
+def test_xc_at_t72_grows_like_ln_C(tmp_path):
+    import sys
+
+    import numpy as np
+
+    sys.path.insert(0, str(Path(__file__).parent))
+    from wf_synthetic import make_run
+
+    from workflow.analysis.inputs import load
+    from workflow.report.cliq_section import xc_vs_C_t72
+
+    dem = load(make_run(tmp_path / "syn"))
+    c = xc_vs_C_t72(dem, t_shear_s=2.0, Cs=np.geomspace(0.01, 1.0, 5))
+    for key in [k for k in c if k.startswith("z=")]:
+        xc = np.asarray(c[key])
+        assert np.all(np.diff(xc[np.isfinite(xc)]) > 0), (key, xc)   # x_c moves out as C grows
+    sec = cliq_section(json.loads((ROOT / "validation" / "paper72" / "calibration.json").read_text()),
+                       tmp_path, None, dem=dem)
+    assert "x_c_t72_vs_C" in sec.metrics

@@ -73,7 +73,7 @@ def build_report(run: Path, *, out_dir: Path | None = None, paper: bool | None =
              if wanted(dem, paper) else None)
     figs += extra.figs if extra else []
     from workflow.report.cliq_section import cliq_section, load_ensemble   # the four C_liq estimators
-    cliq = cliq_section(cal, rdir, load_ensemble(layout.runs_root(), run.name))
+    cliq = cliq_section(cal, rdir, load_ensemble(layout.runs_root(), run.name), dem=dem)
     figs += cliq.figs
     from workflow.report.pictures import pictures_section     # DEM snapshots (OVITO), Q/Q0 animation
     pictures = pictures_section(run, rdir, dem, Qc_dem, cmp)

@@ -69,7 +69,26 @@ def fig_estimates(cal: dict, ens: dict | None, out: Path) -> Path:
     return save_figure(fig, out)
 
 
-def fig_xc_vs_C(cal: dict, out: Path, t_star=None) -> Path | None:
+def xc_vs_C_t72(dem, t_shear_s: float = 200.0, Cs=None) -> dict:
+    """x_c (d_p) at t* = 72 (200 s of shear on the paper's time scale, workflow.analysis.
+    paper_comparison) against C* (paper convention) at 0.45 H and 0.675 H: the full model (3.1),
+    fast scheme, 60 x 24 cells, this run's W(z), uniform Q0, threshold Q0 (MODEL.md 4.1).  One
+    solve at C = 1 on the scaled times C t (Q(t; C) = Q(C t; 1), only C gdot enters)."""
+    from workflow.analysis.calibrate import build_setup, solve_setup
+    from workflow.analysis.compare import default_heights, features, height_key, nearest_rows
+
+    Cs = np.geomspace(1e-3, 10.0, 13) if Cs is None else np.asarray(Cs, float)
+    setup = build_setup(dem, nx=60, nz=24, convention="paper", initial="uniform")
+    t72 = float(dem.scales.time_to_nd(t_shear_s))
+    Q = np.asarray(solve_setup(setup, np.concatenate([[0.0], Cs * t72]), C_liq=1.0, scheme="fast").Q)
+    rows = nearest_rows(setup.z, default_heights(setup.H))
+    out = {"C_liq": Cs.tolist(), "t_shear_s": t_shear_s, "t_star": 72.0}
+    for r in rows:
+        out[height_key(setup.z[r])] = np.asarray(features(setup.x, Q[1:, r], setup.Q0, 0.0)[0], float).tolist()
+    return out
+
+
+def fig_xc_vs_C(cal: dict, out: Path, t_star=None, curve72: dict | None = None) -> Path | None:
     """x_c at the run's last window against C* (log axis), from calibration.json's xc
     ``x_c_last_vs_C``; the fitted C* and the paper's as vertical lines."""
     import matplotlib.pyplot as plt
@@ -81,7 +100,10 @@ def fig_xc_vs_C(cal: dict, out: Path, t_star=None) -> Path | None:
     fig, ax = plt.subplots(figsize=(6, 3.6))
     C = np.asarray(curve["C_liq"], float)
     for key in [k for k in curve if k.startswith("z=")]:
-        ax.plot(C, np.asarray(curve[key], float), "-o", ms=3, label=f"continuum, {key} d_p")
+        ax.plot(C, np.asarray(curve[key], float), "-o", ms=3, label=f"last window, {key} d_p")
+    if curve72:
+        for key in [k for k in curve72 if k.startswith("z=")]:
+            ax.plot(curve72["C_liq"], curve72[key], "--s", ms=3, label=f"t* = 72 (uniform Q0), {key} d_p")
     ax.axvline(xc["C_liq"], color="C0", ls=":", label="xc estimate")
     ax.axvline(PAPER_C, color="C3", ls="--", label="paper 3.099")
     ax.set_xscale("log")
@@ -93,13 +115,14 @@ def fig_xc_vs_C(cal: dict, out: Path, t_star=None) -> Path | None:
     return save_figure(fig, out)
 
 
-def cliq_section(cal: dict, rdir: Path, ens: dict | None = None, t_star=None) -> Section:
+def cliq_section(cal: dict, rdir: Path, ens: dict | None = None, t_star=None, dem=None) -> Section:
     """The C_liq section: figures, a table of the estimates (and the seed spread) and the paragraph."""
     from workflow.analysis.ensemble import spread_text
 
     figs = [(fig_estimates(cal, ens, Path(rdir) / "cliq_estimators.png"),
              "C_liq*: the four estimators (paper convention), seed spread, the paper's 3.099")]
-    f2 = fig_xc_vs_C(cal, Path(rdir) / "cliq_xc_vs_C.png", t_star)
+    curve72 = xc_vs_C_t72(dem) if dem is not None else None
+    f2 = fig_xc_vs_C(cal, Path(rdir) / "cliq_xc_vs_C.png", t_star, curve72)
     if f2:
         figs.append((f2, "x_c at the last window against C*: the ln C dependence"))
     rows = []
@@ -113,6 +136,8 @@ def cliq_section(cal: dict, rdir: Path, ens: dict | None = None, t_star=None) ->
              + "".join(rows) + "</table>")
     body = "<h2>C_liq</h2>" + table + f"<p>{html.escape(WHY)}</p>"
     m = {n: cal["estimators"][n]["C_liq"] for n in NAMES if n in cal.get("estimators", {})}
+    if curve72:
+        m["x_c_t72_vs_C"] = curve72
     if ens:
         m["ensemble"] = {n: {k: v[k] for k in ("mean", "sem", "std", "min", "max", "n")}
                          for n, v in ens["estimators"].items()}
