@@ -57,10 +57,20 @@ def _raise_first(snap: Snapshot, bad: list[tuple[str, np.ndarray, str]]) -> None
 ROUNDOFF_RTOL = 1e-12
 
 
-def _nonneg(v: np.ndarray) -> np.ndarray:
+def _magnitude(v: np.ndarray) -> float:
     finite = np.isfinite(v)
-    scale = float(np.max(np.abs(v[finite]))) if finite.any() else 0.0
-    return ~(v >= -ROUNDOFF_RTOL * scale)  # NaN too
+    return float(np.max(np.abs(v[finite]))) if finite.any() else 0.0
+
+
+def _nonneg(v: np.ndarray, scale: float | None = None) -> np.ndarray:
+    """Mask of values below zero beyond round-off of ``scale`` (default: the column's own
+    largest magnitude), NaN included."""
+    scale = _magnitude(v) if scale is None else scale
+    return ~(v >= -ROUNDOFF_RTOL * scale)
+
+
+def _is_liquid(name: str) -> bool:
+    return name.startswith("f_liquid")
 
 
 def _not_finite(v: np.ndarray) -> np.ndarray:
@@ -112,9 +122,14 @@ def check_atom_values(snap: Snapshot, columns: dict[str, str], integer_columns: 
     data = snap.data
     index = {name: k for k, name in enumerate(snap.columns)}
     bad = []
+    # the liquid columns share one scale: when every film has gone into bridges at the first
+    # step of the shear, the films hold only round-off (-1.3e-26 m^3, tiny seed 4) and the
+    # bridge shares carry the magnitude
+    liquid_scale = max([_magnitude(data[:, index[n]]) for n in columns if _is_liquid(n)] or [0.0])
     for name, rule in columns.items():
         v = data[:, index[name]]
-        bad.append((name, _nonneg(v), "must be finite and >= 0") if rule == "nonneg"
+        scale = liquid_scale if _is_liquid(name) else None
+        bad.append((name, _nonneg(v, scale), "must be finite and >= 0") if rule == "nonneg"
                    else (name, _not_finite(v), "must be finite"))
     for name in integer_columns:
         bad.append((name, _not_integer(data[:, index[name]]), "must be an integer"))
