@@ -9,6 +9,7 @@ from workflow import layout
 from workflow.atomic import dumps, write_json
 from workflow.cli.args import C_RANGE_LIMITS, C_RANGE_MAX_DECADES, add_convention, pair
 from workflow.cli.run_arg import resolve_run
+from workflow.analysis.estimators.result import C_RANGE_DEFAULT
 from workflow.errors import UserError
 from workflow.locks import acquire
 
@@ -24,7 +25,8 @@ def add_arguments(p):
     p.add_argument("--profile", choices=("auto", "fit21", "measured"), default="auto",
                    help="band width W(z): the (2.1) fit, the erf-fit W(z) of fit.json, or auto (the (2.1) fit "
                         "when it is sane, default)")
-    p.add_argument("--c-range", default="0.01,100", help="search range of C_liq* (default 0.01,100)")
+    p.add_argument("--c-range", default="{:g},{:g}".format(*C_RANGE_DEFAULT),
+                   help="search range of C_liq* (default %(default)s)")
     p.add_argument("--bootstrap", type=int, default=200, help="bootstrap samples over snapshots (default 200)")
     p.add_argument("--estimators", metavar="LIST", default=None,
                    help="C_liq estimators to evaluate beside the field fit: comma-separated among field, drain, "

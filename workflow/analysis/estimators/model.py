@@ -35,7 +35,9 @@ import numpy as np
 from coarse_grain.smoothing import Axis, apply, axis_matrix, half_cell_x_matrix, window_groups
 from continuum.grid import interp_matrix
 from workflow.analysis.calibrate import ScaledSolution, scaled_time_grid, solve_setup
+from workflow.analysis.estimators.result import C_RANGE_DEFAULT
 from workflow.errors import UserError
+
 
 
 @dataclass(frozen=True)
@@ -197,7 +199,7 @@ class Context:
     subtimes: list
     subtimes_note: str
     run_json: dict
-    c_lo: float = 1e-2
+    c_lo: float = C_RANGE_DEFAULT[0]
     c_hi: float = 1e2
     n_s: int = 320
     n_boot: int = 200
@@ -250,7 +252,7 @@ class Context:
         return self._models[factor]
 
 
-def build_context(dem, run_dir, setup, *, smooth: bool = True, c_lo: float = 1e-2, c_hi: float = 1e2,
+def build_context(dem, run_dir, setup, *, smooth: bool = True, c_lo: float = C_RANGE_DEFAULT[0], c_hi: float = C_RANGE_DEFAULT[1],
                   n_s: int = 320, n_boot: int = 200, margin: float = 1.0, smooth_initial: str = "level") -> Context:
     """The shared context; ``smooth`` needs the kernel attributes of fields.h5 (`wetshear cg`
     writes them) - without them the fields are compared unsmoothed, and the context says so.
