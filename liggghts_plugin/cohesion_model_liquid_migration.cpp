@@ -19,7 +19,7 @@ namespace ContactModels {
 CohesionModel<COHESION_LIQUID_MIGRATION>::CohesionModel(LAMMPS *lmp, IContactHistorySetup *hsetup,
                                                         ContactModelBase *cmb)
     : CohesionModelBase(lmp, hsetup, cmb), history_offset(0), is_wall_model(cmb ? cmb->is_wall() : false),
-      liquid(lmp)
+      liquid(lmp), walls(params, liquid)
 {
   // bridge volume V_b (m^3); symmetric ("0"): both copies of a pair hold the same value
   history_offset = hsetup->add_history_value("liquidBridgeVolume", "0");

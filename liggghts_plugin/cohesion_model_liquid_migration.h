@@ -23,6 +23,7 @@
 #include "dry_pair_compaction.h"
 #include "liquid_exchange.h"
 #include "liquid_parameters.h"
+#include "wall_bridges.h"
 
 namespace LIGGGHTS {
 namespace ContactModels {
@@ -54,6 +55,7 @@ private:
   wetshear::LiquidParameters params;    // read at every init
   wetshear::LiquidExchange liquid;      // per-particle state and its communication
   wetshear::PairBridgeLifeCycle pairs;  // pass state of the pair loop (pair instance only)
+  wetshear::WallBridges walls;          // wall instance only
   wetshear::DryPairTrimmer trimmer;     // pair instance only
 };
 

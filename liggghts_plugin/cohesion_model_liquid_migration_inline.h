@@ -21,7 +21,7 @@ inline __attribute__((always_inline)) void CohesionModel<COHESION_LIQUID_MIGRATI
     SurfacesIntersectData &sidata, ForceData &i_forces, ForceData &j_forces)
 {
   if (sidata.is_wall) {
-    wetshear::wall_bridge_contact(sidata, true, sidata.en, i_forces, history_offset, params, liquid);
+    walls.contact(sidata, true, sidata.en, i_forces, history_offset);
     return;
   }
 
@@ -67,7 +67,7 @@ inline __attribute__((noinline)) void CohesionModel<COHESION_LIQUID_MIGRATION>::
                               scdata.delta[2] * scdata.delta[2]);
   const double en[3] = {scdata.delta[0] / dn, scdata.delta[1] / dn, scdata.delta[2] / dn};
   if (scdata.is_wall) {
-    wetshear::wall_bridge_contact(scdata, false, en, i_forces, history_offset, params, liquid);
+    walls.contact(scdata, false, en, i_forces, history_offset);
     return;
   }
   const int i = scdata.i, j = scdata.j;

@@ -10,9 +10,8 @@
 
 namespace wetshear {
 
-void wall_bridge_contact(LIGGGHTS::ContactModels::SurfacesCloseData &scdata, bool touching, const double en[3],
-                         LIGGGHTS::ContactModels::ForceData &i_forces, int history_offset,
-                         const LiquidParameters &p, const LiquidExchange &liquid)
+void WallBridges::contact(LIGGGHTS::ContactModels::SurfacesCloseData &scdata, bool touching, const double en[3],
+                          LIGGGHTS::ContactModels::ForceData &i_forces, int history_offset) const
 {
   if (!scdata.contact_history) return;
   double *h = &scdata.contact_history[history_offset];

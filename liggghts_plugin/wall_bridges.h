@@ -14,13 +14,25 @@ namespace wetshear {
 struct LiquidParameters;
 class LiquidExchange;
 
-// One evaluation of a particle-wall contact: touching (overlap >= 0) or separated within
-// LIGGGHTS' range; en is the unit vector from the wall to the particle; the bridge volume is
-// the history value at history_offset.  Films, shares and events change only in the step's
-// real force pass (computeflag and shearupdate set).
-void wall_bridge_contact(LIGGGHTS::ContactModels::SurfacesCloseData &scdata, bool touching, const double en[3],
-                         LIGGGHTS::ContactModels::ForceData &i_forces, int history_offset,
-                         const LiquidParameters &p, const LiquidExchange &liquid);
+class WallBridges {
+public:
+  WallBridges(const LiquidParameters &p, const LiquidExchange &liquid) : p(p), liquid(liquid) {}
+  // refers to its owner's parameters and properties: never copied with the owner
+  WallBridges(const WallBridges &) = delete;
+  WallBridges &operator=(const WallBridges &) = delete;
+
+  // One evaluation of a particle-wall contact: touching (overlap >= 0) or separated within
+  // LIGGGHTS' range; en is the unit vector from the wall to the particle; the bridge volume is
+  // the history value at history_offset.  Films, shares and events change only in the step's
+  // real force pass (computeflag and shearupdate set).  (At most 6 arguments with this: a 7th
+  // goes on the stack and costs the inlined pair loop a register, cachegrind.)
+  void contact(LIGGGHTS::ContactModels::SurfacesCloseData &scdata, bool touching, const double en[3],
+               LIGGGHTS::ContactModels::ForceData &i_forces, int history_offset) const;
+
+private:
+  const LiquidParameters &p;
+  const LiquidExchange &liquid;
+};
 
 }  // namespace wetshear
 
