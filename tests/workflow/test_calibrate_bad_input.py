@@ -29,7 +29,7 @@ def runs(tmp_path_factory):
 CASES = [  # id, run, options, words
     ("c-range-degenerate", "syn", ["--c-range", "1e-300,1e300"], ["--c-range 1e-300,1e300", "0.0001 <= LO < HI <= 10000",
                                                                   "6 decades"]),
-    ("c-range-nan", "syn", ["--c-range", "nan,1"], ["--c-range: values must be finite"]),
+    ("c-range-nan", "syn", ["--c-range", "nan,1"], ["--c-range must be two finite numbers"]),
     ("c-range-reversed", "syn", ["--c-range", "10,1"], ["LO < HI"]),
     ("c-range-too-wide", "syn", ["--c-range", "1e-3,1e4"], ["6 decades"]),
     ("c-range-one-value", "syn", ["--c-range", "3"], ["--c-range: expected two comma-separated values"]),

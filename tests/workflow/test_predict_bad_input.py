@@ -32,7 +32,7 @@ CASES = [  # id, arguments ("F/" = the fixture's folder), words
     ("study-not-json", ["--study", "F/bad.json", "--tolerance", "0.1"], ["bad.json: not valid JSON"]),
     ("study-not-utf8", ["--study", "F/binary.json", "--tolerance", "0.1"], ["binary.json: not valid JSON"]),
     ("study-tiers-not-a-list", ["--study", "F/tiers.json", "--tolerance", "0.1"], ["'tiers' missing or empty"]),
-    ("tolerance-nan", ["--study", "F/study.json", "--tolerance", "nan"], ["--tolerance must be a finite number"]),
+    ("tolerance-nan", ["--study", "F/study.json", "--tolerance", "nan"], ["--tolerance must be finite, got nan"]),
     ("tolerance-negative", ["--study", "F/study.json", "--tolerance", "-1"], ["--tolerance must be a finite number >= 0"]),
     ("tolerance-missing", ["--study", "F/study.json"], ["the following arguments are required: --tolerance"]),
     ("quantity", ["--study", "F/study.json", "--tolerance", "0.1", "--quantity", "mass"], ["--quantity must be one of"]),

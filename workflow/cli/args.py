@@ -43,7 +43,7 @@ def pair(text: str | None, name: str, kind=float):
     if len(vals) != 2:
         raise UserError(f"{name}: expected two comma-separated values, got '{text}'")
     if not all(math.isfinite(v) for v in vals):
-        raise UserError(f"{name}: values must be finite, got '{text}'")
+        raise UserError(f"{name} must be two finite numbers, got '{text}'")
     return vals
 
 
@@ -53,7 +53,7 @@ def check_finite(args, parser) -> None:
         v = getattr(args, action.dest, None)
         if isinstance(v, float) and not math.isfinite(v):
             name = action.option_strings[0] if action.option_strings else action.dest
-            raise UserError(f"{name} must be a finite number, got {v}")
+            raise UserError(f"{name} must be finite, got {v}")
 
 
 def output_times(times: str | None, t_end: float) -> list[float]:

@@ -191,7 +191,8 @@ def _check_rounding(scene: Scene) -> None:
     if pre_got - pre_asked > ROUNDING_RTOL * total:
         raise UserError(f"{src}: time.fill_duration_s + time.settle_duration_s = {pre_asked:.6g} s become "
                         f"{pre_got:.6g} s (each rounded up to whole multiples of {dump}), more than "
-                        f"{100 * ROUNDING_RTOL:g} % of the whole run ({total:.6g} s); shorten time.dump_interval_s")
+                        f"{100 * ROUNDING_RTOL:g} % of the whole run ({total:.6g} s); give them as whole multiples "
+                        "of the dump interval or shorten time.dump_interval_s")
 
 
 def _disk_bytes(scene: Scene, chunks, n_atoms: float) -> float:
