@@ -87,3 +87,18 @@ $(RUN)/continuum/variants.json: $(RUN)/continuum/calibrated.h5
 
 $(RUN)/report/index.html: $(RUN)/continuum/study.json $(RUN)/continuum/variants.json
 	$(call timed,report,$(WETSHEAR) report $(RUN))
+
+# The report as a browser shows it: `make check-report SCENE=name` renders $(RUN)/report/index.html
+# in headless Chromium (Debian's `chromium`, installed here on first use, not by `make test`) into
+# $(RUN)/report_check.png, for a person to look at.  REPORT_WINDOW = width,height in pixels.
+REPORT_WINDOW ?= 1200,4000
+.PHONY: check-report
+check-report: validate-check
+	@test -f $(RUN)/report/index.html || \
+	  { echo "check-report: error: $(RUN)/report/index.html missing: run make report SCENE=$(SCENE)"; exit 2; }
+	@dpkg -s chromium >/dev/null 2>&1 || { \
+	  echo "apt: installing chromium"; SUDO=$$( [ "$$(id -u)" = 0 ] || echo sudo ); \
+	  $$SUDO apt-get update -qq && DEBIAN_FRONTEND=noninteractive $$SUDO apt-get install -y -qq chromium; }
+	@chromium --headless --no-sandbox --disable-gpu --hide-scrollbars --window-size=$(REPORT_WINDOW) \
+	  --screenshot=$(abspath $(RUN))/report_check.png file://$(abspath $(RUN))/report/index.html 2>/dev/null
+	@echo "check-report: $(RUN)/report_check.png (window $(REPORT_WINDOW))"

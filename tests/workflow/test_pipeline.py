@@ -16,6 +16,7 @@ import pytest
 
 sys.path.insert(0, str(Path(__file__).parent))   # works with any pytest --import-mode
 from wf_synthetic import make_run  # noqa: E402
+from test_report_html import check_report_html  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[2]
 WS = [sys.executable, "-m", "workflow.cli"]
@@ -64,6 +65,9 @@ def check_metrics(run: Path):
     for png in ("velocity_W.png", "Q_fields.png", "profiles.png", "trajectories.png", "split.png",
                 "peak_locus.png", "speed_accuracy.png"):
         assert (rep / png).stat().st_size > 1000, png
+    # the page as a reader gets it: images decode, links stay inside the report, <= 4 digits
+    check_report_html(rep)
+    assert "What this run shows." in page and m["headline"]["C_liq"] == m["C_liq"]
     return m
 
 
@@ -95,7 +99,8 @@ def test_synthetic_chain(tmp_path):
     assert m["stage_wall_s"]["cg"] == 1.25 and "fit" not in m["stage_wall_s"]
     (bad,) = m["stage_wall_unreadable"]
     assert bad["stage"] == "fit" and bad["path"] == str(run / "timings" / "fit.json") and "JSON" in bad["reason"]
-    assert f"Unreadable timing files (left out of the table): {run / 'timings' / 'fit.json'}: not valid JSON" \
+    # the page names it inside the run folder (no machine path); metrics.json keeps the full path
+    assert "Unreadable timing files (left out of the table): syn/timings/fit.json: not valid JSON" \
         in (run / "report" / "index.html").read_text()
     assert abs(m["C_liq"] - C_paper) / C_paper < 0.01
     # the continuum truth is reproduced by the calibrated full model at both heights

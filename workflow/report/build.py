@@ -26,20 +26,40 @@ from workflow.report.output import report_file
 from workflow.report.timings import stage_walls
 
 
-def _figures(rdir: Path, dem, cal, cmp, Qc_dem, cont, study, variants) -> list[tuple[Path, str]]:
-    """Write the PNGs into ``rdir``; [(path, caption), ...] in the page's order."""
+def _figures(rdir: Path, dem, cal, cmp, Qc_dem, cont, study, variants) -> list[tuple[Path, str, str]]:
+    """Write the PNGs into ``rdir``; [(path, title, what to look for), ...] in the page's order."""
     figs = [(F.fig_velocity(dem, rdir / "velocity_W.png", (cal["z_rows"], cal["W_rows"])),
-             "v_y(x) erf fits and W(z) with the (2.1) fit"),
-            (F.fig_fields(dem, Qc_dem, rdir / "Q_fields.png"), "DEM and continuum Q(x, z) and their difference"),
-            (F.fig_profiles(dem, cmp, Qc_dem, cont, rdir / "profiles.png"), "profiles Q(x) at two heights, last time"),
-            (F.fig_trajectories(dem, cmp, cont, rdir / "trajectories.png"), "x_c(t), phi(t) and v_c(x_c)"),
-            (F.fig_split(cont, rdir / "split.png"), "drift / diffusion split and Peclet number"),
-            (F.fig_locus(cmp, rdir / "peak_locus.png"), "peak locus x_c(z)")]
+             "The shear band: v_y(x) with its erf fits, and the band width W(z) with the eq. 2.1 fit",
+             "The erf fits should pass through the DEM points at every height; W(z) grows from the floor "
+             "W_min near the plate to W_top at the surface, and the continuum model uses the dashed curve."),
+            (F.fig_fields(dem, Qc_dem, rdir / "Q_fields.png"),
+             "Liquid content Q/Q0(x, z) at the last window: DEM, calibrated continuum and their difference",
+             "The wet ridge beside the band should sit at the same place in both panels; the difference "
+             "panel shows where the model holds too much (red) or too little (blue) liquid."),
+            (F.fig_profiles(dem, cmp, Qc_dem, cont, rdir / "profiles.png"),
+             "Profiles Q(x) at the two comparison heights, last window",
+             "Compare the height and position of the peak and the dry trough at the band centre x = 0."),
+            (F.fig_trajectories(dem, cmp, cont, rdir / "trajectories.png"),
+             "Peak position x_c(t), accumulated liquid phi(t) and peak speed v_c(x_c) (docs/model.md, eq. 4.1, 4.2)",
+             "The DEM points should lie on the full-model lines; the peak slows down as it moves out, so "
+             "v_c falls with x_c."),
+            (F.fig_split(cont, rdir / "split.png"),
+             "Drift against diffusion (simplified model, docs/model.md, section 2) and the local Peclet number",
+             "Where the drift-only and diffusion-only curves part from the simplified one tells which "
+             "mechanism moves the peak; Pe near or above 1 at x_c means drift matters as much as diffusion."),
+            (F.fig_locus(cmp, rdir / "peak_locus.png"),
+             "Peak locus x_c(z) at the last window",
+             "The peak lies further from the slit higher up, where the band is wider; the model's locus "
+             "should follow the DEM's at every height.")]
     if study is not None:
-        figs.append((F.fig_study(study, rdir / "speed_accuracy.png"), "speed-accuracy chart (log-log)"))
+        figs.append((F.fig_study(study, rdir / "speed_accuracy.png"),
+                     "Speed against accuracy of every model tier (log-log)",
+                     "The lower left corner is cheap and accurate: look for the cheapest tier whose error "
+                     "is below the tolerance you need, against the finest continuum model and against the DEM."))
     if variants is not None:
         figs.append((F.fig_variants(variants, rdir / "variants.png"),
-                     "beyond the paper: C_liq(depth), gravity flux"))
+                     "Beyond the paper: C_liq(depth) and a gravity flux against the constant-C_liq baseline",
+                     "A bar lower than the baseline's is a variant that describes the DEM better."))
     return figs
 
 
@@ -82,12 +102,16 @@ def build_report(run: Path, *, out_dir: Path | None = None, paper: bool | None =
     times.walls["report"] = time.perf_counter() - t_start
     metrics = build_metrics(run, dem, cal, cmp, cont, times, study, variants)
     metrics["C_liq_estimators"] = cliq.metrics
+    from workflow.report.lead import lead                      # what the run shows, in words
+    head = lead(metrics, cmp, study, load_ensemble(layout.runs_root(), run.name),
+                read_json(cj, "DEM run summary") if cj.exists() else None)
+    metrics["headline"] = head.headline
     if extra:
         metrics["paper_comparison"] = extra.metrics
     with report_file(rdir / "metrics.json") as tmp:
         tmp.write_text(dumps(metrics, indent=2) + "\n")  # NaN/inf -> null
     page = render_html(run, metrics, cal, study, variants, figs,
-                       sections=[pictures, cliq.html] + ([extra.html] if extra else []))
+                       sections=[pictures, cliq.html] + ([extra.html] if extra else []), lead=head.html)
     with report_file(rdir / "index.html") as tmp:
         tmp.write_text(page)
     return rdir / "index.html"

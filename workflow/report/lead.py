@@ -1,0 +1,109 @@
+"""The report's lead paragraph: what the run shows, in words, with its headline numbers.
+
+The headline numbers (also metrics.json's ``headline``): the calibrated C_liq* with its fit
+error and, when the scene's seed runs were aggregated (runs/SCENE-ensemble/ensemble.json), the
+spread over the seeds; how far the calibrated continuum model's peak x_c(t) is from the DEM's;
+and the cost (the DEM's wall time against the calibrated continuum model's, and the cheapest
+tier of the speed-accuracy study within 5 % of the finest continuum model).
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+from workflow.report.numbers import num, numbers_in, pct, pm
+
+TOLERANCE = 0.05        # the study's tier: within 5 % of the finest continuum model in x_c
+
+
+@dataclass
+class Lead:
+    html: str
+    headline: dict = field(default_factory=dict)
+
+
+def _finite(v) -> bool:
+    return isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
+
+
+def peak_motion(cmp: dict) -> dict | None:
+    """The DEM's peak at the highest comparison height: z, x_c at its first and last finite window
+    (after the baseline) and the times (t*)."""
+    ph = cmp.get("per_height") or {}
+    if not ph:
+        return None
+    key = max(ph, key=lambda k: ph[k]["z"])
+    h = ph[key]
+    pts = [(t, x) for t, x in zip(h["t"][1:], h["x_c_dem"][1:]) if _finite(x)]
+    if len(pts) < 2:
+        return None
+    return {"z": h["z"], "t0": pts[0][0], "x_c0": pts[0][1], "t1": pts[-1][0], "x_c1": pts[-1][1]}
+
+
+def cheapest_tier(study: dict | None) -> dict | None:
+    if study is None:
+        return None
+    from workflow.analysis.predict import predict
+    d = predict(study, TOLERANCE, "x_c", "reference")
+    return {"tier": d["tier"], "wall_s": d["wall_s"], "error": d.get("error")} if d.get("tier") else None
+
+
+def lead(m: dict, cmp: dict, study: dict | None, ensemble: dict | None, complete: dict | None) -> Lead:
+    """The lead paragraph (HTML) and its numbers, from metrics.json ``m``, compare_fields ``cmp``,
+    the study, the seed ensemble (or None) and dem/complete.json (or None)."""
+    hl: dict = {"C_liq": m.get("C_liq"), "C_liq_err": m.get("C_liq_err"), "C_liq_m2": m.get("C_liq_m2")}
+    words = []
+    sc = m.get("scales") or {}
+    mv = peak_motion(cmp)
+    if mv:
+        tscale = sc.get("time_scale_s")
+        span = (f" (t* = {num(mv['t1'])}, {num(mv['t1'] * tscale, 's')} of shear)" if _finite(tscale)
+                else f" (t* = {num(mv['t1'])})")
+        moved = "away from" if mv["x_c1"] > mv["x_c0"] else "towards"
+        words.append(f"Over the shear{span}, the liquid of the DEM bed gathered beside the shear band and its "
+                     f"peak moved {moved} the slit: at z = {num(mv['z'], 'd<sub>p</sub>')} the peak position "
+                     f"x<sub>c</sub> went from {num(mv['x_c0'], 'd<sub>p</sub>')} to "
+                     f"<b>{num(mv['x_c1'], 'd<sub>p</sub>')}</b>.")
+        hl["x_c_dem"] = mv
+    spread = ""
+    e = ((ensemble or {}).get("estimators") or {}).get("field")
+    if e and e.get("n", 0) >= 2:
+        spread = (f"; over {e['n']} seeds of the scene it is {pm(e['mean'], e['sem'])} (standard error; "
+                  f"run-to-run standard deviation {num(e['std'])})")
+        hl["C_liq_seeds"] = {k: e.get(k) for k in ("n", "mean", "sem", "std", "min", "max")}
+    words.append("Calibrated on the whole coarse-grained field, the continuum model dQ/dt = C<sub>liq</sub> "
+                 "∇²(γ̇Q) (docs/model.md, section 2, eq. 3.1) needs "
+                 f"<b>C<sub>liq</sub>* = {pm(m.get('C_liq'), m.get('C_liq_err'))}</b> "
+                 f"(C<sub>liq</sub> = {num(m.get('C_liq_m2'), 'm²')}; paper convention of eq. 2.2){spread}.")
+    xe = [v for v in (m.get("x_c_rel_error") or {}).values() if _finite(v)]
+    fe = m.get("field_l2_error")
+    if xe:
+        worst = max(m["x_c_rel_error"], key=lambda k: m["x_c_rel_error"][k] if _finite(m["x_c_rel_error"][k]) else -1)
+        hl["x_c_rel_error_max"] = max(xe)
+        words.append(f"With it the model follows the DEM's peak x<sub>c</sub>(t) within <b>{pct(max(xe))}</b> "
+                     f"(mean relative difference over the windows; the worst height is z = "
+                     f"{numbers_in(worst.removeprefix('z='))} d<sub>p</sub>)"
+                     + (f", and its field at the last window within {pct(fe)} of Q<sub>0</sub> (RMS)"
+                        if _finite(fe) else "") + ".")
+    walls = m.get("stage_wall_s") or {}
+    dem_s = (complete or {}).get("wall_time_s", walls.get("dem"))
+    cont_s = walls.get("continuum")
+    cost = []
+    if _finite(dem_s):
+        ranks = (complete or {}).get("ranks")
+        rate = (complete or {}).get("particle_steps_per_s")
+        cost.append(f"the DEM took <b>{num(dem_s, 's')}</b>"
+                    + (f" on {num(ranks)} rank{'s' if ranks != 1 else ''}" if _finite(ranks) else "")
+                    + (f" ({num(rate)} particle-steps/s)" if _finite(rate) else ""))
+        hl["dem_wall_s"] = dem_s
+    if _finite(cont_s):
+        cost.append(f"the calibrated continuum runs took {num(cont_s, 's')}")
+        hl["continuum_wall_s"] = cont_s
+    cheap = cheapest_tier(study)
+    if cheap:
+        cost.append(f"the cheapest model within {100 * TOLERANCE:g} % of the finest continuum model in x<sub>c</sub> "
+                    f"is {numbers_in(cheap['tier'])} ({num(cheap['wall_s'], 's')})")
+        hl["cheapest_tier"] = cheap
+    if cost:
+        words.append("Cost on this machine: " + "; ".join(cost) + ".")
+    return Lead(html='<p class="lead"><b>What this run shows.</b> ' + " ".join(words) + "</p>", headline=hl)
