@@ -16,7 +16,10 @@ def add_arguments(parser) -> None:
                        "runs/SCENE/dem/ and run it with mpirun, chunk by chunk (a checkpoint "
                        "after each chunk).")
     p.add_argument("scene", help="scene name (dem_inputs/scenes/NAME.toml) or path to a .toml file")
-    p.add_argument("--np", type=int, default=1, dest="ranks", help="MPI ranks (default 1)")
+    from workflow.dem.ranks import parse_ranks
+    p.add_argument("--np", type=parse_ranks, default="auto", dest="ranks", metavar="N|auto",
+                   help="MPI ranks (default auto: the cores this process may use minus the 1-minute "
+                   "load average, at least 1; the choice is printed)")
     g = p.add_mutually_exclusive_group()
     g.add_argument("--resume", action="store_true",
                    help="continue an interrupted run from its last complete checkpoint")
@@ -45,6 +48,10 @@ def run(args) -> int:
         if args.seed <= 0:
             raise UserError(f"--seed {args.seed}: must be a positive integer")
         scene = dataclasses.replace(scene, seed=args.seed, name=f"{scene.name}-s{args.seed}")
+    if args.ranks == "auto":      # the cores free of load (workflow/dem/ranks.py)
+        from workflow.dem.ranks import auto_ranks
+        args.ranks, why = auto_ranks()
+        print(f"dem {scene.name}: --np auto: {why} (give --np N to choose)", flush=True)
     if args.check:  # the checks every run makes before its folder is written (workflow/dem/preflight.py)
         from workflow import layout
         from workflow.dem.preflight import check

@@ -34,6 +34,7 @@ from workflow.dem.deck import (ATOM_COLUMNS, BRIDGE_COLUMNS, FREE_TYPE, LEFT_TYP
 from workflow.errors import UserError
 from workflow.layout import dem_complete, dem_dir, dumps_dir, plugin_library, run_dir, run_json
 from workflow.dem import preflight
+from workflow.dem.ranks import RateWatch
 from workflow.dem.scene import Scene
 
 LIQUID_TOLERANCE = 1e-9
@@ -222,7 +223,8 @@ def mpirun_command(mpirun: str, liggghts: str, lib: Path | None, ranks: int,
 
 
 def run_chunk(scene: Scene, run: Path, chunk: Chunk, state: dict, cmd: list[str],
-              progress: Progress, pass_fds: tuple[int, ...] = ()) -> list[list[float]]:
+              progress: Progress, pass_fds: tuple[int, ...] = (),
+              watch: RateWatch | None = None) -> list[list[float]]:
     """Run one chunk; return its thermo rows.  Raises DemRunError on failure or liquid drift.
     ``pass_fds``: descriptors mpirun inherits (the run's lock, held while LIGGGHTS runs)."""
     env = dict(os.environ)
@@ -232,6 +234,8 @@ def run_chunk(scene: Scene, run: Path, chunk: Chunk, state: dict, cmd: list[str]
     rows: list[list[float]] = []
     errors: list[str] = []
     progress.mark(chunk.step0)
+    if watch is not None:
+        watch.mark(chunk.stage)
     ref = state.get("liquid_reference")
     films_reader = FilmsReader()
     t0 = time.monotonic()
@@ -271,7 +275,8 @@ def run_chunk(scene: Scene, run: Path, chunk: Chunk, state: dict, cmd: list[str]
                             f"{liquid:.17g} m^3 vs {ref:.17g} m^3 at the start, relative drift "
                             f"{drift:.3g} (limit {LIQUID_TOLERANCE:g}); lost {lost:.3g} m^3, min film "
                             f"{fmin:.3g}, min bridge share {smin:.3g}; log {rp.chunk_log(run, chunk.index)}")
-                progress.update(step, _sim_time(scene, chunk, step))
+                rate = watch.update(step, row[THERMO_COLUMNS.index("atoms")]) if watch is not None else ""
+                progress.update(step, _sim_time(scene, chunk, step) + (f", {rate}" if rate else ""))
             rc = proc.wait()
         except BaseException:
             _stop(proc)
@@ -347,6 +352,9 @@ def _run_chunks(scene: Scene, run: Path, state: dict, ranks: int, tools, lock, o
     state["ranks"] = ranks
     state["n_chunks"] = len(chunks)
     progress = Progress(total, f"dem {scene.name}", enabled=True, stream=out, every=2.0, unit="steps")
+    # current particle-steps/s on the progress line; one warning when it falls below a third of
+    # the stage's start (a busy machine: workflow/dem/ranks.py)
+    watch = RateWatch(lambda msg: print(f"wetshear dem: warning: {msg}", file=err, flush=True))
     first = _usable_start(run, state, err)
     if first == 0 and not rp.glued_file(run).is_file():
         _write_glued(scene, run)
@@ -367,7 +375,7 @@ def _run_chunks(scene: Scene, run: Path, state: dict, ranks: int, tools, lock, o
             tmp.write_text(text)
         shutil.copyfile(inp, rp.input_copy(run))
         cmd = mpirun_command(mpirun, liggghts, lib, ranks, inp.resolve())
-        rows = run_chunk(scene, run, chunk, state, cmd, progress, pass_fds=(lock.fd,))
+        rows = run_chunk(scene, run, chunk, state, cmd, progress, pass_fds=(lock.fd,), watch=watch)
         if chunk.stage == "shear" and chunk.first_of_stage:   # now with the films LIGGGHTS set
             write_json(run_json(run), run_record(scene, run, state, chunks, bounds))
         with atomic_path(rp.chunk_thermo(run, chunk.index)) as tmp:
