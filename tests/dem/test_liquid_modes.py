@@ -17,9 +17,21 @@ ROOT = Path(__file__).resolve().parents[2]
 pytestmark = pytest.mark.dem
 
 
+def _one_second_of_shear(text: str) -> str:
+    """tiny with 1 s of shear and no burst; fill and settle as whole dump intervals (0.2 s), so
+    that the preflight's rounding check (at most 5 % of the run) holds for the shorter run."""
+    for old, new in (("shear_duration_s = 6.0", "shear_duration_s = 1.0"),
+                     ("fill_duration_s = 0.15", "fill_duration_s = 0.2"),
+                     ("settle_duration_s = 0.25", "settle_duration_s = 0.4"),
+                     ("burst_duration_s = 0.5", "burst_duration_s = 0.0")):
+        assert old in text, old
+        text = text.replace(old, new)
+    return text
+
+
 def _short_tiny(tmp_path: Path, mode: str) -> Path:
     text = (ROOT / "dem_inputs" / "scenes" / "tiny.toml").read_text()
-    text = text.replace("shear_duration_s = 6.0", "shear_duration_s = 1.0")
+    text = _one_second_of_shear(text)
     text = text.replace('mode = "full"', f'mode = "{mode}"')
     scene = tmp_path / f"tiny_{mode}.toml"
     scene.write_text(text)
@@ -66,7 +78,7 @@ def test_passive_scene_migrates_liquid_without_force(tmp_path):
 def test_hertz_contact_scene_runs_wet(tmp_path):
     """contact.model = "hertz" (Hertz-Mindlin + liquid/migration): runs, shears, conserves liquid."""
     text = (ROOT / "dem_inputs" / "scenes" / "tiny.toml").read_text()
-    text = text.replace("shear_duration_s = 6.0", "shear_duration_s = 1.0")
+    text = _one_second_of_shear(text)
     text = text.replace('model = "hooke"', 'model = "hertz"')
     scene = tmp_path / "tiny_hertz.toml"
     scene.write_text(text)
