@@ -229,3 +229,25 @@ def test_cost_projection():
     assert e[0] > e[1] > e[2] > 0 and rows[64]["wall_s_ghost"] >= rows[64]["wall_s_constant"]
     with pytest.raises(ValueError):
         fit_ghost_cost(1.2, 60, 20, 1.5)
+
+
+def test_fit_error_widens_the_band_and_unresolved_rejections():
+    # L_y = 4 differs by 0.004 (> 2 sigma of the seeds, 0.00283) ...
+    runs = table(ly4_C=0.0190 + 0.0040, ly16_C=0.0190)
+    assert ds.build(runs)["settings"]["demo_ly4-np1"]["comparisons"]["L_y"]["scores"]["C_liq"][
+        "within_seed_spread"] is False
+    # ... but with a fit error of 0.003 on that run the difference is within sqrt(0.003^2 + 0.001^2) x 2
+    for r in runs:
+        r["C_liq_err"] = 0.003 if r["run"] == "demo_ly4-s1" else 0.0005
+    c = ds.build(runs)["settings"]["demo_ly4-np1"]["comparisons"]["L_y"]["scores"]["C_liq"]
+    assert c["sigma"] == pytest.approx(math.sqrt(0.003 ** 2 + 0.001 ** 2))
+    assert c["within_seed_spread"] is True
+    # a rejection within the seed noise is reported as not resolved
+    out = ds.choose(ds.build(table(ly4_C=0.0160)), 0.1, "C_liq")
+    ly4 = next(r for r in out["rejected"] if r["setting"] == "demo_ly4-np1")
+    assert ly4["error"] > 0.1 and ("not resolved" in ly4["why"]) is (not ly4["resolved"])
+    # L_y = 4 alone: 0.0160 against 0.0190, |rel| 0.158; noise 2 x 0.001 sqrt(2) / 0.019 = 0.149
+    assert ly4["resolved"] is False                       # 0.158 - 0.149 < 0.1
+    out = ds.choose(ds.build(table(ly4_C=0.0100)), 0.1, "C_liq")
+    ly4 = next(r for r in out["rejected"] if r["setting"] == "demo_ly4-np1")
+    assert ly4["resolved"] is True                        # 0.474 - 0.149 > 0.1

@@ -12,7 +12,8 @@ come from workflow.analysis.dem_scores; docs/scenes.md, "The DEM's speed-accurac
   for the rank count the baseline's.
 - For each setting on an axis and each score: diff = mean(setting) - mean(reference),
   sigma = s_seed sqrt(1/n_setting + 1/n_reference) (s_seed: the baseline's seed std, assumed the
-  same for every setting), rel = diff / |mean(reference)|; the effect is **within the seed
+  same for every setting; a run whose own fit error, ``SCORE_err``, is larger than s_seed counts
+  with its fit error instead), rel = diff / |mean(reference)|; the effect is **within the seed
   spread** (negligible) when |diff| <= 2 sigma (the band in which a pure seed-to-seed
   difference falls 95 % of the time), undetermined when the baseline has fewer than 2 seeds.
 - **Error estimate** of a setting for a score (what `wetshear predict --dem-settings` uses): the
@@ -92,6 +93,9 @@ def summarise(runs: Sequence[dict], keys: Sequence[str]) -> dict[str, dict]:
     for g in groups.values():
         rs = [by_run[n] for n in g["runs"]]
         g["scores"] = {k: spread([r[k] for r in rs]) for k in keys}
+        for k in keys:             # the runs' own (fit) errors, where every run has one
+            if all(isinstance(r.get(k + "_err"), (int, float)) and math.isfinite(r[k + "_err"]) for r in rs):
+                g["scores"][k]["run_errors"] = [float(r[k + "_err"]) for r in rs]
         g["cost"] = {k: spread([r[k] for r in rs]) for k in COST_KEYS}
         g["cost"]["load_avg_1_5_15"] = [r.get("load_avg_1_5_15") for r in rs]
     return groups
@@ -144,6 +148,13 @@ def place_on_axes(settings: dict[str, dict], baseline: str) -> tuple[dict, dict]
     return where, axes
 
 
+def mean_variance(score: dict, seed_std: float) -> float:
+    """Variance of a setting's mean score: each run contributes the larger of the seed variance
+    and its own fit variance (``run_errors``, when the score has them), divided by n^2."""
+    errs = score.get("run_errors") or [0.0] * score["n"]
+    return sum(max(seed_std ** 2, e ** 2) for e in errs) / score["n"] ** 2
+
+
 def compare(settings: dict[str, dict], baseline: str, axes: dict, keys: Sequence[str]) -> dict:
     """Per axis and member setting: diff, rel, sigma, z = diff/sigma and within_seed_spread of
     every score against the axis' reference (module docstring)."""
@@ -157,8 +168,8 @@ def compare(settings: dict[str, dict], baseline: str, axes: dict, keys: Sequence
             for k in keys:
                 m, r = g["scores"][k]["mean"], ref["scores"][k]["mean"]
                 diff = m - r
-                sig = 0.0 if name == a["reference"] else \
-                    seed_std[k] * math.sqrt(1 / len(g["seeds"]) + 1 / len(ref["seeds"]))
+                sig = 0.0 if name == a["reference"] else math.sqrt(
+                    mean_variance(g["scores"][k], seed_std[k]) + mean_variance(ref["scores"][k], seed_std[k]))
                 rel = diff / abs(r) if r != 0 else (0.0 if diff == 0 else float("inf"))
                 within = None if not math.isfinite(sig) else bool(abs(diff) <= SIGMA_BAND * sig)
                 if name == a["reference"]:
@@ -174,23 +185,24 @@ def error_estimates(settings: dict[str, dict], baseline: str, where: dict, axes:
                     keys: Sequence[str]) -> dict:
     """Per setting on an axis (or the baseline) and score: the estimated relative difference from
     the finest setting of every axis (sum over axes of |rel|; the baseline's rel on the axes the
-    setting does not vary) and the relative seed noise of that estimate (2 sigma / |reference|,
-    summed likewise)."""
+    setting does not vary), the relative seed noise of that estimate (2 sigma / |reference|,
+    summed likewise), and both per axis ("axes": {AXIS: {"rel", "noise", "from"}})."""
     out = {}
     for name, axis in where.items():
         if axis.startswith("other"):
             continue
         est = {}
         for k in keys:
-            err = noise = 0.0
+            parts = {}
             for ax in axes:
                 src = name if ax == axis or name == baseline else baseline
                 c = comparisons[src][ax]["scores"][k]
                 ref_mean = settings[axes[ax]["reference"]]["scores"][k]["mean"]
-                err += abs(c["rel"])
-                noise += SIGMA_BAND * c["sigma"] / abs(ref_mean) if ref_mean else (0.0 if c["sigma"] == 0 else
-                                                                                  float("inf"))
-            est[k] = {"rel_error": err, "rel_noise": noise}
+                n = SIGMA_BAND * c["sigma"] / abs(ref_mean) if ref_mean else (0.0 if c["sigma"] == 0 else
+                                                                              float("inf"))
+                parts[ax] = {"rel": abs(c["rel"]), "noise": n, "from": src}
+            est[k] = {"rel_error": sum(p["rel"] for p in parts.values()),
+                      "rel_noise": sum(p["noise"] for p in parts.values()), "axes": parts}
         out[name] = est
     return out
 
@@ -252,7 +264,9 @@ def choose(doc: dict, tolerance: float, quantity: str = "C_liq") -> dict:
     ``quantity`` is <= tolerance.  Returns {"setting", "cost_particle_steps", "wall_s", "error",
     "noise", "resolved", "quantity", "tolerance", "reason", "rejected"}; "setting" None when none
     qualifies.  "resolved" is False when the seed noise of the chosen estimate exceeds the
-    tolerance (the difference cannot be told from seed noise at that level)."""
+    tolerance (the difference cannot be told from seed noise at that level); a rejected setting
+    has "resolved" True when on one axis alone its difference exceeds the tolerance by more than
+    that axis' noise, else False (more seeds could still make it acceptable)."""
     if not (isinstance(tolerance, (int, float)) and math.isfinite(tolerance) and tolerance >= 0):
         raise UserError(f"--tolerance must be a finite number >= 0, got {tolerance!r}")
     known = doc.get("scores", [])
@@ -267,8 +281,13 @@ def choose(doc: dict, tolerance: float, quantity: str = "C_liq") -> dict:
             continue
         err, noise = _float(e.get("rel_error")), _float(e.get("rel_noise"))
         if not math.isfinite(err) or err > tolerance:
-            rejected.append({"setting": name, "cost_particle_steps": cost, "error": err,
-                             "why": f"error {err:.3g} > {tolerance:g}"})
+            # a rejection is resolved when one axis alone exceeds the tolerance by more than its noise
+            resolved = any(_float(a.get("rel")) - _float(a.get("noise")) > tolerance
+                           for a in (e.get("axes") or {}).values())
+            rejected.append({"setting": name, "cost_particle_steps": cost, "error": err, "noise": noise,
+                             "resolved": resolved,
+                             "why": f"error {err:.3g} > {tolerance:g}" + ("" if resolved else
+                                    f", but within its seed noise {noise:.3g}: not resolved")})
         else:
             ok.append((cost, wall, err, noise, name))
     ok.sort()
