@@ -251,3 +251,21 @@ def test_fit_error_widens_the_band_and_unresolved_rejections():
     out = ds.choose(ds.build(table(ly4_C=0.0100)), 0.1, "C_liq")
     ly4 = next(r for r in out["rejected"] if r["setting"] == "demo_ly4-np1")
     assert ly4["resolved"] is True                        # 0.474 - 0.149 > 0.1
+
+
+SHIPPED = ROOT / "validation" / "dem_settings" / "dem_settings.json"
+
+
+@pytest.mark.skipif(not SHIPPED.exists(), reason="no shipped dem_settings.json")
+def test_shipped_measurement():
+    """The measured trade of docs/scenes.md: L_y = 4 changes C* beyond the seed spread (a
+    resolved rejection), the time step does not; at 10 % only the finest time step qualifies."""
+    doc = ds.validate(json.loads(SHIPPED.read_text()))
+    ly4 = doc["settings"]["demo_ly4-np1"]["comparisons"]["L_y"]["scores"]["C_liq"]
+    assert ly4["within_seed_spread"] is False and ly4["rel"] < -0.5
+    dt = doc["settings"]["demo-np1"]["comparisons"]["dt"]["scores"]["C_liq"]
+    assert dt["within_seed_spread"] is True
+    out = predict_dem_setting(doc, 0.1, "C_liq")
+    assert out["setting"] == "demo_dt50-np1"
+    rej = {r["setting"]: r for r in out["rejected"]}
+    assert rej["demo_ly4-np1"]["resolved"] is True and rej["demo-np1"]["resolved"] is False
