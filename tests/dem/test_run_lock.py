@@ -24,8 +24,8 @@ import numpy as np
 import pytest
 
 from dem_dumps import TCOL, thermo
-from workflow.layout import (chunk_restart, chunk_thermo, dem_complete, dumps_dir, lock_file,
-                             state_file)
+from workflow.layout import (chunk_log, chunk_restart, chunk_thermo, dem_complete, dumps_dir,
+                             lock_file, state_file)
 
 ROOT = Path(__file__).resolve().parents[2]
 WETSHEAR = [sys.executable, "-m", "workflow.cli"]
@@ -79,7 +79,9 @@ def test_second_process_refused_then_kill_and_fallback_resume(tmp_path, liggghts
     lock = lock_file(run, "dem")
     try:
         t_end = time.monotonic() + 600
-        while _next_chunk(run) < 3:  # two checkpoints written (chunks 1, 2), chunk 3 running
+        # two checkpoints written (chunks 1, 2) and chunk 3 started (its log open: the runner is
+        # past deleting the checkpoint before those two)
+        while _next_chunk(run) < 3 or not chunk_log(run, _next_chunk(run)).exists():
             assert first.poll() is None, f"the run ended early: {(tmp_path / 'first.err').read_text()[-2000:]}"
             assert time.monotonic() < t_end, "the run made no progress"
             time.sleep(0.1)
