@@ -21,10 +21,12 @@ import pytest
 from workflow.report.numbers import num, numbers_in, pct, pm, text
 
 MAX_DIGITS = 4
-_NUMBER = re.compile(r"(?<![\w.])[-−]?(\d+(?:\.\d+)?|\.\d+)(?:[eE][-+−]?\d+)?(?![\w])")
+#: a number not glued to a word ("demo_ly4", "25x8" and "chunk.006" are names, "0..2927260" is not)
+_NUMBER = re.compile(r"(?<!\w)(?<!\w\.)[-−]?(\d+(?:\.\d+)?|\.\d+)(?:[eE][-+−]?\d+)?(?!\w)")
 #: what must be printed exactly: ISO dates and times, clock times, hex digests (commits, SHA-256)
+#: and a time-step index ("step 95205": it names the dump file atoms.95205.txt)
 EXEMPT = [re.compile(p) for p in (r"\d{4}-\d{2}-\d{2}(?:[T ]\d{2}:\d{2}(?::\d{2})?Z?)?", r"\b\d{1,2}:\d{2}(?::\d{2})?\b",
-                                   r"\b(?=[0-9a-f]*[a-f])(?=[0-9a-f]*\d)[0-9a-f]{7,64}\b")]
+                                   r"\b(?=[0-9a-f]*[a-f])(?=[0-9a-f]*\d)[0-9a-f]{7,64}\b", r"\bstep \d+\b")]
 _SKIP_TEXT = {"style", "script"}
 
 
@@ -116,7 +118,8 @@ def _report(tmp_path: Path, body: str) -> Path:
 
 def test_checker_accepts_a_clean_page(tmp_path):
     body = ("<p>C* = 1.06 ± 4.17 × 10<sup>−4</sup>, 1230 steps, 5760 points, x = 0.00124, −3.10, 3.099, "
-            "finished 2026-12-16T11:38:07Z at 11:38, commit 3fdeb39, sha 227d3ee941a7ab50; demo_ly4, 25x8</p>"
+            "finished 2026-12-16T11:38:07Z at 11:38, commit 3fdeb39, sha 227d3ee941a7ab50; demo_ly4, 25x8, "
+            "t = 6.0 s of shear (step 95205)</p>"
             '<a href="a.png">a.png</a><style>p{margin:1.23456px}</style>')
     assert check_report_html(_report(tmp_path, body))["images"] == 6
 
@@ -126,6 +129,7 @@ def test_checker_accepts_a_clean_page(tmp_path):
     ("<p>102549 steps</p>", "102549"),
     ("<p>1.0634e-06 m^2</p>", "1.0634e-06"),
     ("<td>−0.0123456</td>", "0.0123456"),
+    ("<p>steps 28840..2927260 in run.json</p>", "2927260"),
     ('<a href="../runs/x/metrics.json">m</a>', "leaves the report folder"),
     ('<a href="/tmp/x.png">m</a>', "absolute path"),
     ('<img src="http://example.org/x.png">', "a URL"),
@@ -161,3 +165,4 @@ def test_pct_pm_text_and_labels():
     assert numbers_in("kappa in [0.001, 0.005, 0.125]") == "kappa in [0.001, 0.005, 0.125]"
     assert numbers_in("<b>z=2.625</b>") == "&lt;b&gt;z=2.62&lt;/b&gt;"
     assert not long_numbers(numbers_in("kappa=1.2345e-05 and 3.14159"))
+    assert numbers_in("steps 28840..2927260") == "steps 28840..2.93 × 10<sup>6</sup>"

@@ -23,18 +23,23 @@ STYLE = ("body{font-family:Georgia,'DejaVu Serif',serif;max-width:1000px;margin:
          "margin-top:1.6em;border-bottom:1px solid #ddd}p.sub{color:#555;margin-top:0}"
          "p.lead{font-size:1.08em;background:#f6f6f2;padding:.7em 1em;border-left:4px solid #8a8}"
          "table{border-collapse:collapse;margin:.6em 0;font-family:sans-serif;font-size:88%}"
-         "td,th{border:1px solid #bbb;padding:2px 8px}th{background:#eee}td.n{text-align:right}"
+         "td,th{border:1px solid #bbb;padding:2px 8px}th{background:#eee}td.n{text-align:right;white-space:nowrap}"
          "figure{margin:1.2em 0}figcaption{font-size:92%;color:#333}figcaption b{color:#000}"
          "img{max-width:100%}")
 
 
+_MODEL = re.compile(r"\bMODEL\.md (\d+)(?![.\d])")
+
+
 def local(text: str, run: Path) -> str:
-    """``text`` with the run folder's absolute path shortened to its name (no machine paths)."""
+    """``text`` with the run folder's absolute path shortened to its name (no machine paths) and
+    "MODEL.md N" (the design notes, not part of the project) cited as "docs/model.md, section N",
+    which restates them with the same numbering."""
     run = Path(run)
     for p in {str(run.resolve()), str(run)}:
         if p not in (".", "/"):
             text = text.replace(p + "/", run.name + "/").replace(p, run.name)
-    return text
+    return _MODEL.sub(r"docs/model.md, section \1", text)
 
 
 def figure(path: Path, title: str, look: str = "") -> str:

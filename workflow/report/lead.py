@@ -57,13 +57,12 @@ def lead(m: dict, cmp: dict, study: dict | None, ensemble: dict | None, complete
     mv = peak_motion(cmp)
     if mv:
         tscale = sc.get("time_scale_s")
-        span = (f" (t* = {num(mv['t1'])}, {num(mv['t1'] * tscale, 's')} of shear)" if _finite(tscale)
-                else f" (t* = {num(mv['t1'])})")
+        span = (f"t* = {num(mv['t1'])} on this run's time scale, {num(mv['t1'] * tscale, 's')} of shear"
+                if _finite(tscale) else f"t* = {num(mv['t1'])}")
         moved = "away from" if mv["x_c1"] > mv["x_c0"] else "towards"
-        words.append(f"Over the shear{span}, the liquid of the DEM bed gathered beside the shear band and its "
-                     f"peak moved {moved} the slit: at z = {num(mv['z'], 'd<sub>p</sub>')} the peak position "
-                     f"x<sub>c</sub> went from {num(mv['x_c0'], 'd<sub>p</sub>')} to "
-                     f"<b>{num(mv['x_c1'], 'd<sub>p</sub>')}</b>.")
+        words.append(f"Over the shear ({span}) the DEM's liquid peak at z = {num(mv['z'], 'd<sub>p</sub>')} moved "
+                     f"{moved} the slit, from x<sub>c</sub> = {num(mv['x_c0'], 'd<sub>p</sub>')} in the first "
+                     f"window to <b>{num(mv['x_c1'], 'd<sub>p</sub>')}</b> in the last.")
         hl["x_c_dem"] = mv
     spread = ""
     e = ((ensemble or {}).get("estimators") or {}).get("field")
@@ -80,10 +79,10 @@ def lead(m: dict, cmp: dict, study: dict | None, ensemble: dict | None, complete
     if xe:
         worst = max(m["x_c_rel_error"], key=lambda k: m["x_c_rel_error"][k] if _finite(m["x_c_rel_error"][k]) else -1)
         hl["x_c_rel_error_max"] = max(xe)
-        words.append(f"With it the model follows the DEM's peak x<sub>c</sub>(t) within <b>{pct(max(xe))}</b> "
-                     f"(mean relative difference over the windows; the worst height is z = "
+        words.append(f"With it the model's peak x<sub>c</sub>(t) differs from the DEM's by <b>{pct(max(xe))}</b> "
+                     f"(mean relative difference over the windows, at the worst height z = "
                      f"{numbers_in(worst.removeprefix('z='))} d<sub>p</sub>)"
-                     + (f", and its field at the last window within {pct(fe)} of Q<sub>0</sub> (RMS)"
+                     + (f", and its field at the last window by {pct(fe)} of Q<sub>0</sub> (RMS)"
                         if _finite(fe) else "") + ".")
     walls = m.get("stage_wall_s") or {}
     dem_s = (complete or {}).get("wall_time_s", walls.get("dem"))

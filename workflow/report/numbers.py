@@ -74,7 +74,7 @@ def pm(v, err, unit: str = "", sig: int = SIG) -> str:
     return f"{num(v, sig=sig)} ± {num(err, unit, sig)}"
 
 
-_FLOAT = re.compile(r"(?<![\w.])-?\d+\.\d+(?:[eE][-+]?\d+)?|(?<![\w.])-?\d+[eE][-+]?\d+")
+_FLOAT = re.compile(r"(?<![\w.])-?\d+\.\d+(?:[eE][-+]?\d+)?|(?<![\w.])-?\d+[eE][-+]?\d+|(?<!\w)(?<!\w\.)\d{5,}(?![\w.])")
 
 
 def _digits(token: str) -> int:
@@ -89,6 +89,7 @@ def numbers_in(label: str, sig: int = SIG) -> str:
     out, last = [], 0
     for m in _FLOAT.finditer(label):
         t = m.group()
-        out += [html.escape(label[last:m.start()]), num(float(t), sig=sig) if _digits(t) > sig else html.escape(t)]
+        v = int(t) if t.isdigit() else float(t)           # a long count (steps) as x 10^n too
+        out += [html.escape(label[last:m.start()]), num(v, sig=sig) if _digits(t) > sig else html.escape(t)]
         last = m.end()
     return "".join(out + [html.escape(label[last:])])

@@ -15,6 +15,7 @@ import numpy as np
 
 from workflow.analysis import paper_comparison as pc
 from workflow.report.figures import save_figure
+from workflow.report.numbers import num, numbers_in
 
 
 @dataclass
@@ -107,20 +108,15 @@ def fig_profiles(m: dict, curves: dict, out: Path) -> Path:
     return save_figure(fig, out)
 
 
-def _num(v, fmt=".4g") -> str:
-    if v is None or (isinstance(v, float) and not math.isfinite(v)):
-        return "n/a"
-    if isinstance(v, bool):
-        return "yes" if v else "no"
-    if isinstance(v, (int, float)):
-        return format(v, fmt)
-    return html.escape(str(v))
+def _num(v) -> str:
+    """A cell: a number as the report prints them (report/numbers.py), a string as HTML (the
+    callers escape what they did not write)."""
+    return v if isinstance(v, str) else num(v)
 
 
 def _table(rows, header) -> str:
     h = "".join(f"<th>{html.escape(c)}</th>" for c in header)
-    body = "".join("<tr>" + "".join(f"<td>{c if isinstance(c, str) and c.startswith('<') else _num(c)}</td>"
-                                    for c in r) + "</tr>" for r in rows)
+    body = "".join("<tr>" + "".join(f"<td>{_num(c)}</td>" for c in r) + "</tr>" for r in rows)
     return f"<table><tr>{h}</tr>{body}</table>"
 
 
@@ -131,8 +127,8 @@ def section_html(m: dict) -> str:
     ph = m["per_height"]
     parts = [
         "<h2>Against the paper (Roy et al. 2021)</h2>",
-        f"<p>Cell width {m['width_dp']:g} d_p, sheared to t* = {m['t_max']:.4g} ({m['t_max_s']:.4g} s; "
-        f"{esc(m['time_scale']['note'])}; t* = {m['t_max_run_scale']:.4g} on this run's own scale). "
+        f"<p>Cell width {num(m['width_dp'])} d_p, sheared to t* = {num(m['t_max'])} ({num(m['t_max_s'], 's')}; "
+        f"{numbers_in(m['time_scale']['note'])}; t* = {num(m['t_max_run_scale'])} on this run's own scale). "
         "x_c: thresholded centroid (4.1); DEM and calibrated model at the heights by linear interpolation "
         "between CG rows, threshold Q0_z (1 + eps_z) of the first CG window; paper model: the full model (3.1) "
         "with C* = 3.099 (paper convention), the paper's (2.1) fit, uniform Q0, 400 x 100 cells, at its grid "
@@ -158,18 +154,19 @@ def section_html(m: dict) -> str:
     rows = []
     if cost.get("dem_wall_s"):
         sp = cost.get("dem_speedup_vs_paper") or [None, None]
-        rows.append(["DEM", f"{cost['dem_wall_s']:.4g} s on {cost.get('dem_ranks')} ranks "
-                     f"({cost.get('dem_particle_steps_per_s') or float('nan'):.3g} particle-steps/s)",
-                     "6-7 days", f"{sp[0]:.3g}-{sp[1]:.3g}x" if sp[0] else "n/a"])
-    rows.append(["continuum, paper parameters", f"{cost['paper_model_solve_s']:.3g} s ({esc(cost['paper_model_solver'])})",
-                 "30 min (Matlab)", f"{cost['paper_model_speedup_vs_paper']:.3g}x"])
+        rows.append(["DEM", f"{num(cost['dem_wall_s'], 's')} on {num(cost.get('dem_ranks'))} ranks "
+                     f"({num(cost.get('dem_particle_steps_per_s'))} particle-steps/s)",
+                     "6-7 days", f"{num(sp[0])}-{num(sp[1])}x" if sp[0] else "n/a"])
+    rows.append(["continuum, paper parameters", f"{num(cost['paper_model_solve_s'], 's')} "
+                 f"({numbers_in(cost['paper_model_solver'])})",
+                 "30 min (Matlab)", f"{num(cost['paper_model_speedup_vs_paper'])}x"])
     if cost.get("paper_scheme"):
         s = cost["paper_scheme"]
         rows.append(["continuum, the paper's scheme (theta, dt = 1e-4)",
-                     f"{s['projected_wall_s']:.4g} s projected to {s['steps_to_t72']} steps from {s['steps_timed']} "
-                     f"timed ({s['wall_s']:.3g} s)", "30 min (Matlab)",
-                     f"{pc.PAPER_CONTINUUM_S / s['projected_wall_s']:.3g}x"])
-    rows.append(["continuum, calibrated", f"{cost['calibrated_model_solve_s']:.3g} s "
+                     f"{num(s['projected_wall_s'], 's')} projected to {num(s['steps_to_t72'])} steps from "
+                     f"{num(s['steps_timed'])} timed ({num(s['wall_s'], 's')})", "30 min (Matlab)",
+                     f"{num(pc.PAPER_CONTINUUM_S / s['projected_wall_s'])}x"])
+    rows.append(["continuum, calibrated", f"{num(cost['calibrated_model_solve_s'], 's')} "
                  f"({cost['calibrated_model_grid'][0]} x {cost['calibrated_model_grid'][1]})", "", ""])
     parts.append(_table(rows, ["cost", "wetshear (this machine)", "paper", "paper / wetshear"]))
     parts.append("<p>Costs are not like for like: the DEM runs with its own time step and periodic length "

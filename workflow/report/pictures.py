@@ -15,6 +15,7 @@ from pathlib import Path
 from workflow.errors import UserError
 from workflow.report import render_dem
 from workflow.report.animation import write_fields_animation
+from workflow.report.numbers import numbers_in
 
 SNAPSHOT_DPI = 90                    # 900 px wide each: two side by side fill the page
 
@@ -36,7 +37,7 @@ def snapshots_html(run: Path, rdir: Path) -> str:
     try:
         dumps = render_dem.main_dumps(run)
     except UserError as exc:                   # e.g. the dumps were deleted to save space
-        return f"<p>The DEM snapshots are left out: {html.escape(str(exc))}.</p>"
+        return f"<p>The DEM snapshots are left out: {numbers_in(str(exc))}.</p>"
     first, last = render_dem.first_and_last(dumps)
     figs = []
     for dump, name in ((first, "dem_first.png"), (last, "dem_last.png")):
