@@ -15,6 +15,7 @@ import numpy as np
 
 from continuum import profiles as pr
 from workflow.report.figures import save_figure
+from workflow.report.numbers import num, numbers_in
 from workflow.report.paper_section import Section
 
 PAPER_C = pr.C_LIQ       # 3.099: Roy et al. 2021, paper convention
@@ -130,9 +131,10 @@ def cliq_section(cal: dict, rdir: Path, ens: dict | None = None, t_star=None, de
         e = cal.get("estimators", {}).get(n)
         if e:
             spread = spread_text(ens, n) if ens else ""
-            rows.append(f"<tr><td>{n}</td><td>{e['C_liq']:.3g}</td><td>{e['C_liq_err']:.2g}</td>"
-                        f"<td>{html.escape(spread) or '-'}</td></tr>")
-    table = ("<table><tr><th>estimator</th><th>C_liq*</th><th>fit error</th><th>over seeds</th></tr>"
+            rows.append(f"<tr><td>{n}</td><td>{num(e['C_liq'])}</td><td>{num(e['C_liq_err'])}</td>"
+                        f"<td>{numbers_in(spread) or '-'}</td></tr>")
+    table = ("<table><tr><th>estimator</th><th>C<sub>liq</sub>* (–, paper convention)</th><th>fit error (–)</th>"
+             "<th>over seeds (–)</th></tr>"
              + "".join(rows) + "</table>")
     body = "<h2>C_liq</h2>" + table + f"<p>{html.escape(WHY)}</p>"
     m = {n: cal["estimators"][n]["C_liq"] for n in NAMES if n in cal.get("estimators", {})}

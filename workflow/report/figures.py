@@ -10,6 +10,7 @@ from pathlib import Path
 
 import numpy as np
 
+from workflow.report.numbers import numbers_in_text
 from workflow.report.output import report_file
 
 
@@ -194,7 +195,7 @@ def fig_study(study, out: Path) -> Path:
                 if e is None or not np.isfinite(e) or t["wall_s"] is None or not np.isfinite(t["wall_s"]):
                     continue
                 a.loglog([max(t["wall_s"], 1e-5)], [max(e, 1e-6)], markers.get(t["family"], "o"),
-                         color=f"C{i % 10}", label=t["tier"])
+                         color=f"C{i % 10}", label=numbers_in_text(t["tier"]))
             a.set_ylabel(qlab); a.set_title(f"{q} {title} (errors < 1e-6 drawn at 1e-6)", fontsize=9)
             if row == 1:
                 a.set_xlabel("wall time / s (this machine)")

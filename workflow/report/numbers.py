@@ -93,3 +93,11 @@ def numbers_in(label: str, sig: int = SIG) -> str:
         out += [html.escape(label[last:m.start()]), num(v, sig=sig) if _digits(t) > sig else html.escape(t)]
         last = m.end()
     return "".join(out + [html.escape(label[last:])])
+
+
+def numbers_in_text(label: str, sig: int = SIG) -> str:
+    """The plain-text form of ``numbers_in`` (figure legends): "dt=0.0120948" -> "dt=0.0121"."""
+    def sub(m):
+        t = m.group()
+        return text(int(t) if t.isdigit() else float(t), sig=sig) if _digits(t) > sig else t
+    return _FLOAT.sub(sub, label)
