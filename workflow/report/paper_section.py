@@ -136,20 +136,21 @@ def section_html(m: dict) -> str:
         "the CG kernel (Gaussian, std 1 d_p along x), as the DEM field is; the raw ratios are listed too.</p>",
         _table([["W_top", f["W_top"], p["W_top"]], ["H (2.1)", f["H"], p["H"]], ["alpha", f["alpha"], p["alpha"]]]
                + [[f"W({v['z']:g})", v["W_run_fit"], v["W_paper_fit"]] for v in ph.values()],
-               ["(2.1) fit", "this run", "paper"]),
+               ["(2.1) fit (d_p; alpha: -)", "this run", "paper"]),
         _table([["C* (paper convention sqrt(2/pi) V/W)", C["calibrated_paper"], C["paper"]],
                 ["C* (erf convention, = sqrt(2) x paper)", C["calibrated_erf"], C["paper"] * math.sqrt(2)],
                 ["paper / calibrated", C["paper_over_calibrated"], None]],
-               ["C*", "calibrated on this run", "paper"]),
+               ["C* (-)", "calibrated on this run", "paper"]),
         _table([[k, v["x_c_tmax_dem"], v["x_c_tmax_paper_model"], v["x_c72_paper_reported"], v["x_c_tmax_calibrated"],
                  v["x_c_mean_rel_diff_dem_vs_paper_model"], v["x_c_mean_rel_diff_dem_vs_calibrated"]]
                 for k, v in ph.items()],
-               ["height", "x_c(t_max) DEM", "paper model (computed)", "paper (reported, t*=72)",
-                "calibrated model", "mean |DEM - paper model| / paper model", "mean |DEM - calibrated| / calibrated"]),
+               ["height (d_p)", "x_c(t_max) DEM (d_p)", "paper model, computed (d_p)", "paper, reported at t*=72 (d_p)",
+                "calibrated model (d_p)", "mean |DEM - paper model| / paper model (-)",
+                "mean |DEM - calibrated| / calibrated (-)"]),
         "<p>The paper's reported DEM behaviour (MODEL.md 5), each as a measured number against a stated rule:</p>",
         _table([[esc(k), v["value"], v["holds"], v.get("raw_ratio"), esc(v["rule"])]
                 for k, v in m["criteria"].items()],
-               ["claim", "measured", "holds", "unsmoothed model", "rule"]),
+               ["claim", "measured (-)", "holds", "unsmoothed model (-)", "rule"]),
     ]
     rows = []
     if cost.get("dem_wall_s"):
