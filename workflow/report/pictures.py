@@ -42,7 +42,7 @@ def snapshots_html(run: Path, rdir: Path) -> str:
     figs = []
     for dump, name in ((first, "dem_first.png"), (last, "dem_last.png")):
         out, _, _ = render_dem.render_png(run, Path(rdir) / name, dump=dump, dpi=SNAPSHOT_DPI)
-        figs.append(_embed(out, f"t = {dump.t_s:.1f} s of shear (step {dump.step})", "image/png", "49.5%"))
+        figs.append(_embed(out, f"t = {dump.t_s:.1f} s of shear", "image/png", "49.5%"))
     return ('<div style="display:flex;gap:1%;align-items:flex-start">' + "".join(figs) + "</div>"
             "<p>Particles drawn at 60 % of their radius and coloured by their velocity v_y along the slit "
             "(blue: with the x &lt; 0 half, red: with the x &gt; 0 half, white: the shear band above the "
