@@ -50,7 +50,8 @@ def test_shipped_deck_is_up_to_date(scene):
 
 
 def test_no_deck_of_a_scene_that_is_gone():
-    assert sorted(p.name for p in DECKS.iterdir()) == SCENES, "dem_inputs/decks/ and the scenes differ: `make decks` writes the missing decks; delete those of removed scenes"
+    assert sorted(p.name for p in DECKS.iterdir()) == SCENES, \
+        "dem_inputs/decks/ and the scenes differ: `make decks` writes the missing decks; delete those of removed scenes"
 
 
 def test_deck_is_self_contained_and_holds_every_chunk():
