@@ -86,13 +86,15 @@ def run(args) -> int:
             out["estimators_unavailable"] = cal["estimators_unavailable"]
         print(dumps(out, indent=2))
     else:
-        print(f"C_liq* = {cal['C_liq']:.4g} +- {cal['C_liq_err']:.2g} (paper convention; erf {cal['C_liq_erf']:.4g}; "
+        err = "n/a" if cal["C_liq_err"] is None else f"{cal['C_liq_err']:.2g}"
+        print(f"C_liq* = {cal['C_liq']:.4g} +- {err} (paper convention; erf {cal['C_liq_erf']:.4g}; "
               f"C_liq = {cal['C_liq_m2']:.3g} m^2; {cal['fit']['n_snapshots']} snapshots, rms residual "
               f"{cal['fit']['rms_residual']:.3g} Q0, {'kernel-consistent' if cal['smoothing']['applied'] else 'unsmoothed'})"
               + ("  WARNING: at the search bound" if cal["fit"]["at_bound"] else ""))
         for n, e in cal["estimators"].items():
             cond = ", ".join(f"{k} {v:+.0%}" for k, v in e["conditioning"].items() if v is not None)
-            print(f"  {n:6s} C_liq* = {e['C_liq']:.4g} +- {e['C_liq_err']:.2g}   conditioning: {cond}")
+            err = "n/a" if e["C_liq_err"] is None else f"{e['C_liq_err']:.2g}"  # None: not estimated (--bootstrap 0)
+            print(f"  {n:6s} C_liq* = {e['C_liq']:.4g} +- {err}   conditioning: {cond}")
         for n, why in cal["estimators_unavailable"].items():
             print(f"  {n:6s} not evaluated: {why}")
         from workflow.analysis.ensemble import spread_text
