@@ -12,7 +12,6 @@ stops the run with `DemRunError`.
 """
 from __future__ import annotations
 
-import hashlib
 import json
 import os
 import shutil
@@ -27,7 +26,7 @@ import numpy as np
 from coarse_grain.progress import Progress
 from workflow import layout as rp
 from workflow import locks
-from workflow.atomic import atomic_path, write_json
+from workflow.atomic import atomic_path, sha256_file, write_json
 from workflow.dem.deck import (ATOM_COLUMNS, BRIDGE_COLUMNS, FREE_TYPE, LEFT_TYPE, RIGHT_TYPE,
                                 THERMO_COLUMNS, Chunk, FilmsReader, films_record, glued_file_text,
                                 liquid_block, plan_chunks, render_chunk, stage_bounds)
@@ -126,18 +125,10 @@ def _write_glued(scene: Scene, run: Path) -> None:
 
 
 # ---- checkpoints: the last two are kept; a damaged last one falls back to the one before -----
-def _digest(path: Path) -> str:
-    h = hashlib.sha256()
-    with open(path, "rb") as f:
-        for block in iter(lambda: f.read(1 << 20), b""):
-            h.update(block)
-    return h.hexdigest()
-
-
 def _record_checkpoint(run: Path, state: dict, index: int) -> None:
     """Size and SHA-256 of the restart chunk ``index`` wrote, in state["checkpoints"]."""
     path = rp.chunk_restart(run, index)
-    state.setdefault("checkpoints", {})[str(index)] = {"bytes": path.stat().st_size, "sha256": _digest(path)}
+    state.setdefault("checkpoints", {})[str(index)] = {"bytes": path.stat().st_size, "sha256": sha256_file(path)}
 
 
 def checkpoint_problem(run: Path, state: dict, index: int) -> str | None:
@@ -153,7 +144,7 @@ def checkpoint_problem(run: Path, state: dict, index: int) -> str | None:
         return None if size > 0 else f"{path} is empty"
     if size != rec["bytes"]:
         return f"{path} holds {size} bytes, {rec['bytes']} were written"
-    if _digest(path) != rec["sha256"]:
+    if sha256_file(path) != rec["sha256"]:
         return f"{path} differs from the file written (SHA-256)"
     return None
 

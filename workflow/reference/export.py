@@ -13,7 +13,6 @@ written next to itself and renamed into place (an interrupted export leaves no p
 """
 from __future__ import annotations
 
-import hashlib
 import json
 import shutil
 import tempfile
@@ -22,7 +21,7 @@ from pathlib import Path
 
 from workflow import layout
 from workflow.analysis.records import read_json
-from workflow.atomic import dumps
+from workflow.atomic import dumps, sha256_file
 from workflow.errors import UserError
 from workflow.reference import provenance
 from workflow.reference.fields import write_shipped_fields
@@ -59,14 +58,6 @@ def portable_paths(run: Path):
         return one(v) if isinstance(v, str) else v
 
     return walk
-
-
-def _sha256(p: Path) -> str:
-    h = hashlib.sha256()
-    with open(p, "rb") as f:
-        for block in iter(lambda: f.read(1 << 20), b""):
-            h.update(block)
-    return h.hexdigest()
 
 
 def _write_json(path: Path, data) -> None:
@@ -133,7 +124,7 @@ def export_run(run: Path, dest: Path, *, limit_bytes: int = LIMIT_BYTES, force: 
         commit["scene"] = provenance.scene_file_commit(run.name, commit.get("dem_commit"))
         manifest["commit"] = commit
         files = sorted(p for p in tmp.rglob("*") if p.is_file())
-        manifest["files"] = [{"name": str(p.relative_to(tmp)), "bytes": p.stat().st_size, "sha256": _sha256(p)}
+        manifest["files"] = [{"name": str(p.relative_to(tmp)), "bytes": p.stat().st_size, "sha256": sha256_file(p)}
                              for p in files]
         manifest["total_bytes"] = sum(f["bytes"] for f in manifest["files"])
         manifest["wall_s"] = time.perf_counter() - t0
