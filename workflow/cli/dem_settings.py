@@ -2,7 +2,9 @@
 (each run needs its cg, fit and calibrate stages): the seed spread of the baseline setting, each
 other setting's difference from the finest one, and dem_settings.json for
 `wetshear predict --dem-settings FILE --quantity C_liq --tolerance P` (docs/scenes.md, "The DEM's
-speed-accuracy trade"; workflow.analysis.dem_settings)."""
+speed-accuracy trade"; workflow.analysis.dem_settings).
+`--from FILE` starts from the scored runs an earlier dem_settings.json holds, so that a new
+setting is added without the old runs' DEM outputs (a RUN already in FILE is re-scored)."""
 from __future__ import annotations
 
 import math
@@ -16,8 +18,10 @@ TABLE_KEYS = ("W_top", "alpha", "C_liq", "drain_late", "drain_late_z3.6", "drain
 
 
 def add_arguments(p):
-    p.add_argument("runs", nargs="+", metavar="RUN", help="DEM run directories or scene names (cg, fit and "
+    p.add_argument("runs", nargs="*", metavar="RUN", help="DEM run directories or scene names (cg, fit and "
                    "calibrate done)")
+    p.add_argument("--from", dest="from_file", metavar="FILE", help="a dem_settings.json whose scored runs "
+                   "are kept (RUNs add to them; a RUN of the same name replaces its entry)")
     p.add_argument("--baseline", help="the baseline setting, SCENE-npN (default: the one with most seeds)")
     p.add_argument("--out", help="output JSON (default $WETSHEAR_RUNS/dem_settings.json)")
     p.add_argument("--figure", help="also write the figure (PNG) here")
@@ -70,6 +74,39 @@ def markdown(doc: dict) -> str:
     return "\n".join(lines)
 
 
+def read_scored_runs(path: Path) -> list[dict]:
+    """The per-run scores (field 'runs') of the dem_settings.json ``path``; UserError naming the
+    file and the entry when it is not one."""
+    import json
+
+    from workflow.analysis.dem_settings import SCHEMA
+
+    where = f"--from {path}"
+    if path.is_dir() or not path.exists():
+        raise UserError(f"{where}: {'is a directory' if path.is_dir() else 'missing'}, expected a "
+                        "dem_settings.json (`wetshear dem-settings ... --out FILE`)")
+    try:
+        doc = json.loads(path.read_text())
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
+        raise UserError(f"{where}: not valid JSON ({exc})") from None
+    if not isinstance(doc, dict) or doc.get("schema") != SCHEMA:
+        got = doc.get("schema") if isinstance(doc, dict) else type(doc).__name__
+        raise UserError(f"{where}: field 'schema' must be {SCHEMA!r}, got {got!r}")
+    runs = doc.get("runs")
+    if not isinstance(runs, list) or not runs:
+        raise UserError(f"{where}: field 'runs' missing or empty (written before --from existed?)")
+    names = []
+    for i, r in enumerate(runs):
+        if not (isinstance(r, dict) and isinstance(r.get("run"), str) and isinstance(r.get("setting"), dict)
+                and isinstance(r.get("seed"), int)):
+            raise UserError(f"{where}: runs[{i}] lacks 'run' (text), 'seed' (integer) or 'setting' (object)")
+        names.append(r["run"])
+    dup = sorted({n for n in names if names.count(n) > 1})
+    if dup:
+        raise UserError(f"{where}: run {dup[0]!r} appears twice in field 'runs'")
+    return runs
+
+
 def run(args) -> int:
     from workflow import layout
     from workflow.analysis.dem_scores import score_run
@@ -80,6 +117,9 @@ def run(args) -> int:
 
     if args.bridge_stride < 1:
         raise UserError(f"--bridge-stride must be >= 1, got {args.bridge_stride}")
+    if not args.runs and not args.from_file:
+        raise UserError("give at least one RUN, or --from FILE")
+    kept = read_scored_runs(Path(args.from_file)) if args.from_file else []
     output_file(args.out, "--out")
     output_file(args.figure, "--figure")
     dirs = [resolve_run(r, need=layout.calibration_file, what="calibration; run `wetshear calibrate RUN`")
@@ -87,7 +127,10 @@ def run(args) -> int:
     names = [d.name for d in dirs]
     if len(set(names)) != len(names):
         raise UserError(f"a run is given twice: {', '.join(sorted(n for n in set(names) if names.count(n) > 1))}")
-    runs = []
+    runs = [r for r in kept if r["run"] not in names]
+    for r in kept:
+        if r["run"] in names:
+            print(f"dem-settings: {r['run']} of {args.from_file} is re-scored", file=sys.stderr)
     for d in dirs:
         print(f"dem-settings: scoring {d}", file=sys.stderr)
         runs.append(score_run(d, bridge_stride=args.bridge_stride))
