@@ -90,8 +90,8 @@ class FieldWriter:
         try:
             h5.attrs["schema"] = SCHEMA
             for key, val in attrs.items():
-                h5.attrs[key] = json.dumps(val) if isinstance(val, (list, dict, tuple)) else val
-            h5.attrs["fields"] = json.dumps(self.names)
+                h5.attrs[key] = json.dumps(val, allow_nan=False) if isinstance(val, (list, dict, tuple)) else val
+            h5.attrs["fields"] = json.dumps(self.names, allow_nan=False)
             h5.create_dataset("x", data=x).attrs["units"] = "m"
             h5.create_dataset("z", data=z).attrs["units"] = "m"
             h5["t"].attrs["units"] = attrs.get("t_unit", "s")
@@ -175,7 +175,7 @@ def write_contacts(h5: h5py.File, prof: ContactProfile) -> None:
     g["n_particles"], g["n_wet_ends"] = prof.n_particles, prof.n_wet_ends
     g.create_dataset("N_c", data=prof.contact_number).attrs["units"] = "bridges per particle"
     g["steps"] = np.asarray(prof.steps, dtype=np.int64)
-    g.attrs["types"] = json.dumps(list(prof.types))
+    g.attrs["types"] = json.dumps(list(prof.types), allow_nan=False)
     g.attrs["definition"] = ("N_c = n_wet_ends / n_particles per z slab, summed over the snapshots `steps`: "
                              "each bridge with V_b > 0 counts at both particles' heights, particles of "
                              "the atom types `types` only")

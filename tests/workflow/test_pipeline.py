@@ -71,6 +71,17 @@ def check_metrics(run: Path):
     return m
 
 
+def _dem_settings_file(tmp_path):
+    """A dem_settings.json of synthetic scored runs (tests/workflow/test_dem_settings.py's table)."""
+    from tests.workflow.test_dem_settings import table
+    from workflow.analysis import dem_settings as ds
+    from workflow.atomic import json_safe
+
+    p = tmp_path / "dem_settings.json"
+    p.write_text(json.dumps(json_safe(ds.build(table(ly4_C=0.0160, np2_C=0.019)))))
+    return p
+
+
 def test_synthetic_chain(tmp_path):
     root = tmp_path / "runs"
     run = make_run(root / "syn", C_true=1.5, noise=0.003)
@@ -88,7 +99,8 @@ def test_synthetic_chain(tmp_path):
         assert f.attrs["scale_length_scale_m"] == pytest.approx(1e-3)
         assert f.attrs["scale_time_scale_s"] > 0 and "non-dimensional" in f.attrs["units"]
     shutil.copytree(run, root / "syn2")            # a second 'DEM size' identical to the first
-    ws(["study", "syn", "--quick", "--dem-runs", "syn2"], root)
+    dsf = _dem_settings_file(tmp_path)              # the DEM's own trade, carried by the study
+    ws(["study", "syn", "--quick", "--dem-runs", "syn2", "--dem-settings", str(dsf)], root)
     ws(["variants", "syn"], root)
     # a corrupt timing file is reported (path and reason), not dropped in silence
     (run / "timings").mkdir()
@@ -123,6 +135,14 @@ def test_synthetic_chain(tmp_path):
     r = ws(["predict", "syn", "--tolerance", "0.05", "--quantity", "x_c", "--json"], root)
     pick = json.loads(r.stdout)
     assert pick["tier"] and pick["error"] <= 0.05
+    # the study chooses DEM settings too: the same answer as predict --dem-settings on the file
+    assert st["dem_settings"]["source"] == str(dsf) and "runs" not in st["dem_settings"]
+    r = ws(["predict", "syn", "--tolerance", "0.06", "--quantity", "C_liq"], root)
+    r2 = ws(["predict", "--dem-settings", str(dsf), "--tolerance", "0.06", "--quantity", "C_liq"], root)
+    assert r.stdout.splitlines()[0] == r2.stdout.splitlines()[0] == "demo-np2"
+    page = (run / "report" / "index.html").read_text()
+    assert "The DEM&#x27;s own settings" in page or "The DEM's own settings" in page
+    assert "Cheapest within 10 % in C<sub>liq</sub>*: " in page
 
 
 def test_missing_stages_and_bad_names(tmp_path):
@@ -132,6 +152,8 @@ def test_missing_stages_and_bad_names(tmp_path):
     assert r.returncode == 2 and "calibrated.h5: missing" in r.stderr
     r = ws(["study", "syn"], root, check=False)
     assert r.returncode == 2 and "calibration.json: missing" in r.stderr
+    r = ws(["study", "syn", "--dem-settings", str(tmp_path / "none.json")], root, check=False)
+    assert r.returncode == 2 and f"{tmp_path / 'none.json'}: missing (DEM settings)" in r.stderr
     (run / "cg" / "fit.json").unlink()
     r = ws(["calibrate", "syn"], root, check=False)
     assert r.returncode == 2 and "fit.json: missing" in r.stderr and len(r.stderr.splitlines()) == 1

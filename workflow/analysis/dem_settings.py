@@ -259,6 +259,32 @@ def validate(doc, where: str = "dem-settings") -> dict:
     return doc
 
 
+def load_file(path) -> dict:
+    """The checked dem_settings.json at ``path`` (validate); UserError naming the file when it is
+    missing, a directory or not such a document."""
+    import json
+    from pathlib import Path
+
+    path = Path(path)
+    if path.is_dir():
+        raise UserError(f"--dem-settings {path}: is a directory, not a dem_settings.json file")
+    if not path.is_file():
+        raise UserError(f"{path}: missing (DEM settings); run `wetshear dem-settings RUN ...` first")
+    try:
+        doc = json.loads(path.read_text())
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
+        raise UserError(f"{path}: not valid JSON ({exc})") from None
+    if not isinstance(doc, dict):
+        raise UserError(f"{path}: expected a JSON object (DEM settings), got a {type(doc).__name__}")
+    return validate(doc, str(path))
+
+
+def summary_for_study(doc: dict, source: str, sha256: str) -> dict:
+    """What a study.json keeps of a dem_settings document (``doc`` less its per-run scores), with
+    where it came from, so that `wetshear predict RUN --quantity C_liq` can choose a DEM setting."""
+    return {"source": source, "sha256": sha256, **{k: v for k, v in doc.items() if k != "runs"}}
+
+
 def choose(doc: dict, tolerance: float, quantity: str = "C_liq") -> dict:
     """The cheapest setting whose estimated relative difference from the finest settings in
     ``quantity`` is <= tolerance.  Returns {"setting", "cost_particle_steps", "wall_s", "error",

@@ -17,7 +17,9 @@ def predict(study: dict, tolerance: float, quantity: str = "x_c", against: str =
     "rejected": [{"tier", "wall_s", "error", "why"}]}; "tier" is None when no tier qualifies.
     """
     if quantity not in QUANTITIES:
-        raise UserError(f"--quantity must be one of {', '.join(QUANTITIES)}, got {quantity!r}")
+        raise UserError(f"--quantity must be one of {', '.join(QUANTITIES)}, got {quantity!r}"
+                        + (" (a DEM score: give --dem-settings FILE, or make the study with "
+                           "`wetshear study RUN --dem-settings FILE`)" if "dem_settings" not in study else ""))
     if against not in AGAINST:
         raise UserError(f"--against must be one of {', '.join(AGAINST)}, got {against!r}")
     if not (isinstance(tolerance, (int, float)) and math.isfinite(tolerance) and tolerance >= 0):

@@ -17,7 +17,8 @@ def add_arguments(p):
     p.add_argument("--study", help="a study.json file instead of RUN")
     p.add_argument("--tolerance", type=float, required=True, help="largest acceptable relative error (e.g. 0.05)")
     p.add_argument("--quantity", default=None, help="error measure: x_c, phi or profile (default x_c) for a "
-                   "study; a DEM score (default C_liq) with --dem-settings")
+                   "study; a DEM score (default C_liq) with --dem-settings, or with a study made with "
+                   "`wetshear study RUN --dem-settings FILE`")
     p.add_argument("--dem-settings", metavar="FILE", help="a dem_settings.json (`wetshear dem-settings`): pick "
                    "the cheapest DEM setting instead of a modelling tier")
     p.add_argument("--against", default="reference", choices=("reference", "dem"),
@@ -37,15 +38,11 @@ def _read_object(path: Path, what: str) -> dict:
 
 
 def _run_dem_settings(args) -> int:
+    from workflow.analysis.dem_settings import load_file
     from workflow.analysis.predict import predict_dem_setting
 
-    path = Path(args.dem_settings)
-    if path.is_dir():
-        raise UserError(f"--dem-settings {path}: is a directory, not a dem_settings.json file")
-    if not path.is_file():
-        raise UserError(f"{path}: missing (DEM settings); run `wetshear dem-settings RUN ...` first")
-    doc = _read_object(path, "DEM settings")
-    out = predict_dem_setting(doc, args.tolerance, args.quantity or "C_liq", where=str(path))
+    doc = load_file(Path(args.dem_settings))
+    out = predict_dem_setting(doc, args.tolerance, args.quantity or "C_liq", where=args.dem_settings)
     return _print_choice(out, "setting", args.json)
 
 
@@ -81,5 +78,11 @@ def run(args) -> int:
     if not path.exists():
         raise UserError(f"{path}: missing (speed-accuracy study); run `wetshear study RUN` first")
     study = _read_object(path, "speed-accuracy study")
+    from workflow.analysis.study import QUANTITIES
+    if args.quantity not in QUANTITIES and "dem_settings" in study:
+        # a DEM score (C_liq, drain_late, ...): the DEM settings the study was given (--dem-settings)
+        from workflow.analysis.predict import predict_dem_setting
+        out = predict_dem_setting(study["dem_settings"], args.tolerance, args.quantity, where=f"{path} dem_settings")
+        return _print_choice(out, "setting", args.json)
     out = predict(study, args.tolerance, args.quantity, args.against)
     return _print_choice(out, "tier", args.json)

@@ -13,6 +13,9 @@ def add_arguments(p):
     p.add_argument("--quick", action="store_true", help="coarse grids only (for tests; seconds)")
     p.add_argument("--dem-runs", default="", help="comma-separated further DEM runs (dirs or scene names) of "
                    "the scene at other sizes (e.g. L_y), scored as DEM tiers")
+    p.add_argument("--dem-settings", metavar="FILE", help="a dem_settings.json (`wetshear dem-settings`): the "
+                   "DEM settings' cost and error go into study.json and the report, and `wetshear predict RUN "
+                   "--quantity C_liq` chooses among them")
     p.add_argument("--max-paper-steps", type=int, default=40000,
                    help="skip paper-scheme tiers needing more time steps (default 40000)")
 
@@ -23,6 +26,14 @@ def run(args) -> int:
 
     if args.max_paper_steps < 0:
         raise UserError(f"--max-paper-steps must be >= 0, got {args.max_paper_steps}")
+    dem_settings = None
+    if args.dem_settings:                 # checked before the study's solver runs start
+        from pathlib import Path
+
+        from workflow.analysis.dem_settings import load_file, summary_for_study
+        from workflow.atomic import sha256_file
+        path = Path(args.dem_settings)
+        dem_settings = summary_for_study(load_file(path), str(path), sha256_file(path))
     run_dir = resolve_run(args.run, need=layout.calibration_file, what="calibration; run `wetshear calibrate RUN`")
     acquire(run_dir, "study")  # one study per run folder (workflow/locks.py)
     others = [resolve_run(r, what="a complete DEM run; run `wetshear cg` and `wetshear fit` on it too")
@@ -32,6 +43,8 @@ def run(args) -> int:
             if not need.exists():
                 raise UserError(f"{need}: missing; run `wetshear cg {o}` and `wetshear fit {o}` first")
     st = run_study(run_dir, quick=args.quick, max_paper_steps=args.max_paper_steps, dem_runs=others)
+    if dem_settings is not None:
+        st["dem_settings"] = dem_settings
     write_json(layout.study_file(run_dir), st)
     print(f"{'tier':32s} {'wall_s':>9s} {'x_c/ref':>9s} {'x_c/DEM':>9s} {'prof/ref':>9s} {'prof/DEM':>9s}")
     for t in st["tiers"]:
@@ -39,5 +52,9 @@ def run(args) -> int:
               f"{t['error_ref']['profile']:9.3g} {t['error_dem']['profile']:9.3g}")
     for s in st["skipped"]:
         print(f"skipped {s['tier']}: {s['reason']}")
+    if dem_settings is not None and "C_liq" in dem_settings.get("scores", []):
+        from workflow.analysis.dem_settings import choose
+        c = choose(dem_settings, 0.1, "C_liq")
+        print(f"DEM settings ({args.dem_settings}): at C_liq tolerance 0.1: {c['setting'] or 'none'}; {c['reason']}")
     print(layout.study_file(run_dir))
     return 0

@@ -24,7 +24,7 @@ from dataclasses import replace
 from pathlib import Path
 
 from workflow import layout
-from workflow.atomic import atomic_path
+from workflow.atomic import atomic_path, dumps
 from workflow.dem.deck import chunk_paths, glued_file_text, liquid_block, plan_chunks, render_chunk
 from workflow.dem.scene import Scene
 from workflow.errors import UserError
@@ -151,7 +151,7 @@ def deck_files(scene: Scene, ranks: int = 1) -> dict[str, str]:
     glued = glued_file_text(scene)
     record["glued_sha256"] = _sha256(glued)
     return {DECK_NAME: deck, record["glued_file"]: glued,
-            RECORD_NAME: json.dumps(record, indent=2, sort_keys=True) + "\n",
+            RECORD_NAME: dumps(record, indent=2, sort_keys=True) + "\n",
             README_NAME: readme_text(scene, record, ranks)}
 
 

@@ -132,6 +132,35 @@ def study_html(study: dict, run: Path) -> str:
     if study.get("skipped"):
         out.append("<p>Skipped: " + "; ".join(numbers_in(local(f"{s['tier']}: {s['reason']}", run))
                                               for s in study["skipped"]) + ".</p>")
+    if study.get("dem_settings"):
+        out.append(dem_settings_html(study["dem_settings"], run))
+    return "".join(out)
+
+
+def dem_settings_html(ds: dict, run: Path) -> str:
+    """The DEM's own speed-accuracy trade (the study's --dem-settings, workflow.analysis.dem_settings):
+    per setting its axis, seeds, work and estimated C_liq difference from the finest settings, and
+    the cheapest setting within 10 %."""
+    from workflow.analysis.dem_settings import choose
+
+    q = "C_liq" if "C_liq" in ds.get("scores", []) else None
+    rows = []
+    for name, g in sorted(ds["settings"].items(), key=lambda kv: kv[1]["cost"]["particle_steps"]["mean"]):
+        e = (g.get("error_estimate") or {}).get(q) if q else None
+        rows.append([html.escape(name), html.escape(str(g.get("axis"))), html.escape(",".join(map(str, g.get("seeds", [])))),
+                     num(g["cost"]["particle_steps"]["mean"]), num(g["cost"]["wall_s"]["mean"]),
+                     per(e.get("rel_error")) if e else "-", per(e.get("rel_noise")) if e else "-"])
+    out = ["<h3>The DEM's own settings</h3>",
+           f"<p>Time step, periodic length and rank count of the DEM, measured on "
+           f"{html.escape(local(str(ds['source']), run))} (baseline {html.escape(str(ds['baseline']))}; "
+           "docs/scenes.md, \"The DEM's speed-accuracy trade\"): the estimated relative difference of "
+           "C<sub>liq</sub>* from the finest settings, and its seed noise.</p>",
+           table(rows, ["setting", "axis", "seeds", "work (particle-steps)", "wall time (s)",
+                        "C<sub>liq</sub>* difference (%)", "seed noise (%)"])]
+    if q:
+        c = choose(ds, 0.1, q)
+        out.append(f"<p>Cheapest within 10 % in C<sub>liq</sub>*: {html.escape(c['setting'] or 'none')}. "
+                   f"{numbers_in(c['reason'])}.</p>")
     return "".join(out)
 
 
