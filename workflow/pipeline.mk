@@ -79,8 +79,13 @@ $(RUNS_ROOT)/%/cg/fields.h5: $(RUNS_ROOT)/%/dem/complete.json
 $(RUNS_ROOT)/%/cg/fit.json: $(RUNS_ROOT)/%/cg/fields.h5
 	$(call timed,fit_$*,$(WETSHEAR) fit $(RUNS_ROOT)/$*)
 
+# The DEM's own speed-accuracy trade (docs/scenes.md) goes into the study and its report when the
+# measured table exists: `make validate SCENE=x DEM_SETTINGS=` leaves it out.
+DEM_SETTINGS ?= validation/dem_settings/dem_settings.json
+DEM_SETTINGS_FLAG := $(if $(wildcard $(DEM_SETTINGS)),--dem-settings $(DEM_SETTINGS))
+
 $(RUN)/continuum/study.json: $(RUN)/continuum/calibrated.h5 $(SIZE_FITS)
-	$(call timed,study,$(WETSHEAR) study $(RUN) $(DEM_RUNS_FLAG) $(STUDY_FLAGS))
+	$(call timed,study,$(WETSHEAR) study $(RUN) $(DEM_RUNS_FLAG) $(DEM_SETTINGS_FLAG) $(STUDY_FLAGS))
 
 $(RUN)/continuum/variants.json: $(RUN)/continuum/calibrated.h5
 	$(call timed,variants,$(WETSHEAR) variants $(RUN))

@@ -93,3 +93,21 @@ def test_estimator_names_and_a_required_micro(truth_run):
     assert run_estimators(ctx, ["micro"])[1]["micro"].startswith(str(truth_run / "dem" / "dumps" / "burst"))
     with pytest.raises(UserError, match="no burst dumps"):
         run_estimators(ctx, ["micro"], required=("micro",))
+
+
+def test_drain_rate_resolved_only_before_the_plateau():
+    """drain.rate_resolved: a D(t) that has done most of its drop by the first window measures
+    the plateau height, not a rate (the paper-width run at L_y = 8 d_p fits C* = 11 that way)."""
+    import numpy as np
+
+    from workflow.analysis.estimators.drain import FIRST_WINDOW_FRACTION_MAX, rate_resolved
+
+    t = np.arange(41.0)
+    slow = 0.63 + 0.3 * np.exp(-t / 10.0)          # the DEM's own curve: a 10-window transient
+    fast = 0.67 + 0.27 * np.exp(-t / 0.2)          # the continuum at C* = 11: plateau at once
+    ok, frac = rate_resolved(slow)
+    assert ok and frac == pytest.approx((1 - np.exp(-0.1)) / (1 - np.exp(-4.0)), rel=1e-12)
+    ok, frac = rate_resolved(fast)
+    assert not ok and frac > FIRST_WINDOW_FRACTION_MAX
+    assert rate_resolved(np.full(5, 0.7)) == (False, pytest.approx(float("nan"), nan_ok=True))
+    assert not rate_resolved([0.9, 0.8])[0]        # two points: no rate to speak of

@@ -94,7 +94,8 @@ def run(args) -> int:
         for n, e in cal["estimators"].items():
             cond = ", ".join(f"{k} {v:+.0%}" for k, v in e["conditioning"].items() if v is not None)
             err = "n/a" if e["C_liq_err"] is None else f"{e['C_liq_err']:.2g}"  # None: not estimated (--bootstrap 0)
-            print(f"  {n:6s} C_liq* = {e['C_liq']:.4g} +- {err}   conditioning: {cond}")
+            print(f"  {n:6s} C_liq* = {e['C_liq']:.4g} +- {err}   conditioning: {cond}"
+                  + (f"\n         WARNING: {e['warning']}" if e.get("warning") else ""))
         for n, why in cal["estimators_unavailable"].items():
             print(f"  {n:6s} not evaluated: {why}")
         from workflow.analysis.ensemble import spread_text

@@ -136,7 +136,9 @@ def cliq_section(cal: dict, rdir: Path, ens: dict | None = None, t_star=None, de
     table = ("<table><tr><th>estimator</th><th>C<sub>liq</sub>* (–, paper convention)</th><th>fit error (–)</th>"
              "<th>over seeds (–)</th></tr>"
              + "".join(rows) + "</table>")
-    body = "<h2>C_liq</h2>" + table + f"<p>{html.escape(WHY)}</p>"
+    warn = [f"{n}: {e['warning']}" for n, e in cal.get("estimators", {}).items() if e.get("warning")]
+    body = ("<h2>C_liq</h2>" + table + "".join(f"<p><b>Warning</b>, {html.escape(w)}.</p>" for w in warn)
+            + f"<p>{html.escape(WHY)}</p>")
     m = {n: cal["estimators"][n]["C_liq"] for n in NAMES if n in cal.get("estimators", {})}
     if curve72:
         m["x_c_t72_vs_C"] = curve72

@@ -18,6 +18,21 @@ from workflow.analysis.estimators.fitting import fit_scalar, near
 from workflow.analysis.estimators.result import EstimatorResult, Unavailable, relative_change
 
 SCALES = (1.1, 0.9)
+#: the drain rate is resolved only when the fitted continuum's D(t) has done at most this
+#: fraction of its whole drop by the first fitted window; beyond it the continuum sits at its
+#: steady band-centre level (Q ~ 1/gdot, C-independent: MODEL.md 2) from the first window on,
+#: and the fit matches that plateau's height instead of a rate (any larger C fits as well).
+FIRST_WINDOW_FRACTION_MAX = 0.8
+
+
+def rate_resolved(D_model) -> tuple[bool, float]:
+    """(resolved, fraction of the model's drop D[0] - D[-1] done by the first window)."""
+    D = np.asarray(D_model, float)
+    drop = D[0] - D[-1]
+    if not (len(D) > 2 and math.isfinite(drop) and drop > 0):
+        return False, float("nan")
+    frac = float((D[0] - D[1]) / drop)
+    return frac <= FIRST_WINDOW_FRACTION_MAX, frac
 
 
 def region(ctx, factor: float = 1.0) -> np.ndarray:
@@ -58,10 +73,15 @@ def estimate(ctx) -> EstimatorResult:
         alt = fit_scalar(residual_fn(ctx, f)[0], n_boot=0, **near(ctx, fit.C))
         cond[f"W*{f:g}"] = relative_change(alt.C, fit.C)
     k = ctx.to_paper
-    model = (res(fit.C)[:, 0] + data[1:]).tolist()
+    model = [float(data[0])] + (res(fit.C)[:, 0] + data[1:]).tolist()
+    ok, frac = rate_resolved(model)
+    extras = {"fit": fit.as_dict(), "t": ctx.dem.t.tolist(), "D_dem": data.tolist(), "D_model": model,
+              "region": f"|x| < W(z)/sqrt(2), {ctx.margin} <= z <= H - {ctx.margin}",
+              "rate_resolved": ok, "first_window_fraction": frac}
+    if not ok:
+        extras["warning"] = (f"drain rate not resolved: the fitted continuum has done {frac:.0%} of its drop "
+                             "by the first window and then sits at its C-independent plateau, so the fit "
+                             "matches the plateau's height, not a rate; fit the transient with --t-range")
     return EstimatorResult(
-        name="drain", C_liq=fit.C * k, C_liq_err=fit.C_err * k, conditioning=cond,
-        extras={"fit": fit.as_dict(), "t": ctx.dem.t.tolist(), "D_dem": data.tolist(),
-                "D_model": [float(data[0])] + model, "region": "|x| < W(z)/sqrt(2), "
-                f"{ctx.margin} <= z <= H - {ctx.margin}"},
+        name="drain", C_liq=fit.C * k, C_liq_err=fit.C_err * k, conditioning=cond, extras=extras,
         method="least squares of the band-centre liquid D(t) = <Q/Q0> over |x| < W(z)/sqrt(2)")
