@@ -105,3 +105,14 @@ def test_report_rebuilt_from_shipped_data(tmp_path):
     for k, v in po["per_height"].items():
         for q in ("x_c_tmax_dem", "x_c_tmax_calibrated", "x_c_tmax_paper_model"):
             assert math.isclose(pn["per_height"][k][q], v[q], rel_tol=1e-4), (k, q)
+
+
+def test_shipped_run_uses_a_setting_the_dem_trade_supports():
+    """docs/scenes.md measured L_y = 4 d_p outside the seed spread (C* 77-80 % lower) and t_c/10
+    within it: the reference data must come from L_y >= 8 d_p at a time step <= 0.1 t_c, the
+    paper's L = 60 d_p and H = 8 d_p, and a shear to t* = 72 (200 s)."""
+    rj = _json("run.json")
+    assert rj["L_y"] / rj["d_p"] >= 8 - 1e-9
+    assert rj["timestep_fraction_tc"] <= 0.1 + 1e-12
+    assert rj["L"] / rj["d_p"] == pytest.approx(60) and rj["H"] / rj["d_p"] == pytest.approx(8)
+    assert rj["dump_times_since_shear_start"][-1] == pytest.approx(200, abs=1.0)
