@@ -258,14 +258,58 @@ SHIPPED = ROOT / "validation" / "dem_settings" / "dem_settings.json"
 
 @pytest.mark.skipif(not SHIPPED.exists(), reason="no shipped dem_settings.json")
 def test_shipped_measurement():
-    """The measured trade of docs/scenes.md: L_y = 4 changes C* beyond the seed spread (a
-    resolved rejection), the time step does not; at 10 % only the finest time step qualifies."""
+    """The measured trade of docs/scenes.md: L_y = 4 changes C* beyond the seed spread of L_y = 16
+    (a resolved rejection), L_y = 8 and the time step do not; at 10 % no measured setting
+    qualifies (the finest, t_c/50 at L_y = 16, was not run), at 20 % L_y = 16 at t_c/10 does,
+    unresolved by the seed noise."""
     doc = ds.validate(json.loads(SHIPPED.read_text()))
+    assert doc["axes"]["L_y"]["reference"] == "demo_ly16-np1"
     ly4 = doc["settings"]["demo_ly4-np1"]["comparisons"]["L_y"]["scores"]["C_liq"]
     assert ly4["within_seed_spread"] is False and ly4["rel"] < -0.5
+    ly8 = doc["settings"]["demo-np1"]["comparisons"]["L_y"]["scores"]["C_liq"]
+    assert ly8["within_seed_spread"] is True
     dt = doc["settings"]["demo-np1"]["comparisons"]["dt"]["scores"]["C_liq"]
     assert dt["within_seed_spread"] is True
-    out = predict_dem_setting(doc, 0.1, "C_liq")
-    assert out["setting"] == "demo_dt50-np1"
+    assert predict_dem_setting(doc, 0.1, "C_liq")["setting"] is None
+    out = predict_dem_setting(doc, 0.2, "C_liq")
+    assert out["setting"] == "demo_ly16-np1" and out["resolved"] is False
     rej = {r["setting"]: r for r in out["rejected"]}
     assert rej["demo_ly4-np1"]["resolved"] is True and rej["demo-np1"]["resolved"] is False
+    # demo_ly16 seed 2's (2.1) fit failed: its W_top is left out, not averaged in
+    w = doc["settings"]["demo_ly16-np1"]["scores"]["W_top"]
+    assert w["n"] == 1 and 2.5 < w["mean"] < 3.5
+
+
+def test_spread_leaves_out_scores_a_run_could_not_give():
+    s = ds.spread([1.0, float("nan"), 3.0])
+    assert s["n"] == 2 and s["mean"] == 2.0 and s["std"] == pytest.approx(math.sqrt(2.0))
+    assert math.isnan(s["values"][1]) and len(s["values"]) == 3
+    s = ds.spread([None, float("nan")])           # None: a NaN as read back from JSON
+    assert s["n"] == 0 and math.isnan(s["mean"])
+    assert math.isnan(ds.mean_variance(s, 0.1))
+
+
+def _fit_json(tmp_path, **over):
+    fit = {"W_top": 0.0066, "H": 0.0234, "alpha": 0.35, "W_top_err": 4e-4, "H_err": 7e-3, "alpha_err": 0.03,
+           "band_fit_ok": True, "z0": 0.0, "z": [0.002 * i for i in range(1, 9)],
+           "W": [0.003 + 0.0004 * i for i in range(1, 9)]}
+    fit.update(over)
+    (tmp_path / "cg").mkdir(exist_ok=True)
+    (tmp_path / "cg" / "fit.json").write_text(json.dumps(fit))
+    return tmp_path
+
+
+@pytest.mark.parametrize("over, note", [
+    ({"band_fit_ok": False, "W_top": None, "H": None, "W_top_err": None}, "did not converge"),
+    ({"W_top": 0.0443, "H": 22.7, "W_top_err": 12.0}, "H = 22.7 m outside"),   # demo_ly16 seed 2
+])
+def test_a_failed_or_insane_band_fit_gives_no_W_top_and_the_measured_W(tmp_path, over, note):
+    from workflow.analysis.dem_scores import fit_scores
+
+    d_p = 0.0022
+    out = fit_scores(_fit_json(tmp_path, **over), d_p, H_bed=0.0175)
+    assert out["band_fit_ok"] is False and note in out["band_fit_note"]
+    assert all(math.isnan(out[k]) for k in ("W_top", "H", "alpha", "W_top_err"))
+    assert out["W_z_dp"][0] == pytest.approx(0.0034 / d_p) and out["z_dp"][-1] == pytest.approx(0.016 / d_p)
+    ok = fit_scores(_fit_json(tmp_path), d_p, H_bed=0.0175)
+    assert ok["band_fit_ok"] and ok["W_top"] == pytest.approx(3.0) and "W_z_dp" not in ok

@@ -75,14 +75,42 @@ def bridge_counts(free_ids: np.ndarray, id_i: np.ndarray, id_j: np.ndarray, vb: 
 
 
 # --- readers of one run ------------------------------------------------------------------------
-def fit_scores(run: Path, d_p: float) -> dict:
-    """W_top, H, alpha of the (2.1) fit (d_p; alpha dimensionless) with their errors."""
+def fit_scores(run: Path, d_p: float, H_bed: float | None = None) -> dict:
+    """W_top, H, alpha of the (2.1) fit (d_p; alpha dimensionless) with their errors.  When the
+    fit failed or does not describe the measured band (workflow.analysis.inputs.band_fit_sane,
+    the test calibrate uses), they are NaN (left out of the seed spread) with the reason in
+    band_fit_note, and ``W_z_dp`` / ``z_dp`` (the measured W(z), z from the fit's origin z0)
+    stand in for the drain region."""
+    from workflow.analysis.inputs import band_fit_sane
+
     path = layout.fit_file(run)
     fit = read_json(path, "W(z) fit; run `wetshear fit RUN`")
-    out = {"band_fit_ok": bool(fit.get("band_fit_ok", True))}
+    out = {"band_fit_ok": bool(fit.get("band_fit_ok", True)), "band_fit_note": ""}
     for key, scale in (("W_top", d_p), ("H", d_p), ("alpha", 1.0)):
-        out[key] = _num(fit, key, path) / scale
-        out[key + "_err"] = _num(fit, key + "_err", path) / scale
+        if out["band_fit_ok"]:
+            out[key] = _num(fit, key, path) / scale
+            out[key + "_err"] = _num(fit, key + "_err", path) / scale
+        else:                          # a failed fit may hold nulls: no number to check
+            out[key] = out[key + "_err"] = math.nan
+    W_list = np.asarray(fit.get("W") or [], float)
+    z_list = np.asarray(fit.get("z") or [], float)
+    good = np.isfinite(W_list) & np.isfinite(z_list) & (W_list > 0) if W_list.size == z_list.size \
+        else np.zeros(0, bool)
+    z0 = float(fit.get("z0") or 0.0)
+    W_list, z_list = W_list[good], z_list[good] + z0
+    if out["band_fit_ok"] and H_bed is not None:
+        out["band_fit_ok"], why = band_fit_sane(out["W_top"] * d_p, out["H"] * d_p, out["alpha"], H_bed - z0,
+                                                W_list, z_list)
+        out["band_fit_note"] = "" if out["band_fit_ok"] else why
+    elif not out["band_fit_ok"]:
+        out["band_fit_note"] = "the (2.1) fit did not converge (fit.json band_fit_ok false)"
+    if not out["band_fit_ok"]:
+        if W_list.size < 2:
+            raise UserError(f"{path}: the (2.1) fit is unusable ({out['band_fit_note']}) and fewer than 2 "
+                            "measured W(z) values")
+        for key in ("W_top", "H", "alpha"):
+            out[key] = out[key + "_err"] = math.nan
+        out["W_z_dp"], out["z_dp"] = (W_list / d_p).tolist(), (z_list / d_p).tolist()
     return out
 
 
@@ -116,9 +144,13 @@ def drain_scores(run: Path, rj: dict, fit: dict) -> dict:
             nsnap = f["scalars/n_snapshots"][()] if "scalars/n_snapshots" in f else np.ones(len(t))
     except (OSError, KeyError) as exc:
         raise UserError(f"{path}: cannot read Q, x, z, t ({exc})") from None
-    W = pr.band_width(z / d_p, fit["W_top"], fit["H"], fit["alpha"], W_FLOOR_DP) * d_p   # (2.1)
+    if fit["band_fit_ok"]:
+        W = pr.band_width(z / d_p, fit["W_top"], fit["H"], fit["alpha"], W_FLOOR_DP) * d_p   # (2.1)
+    else:                  # the measured W(z), as calibrate's profile "auto" takes it then
+        W = np.maximum(np.interp(z / d_p, fit["z_dp"], fit["W_z_dp"]), W_FLOOR_DP) * d_p
+    fit_W_top = fit["W_top"] if fit["band_fit_ok"] else float(np.interp(0.9 * H_bed / d_p, fit["z_dp"], fit["W_z_dp"]))
     t_since = t - float(rj["shear_start_time"])
-    gdot_c = math.sqrt(2 / math.pi) * float(rj["V"]) / (fit["W_top"] * d_p) * math.exp(-1.5)
+    gdot_c = math.sqrt(2 / math.pi) * float(rj["V"]) / (fit_W_top * d_p) * math.exp(-1.5)
     curves = {}
     bulk = (z >= BULK_MARGIN_DP * d_p) & (z <= H_bed - BULK_MARGIN_DP * d_p)
     rows = {f"z{frac * H_fill / d_p:.1f}": [int(np.argmin(np.abs(z - frac * H_fill)))]
@@ -127,7 +159,7 @@ def drain_scores(run: Path, rj: dict, fit: dict) -> dict:
         try:
             curves[key] = band_centre_liquid(Q, x, z, W, Q0, sel)
         except ValueError as exc:   # band_centre_liquid's own check: no cell in the band centre
-            raise UserError(f"{path}: drain {key}: {exc} (fit W_top = {fit['W_top']:g} d_p)") from None
+            raise UserError(f"{path}: drain {key}: {exc} (W_top = {fit_W_top:g} d_p)") from None
     shear_s = float(rj["dump_times_since_shear_start"][-1]) if rj.get("dump_times_since_shear_start") \
         else float(t_since[-1])
     late = t_since >= LATE_FRACTION * shear_s
@@ -194,10 +226,10 @@ def score_run(run: Path, bridge_stride: int = 1) -> dict:
     rj = read_json(layout.run_json(run), "DEM run description")
     complete = read_json(layout.dem_complete(run), "a complete DEM run")
     d_p = float(rj["d_p"])
-    fit = fit_scores(run, d_p)
+    fit = fit_scores(run, d_p, float(rj["H_bed"]))
     out = {"run": run.name, "seed": int(complete.get("seed", rj.get("seed", 0)) or 0),
            "setting": setting_of(rj, complete, run)}
-    out.update(fit)
+    out.update({k: v for k, v in fit.items() if k not in ("W_z_dp", "z_dp")})
     out.update(calibration_scores(run))
     out.update(drain_scores(run, rj, fit))
     out.update(bridge_scores(run, rj, bridge_stride))

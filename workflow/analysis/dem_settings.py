@@ -57,13 +57,18 @@ def score_keys(runs: Sequence[dict]) -> list[str]:
 
 
 def spread(values: Sequence[float]) -> dict:
-    """mean, sample std (ddof 1; NaN for one value), standard error and n of ``values``."""
-    v = np.asarray([float(x) for x in values], float)
-    if v.size == 0:
+    """mean, sample std (ddof 1; NaN for one value), standard error and n of the finite
+    ``values`` (a score a run could not give, NaN or None as read back from JSON, is left out;
+    all NaN when none is finite); "values" keeps every run's value."""
+    allv = np.asarray([math.nan if x is None else float(x) for x in values], float)
+    if allv.size == 0:
         raise ValueError("spread of no values")
+    v = allv[np.isfinite(allv)]
+    if v.size == 0:
+        return {"mean": math.nan, "std": math.nan, "se": math.nan, "n": 0, "values": allv.tolist()}
     std = float(v.std(ddof=1)) if v.size > 1 else float("nan")
     return {"mean": float(v.mean()), "std": std, "se": std / math.sqrt(v.size) if v.size > 1 else float("nan"),
-            "n": int(v.size), "values": v.tolist()}
+            "n": int(v.size), "values": allv.tolist()}
 
 
 def group(runs: Sequence[dict]) -> dict[str, dict]:
@@ -151,6 +156,8 @@ def place_on_axes(settings: dict[str, dict], baseline: str) -> tuple[dict, dict]
 def mean_variance(score: dict, seed_std: float) -> float:
     """Variance of a setting's mean score: each run contributes the larger of the seed variance
     and its own fit variance (``run_errors``, when the score has them), divided by n^2."""
+    if score["n"] == 0:                  # no run of the setting gave this score
+        return math.nan
     errs = score.get("run_errors") or [0.0] * score["n"]
     return sum(max(seed_std ** 2, e ** 2) for e in errs) / score["n"] ** 2
 

@@ -4,6 +4,8 @@ and the baseline's seed spread (mean +- std, and +- 2 std) as horizontal bands; 
 with the band-centre drain curves Q/Q0 over the bulk against t*."""
 from __future__ import annotations
 
+import math
+
 from pathlib import Path
 
 from workflow.atomic import atomic_path
@@ -40,7 +42,8 @@ def fig_dem_settings(doc: dict, runs: list[dict], out: Path) -> Path:
             cost = g["cost"]["particle_steps"]["mean"]
             s = g["scores"][key]
             axis = g["axis"] if not g["axis"].startswith("other") else "other"
-            ax.plot([cost] * s["n"], s["values"], ".", color=colors[name], ms=4)
+            vals = [v for v in s["values"] if v is not None and math.isfinite(v)]   # runs that gave the score
+            ax.plot([cost] * len(vals), vals, ".", color=colors[name], ms=4)
             err = s["se"] if s["n"] > 1 else None
             ax.errorbar(cost, s["mean"], yerr=err, fmt=MARKERS.get(axis, "x"), color=colors[name],
                         ms=6, capsize=3, label=f"{name} ({s['n']})")
