@@ -153,7 +153,7 @@ def test_missing_stages_and_bad_names(tmp_path):
     r = ws(["study", "syn"], root, check=False)
     assert r.returncode == 2 and "calibration.json: missing" in r.stderr
     r = ws(["study", "syn", "--dem-settings", str(tmp_path / "none.json")], root, check=False)
-    assert r.returncode == 2 and f"{tmp_path / 'none.json'}: missing (DEM settings)" in r.stderr
+    assert r.returncode == 2 and f"{tmp_path / 'none.json'}: missing (DEM settings" in r.stderr
     (run / "cg" / "fit.json").unlink()
     r = ws(["calibrate", "syn"], root, check=False)
     assert r.returncode == 2 and "fit.json: missing" in r.stderr and len(r.stderr.splitlines()) == 1

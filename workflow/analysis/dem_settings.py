@@ -269,21 +269,9 @@ def validate(doc, where: str = "dem-settings") -> dict:
 def load_file(path) -> dict:
     """The checked dem_settings.json at ``path`` (validate); UserError naming the file when it is
     missing, a directory or not such a document."""
-    import json
-    from pathlib import Path
+    from workflow.analysis.records import read_json
 
-    path = Path(path)
-    if path.is_dir():
-        raise UserError(f"--dem-settings {path}: is a directory, not a dem_settings.json file")
-    if not path.is_file():
-        raise UserError(f"{path}: missing (DEM settings); run `wetshear dem-settings RUN ...` first")
-    try:
-        doc = json.loads(path.read_text())
-    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
-        raise UserError(f"{path}: not valid JSON ({exc})") from None
-    if not isinstance(doc, dict):
-        raise UserError(f"{path}: expected a JSON object (DEM settings), got a {type(doc).__name__}")
-    return validate(doc, str(path))
+    return validate(read_json(path, "DEM settings; run `wetshear dem-settings RUN ...`"), str(path))
 
 
 def summary_for_study(doc: dict, source: str, sha256: str) -> dict:

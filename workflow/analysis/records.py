@@ -25,12 +25,14 @@ def read_json(path: Path, what: str) -> dict:
     path = Path(path)
     if not path.exists():
         raise UserError(f"{path}: missing ({what}); run the earlier pipeline stage first")
+    if path.is_dir():
+        raise UserError(f"{path}: is a directory, not a JSON file ({what})")
     try:
         data = json.loads(path.read_text())
-    except json.JSONDecodeError as exc:
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
         raise UserError(f"{path}: not valid JSON ({exc})") from None
     if not isinstance(data, dict):
-        raise UserError(f"{path}: expected a JSON object, got {type(data).__name__}")
+        raise UserError(f"{path}: expected a JSON object ({what}), got a {type(data).__name__}")
     return data
 
 

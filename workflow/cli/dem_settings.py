@@ -77,21 +77,13 @@ def markdown(doc: dict) -> str:
 def read_scored_runs(path: Path) -> list[dict]:
     """The per-run scores (field 'runs') of the dem_settings.json ``path``; UserError naming the
     file and the entry when it is not one."""
-    import json
-
     from workflow.analysis.dem_settings import SCHEMA
+    from workflow.analysis.records import read_json
 
     where = f"--from {path}"
-    if path.is_dir() or not path.exists():
-        raise UserError(f"{where}: {'is a directory' if path.is_dir() else 'missing'}, expected a "
-                        "dem_settings.json (`wetshear dem-settings ... --out FILE`)")
-    try:
-        doc = json.loads(path.read_text())
-    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
-        raise UserError(f"{where}: not valid JSON ({exc})") from None
-    if not isinstance(doc, dict) or doc.get("schema") != SCHEMA:
-        got = doc.get("schema") if isinstance(doc, dict) else type(doc).__name__
-        raise UserError(f"{where}: field 'schema' must be {SCHEMA!r}, got {got!r}")
+    doc = read_json(path, "DEM settings written by `wetshear dem-settings ... --out FILE`")
+    if doc.get("schema") != SCHEMA:
+        raise UserError(f"{where}: field 'schema' must be {SCHEMA!r}, got {doc.get('schema')!r}")
     runs = doc.get("runs")
     if not isinstance(runs, list) or not runs:
         raise UserError(f"{where}: field 'runs' missing or empty (written before --from existed?)")

@@ -4,7 +4,6 @@ the cheapest tier of a measured speed-accuracy study whose error is within P.
 whose measured difference from the finest one is within P (workflow.analysis.dem_settings)."""
 from __future__ import annotations
 
-import json
 from pathlib import Path
 
 from workflow.atomic import dumps
@@ -26,22 +25,14 @@ def add_arguments(p):
     p.add_argument("--json", action="store_true", help="print the decision as JSON")
 
 
-def _read_object(path: Path, what: str) -> dict:
-    """The JSON object (a dict) in ``path``; UserError naming the file otherwise."""
-    try:
-        doc = json.loads(path.read_text())
-    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
-        raise UserError(f"{path}: not valid JSON ({exc})") from None
-    if not isinstance(doc, dict):
-        raise UserError(f"{path}: expected a JSON object ({what}), got a {type(doc).__name__}")
-    return doc
-
-
 def _run_dem_settings(args) -> int:
     from workflow.analysis.dem_settings import load_file
     from workflow.analysis.predict import predict_dem_setting
 
-    doc = load_file(Path(args.dem_settings))
+    path = Path(args.dem_settings)
+    if path.is_dir():
+        raise UserError(f"--dem-settings {path}: is a directory, not a dem_settings.json file")
+    doc = load_file(path)
     out = predict_dem_setting(doc, args.tolerance, args.quantity or "C_liq", where=args.dem_settings)
     return _print_choice(out, "setting", args.json)
 
@@ -75,9 +66,8 @@ def run(args) -> int:
         raise UserError("give RUN or --study FILE")
     if path.is_dir():
         raise UserError(f"--study {path}: is a directory, not a study.json file")
-    if not path.exists():
-        raise UserError(f"{path}: missing (speed-accuracy study); run `wetshear study RUN` first")
-    study = _read_object(path, "speed-accuracy study")
+    from workflow.analysis.records import read_json
+    study = read_json(path, "speed-accuracy study; run `wetshear study RUN`")
     from workflow.analysis.study import QUANTITIES
     if args.quantity not in QUANTITIES and "dem_settings" in study:
         # a DEM score (C_liq, drain_late, ...): the DEM settings the study was given (--dem-settings)
