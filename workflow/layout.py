@@ -247,6 +247,11 @@ def validation_dir(scene: str) -> Path:
     return check_inside(ROOT / "validation" / check_name(scene), ROOT / "validation")
 
 
+def dem_settings_file() -> Path:
+    """The measured DEM speed-accuracy trade shipped with the repository (docs/scenes.md)."""
+    return validation_dir("dem_settings") / "dem_settings.json"
+
+
 def reference_files(run: Path) -> dict[str, Path]:
     """Shipped file name -> the path of the run it is exported from (and laid out at again
     when the report is rebuilt from it).  Besides these: timings/ (the run's timings) and

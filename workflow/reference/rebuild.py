@@ -48,7 +48,14 @@ def rebuild_report(ref: Path, out_run: Path, *, study: bool = True, variants: bo
         if study:
             from workflow.analysis.study import run_study
             t0 = time.perf_counter()
-            write_json(layout.study_file(run), run_study(run, dem_runs=[]))
+            st = run_study(run, dem_runs=[])
+            dsf = layout.dem_settings_file()     # as the pipeline's study stage passes it
+            if dsf.exists():
+                from workflow.analysis.dem_settings import load_file, summary_for_study
+                from workflow.atomic import sha256_file
+                st["dem_settings"] = summary_for_study(load_file(dsf), str(dsf.relative_to(layout.ROOT)),
+                                                       sha256_file(dsf))
+            write_json(layout.study_file(run), st)
             walls["study"] = time.perf_counter() - t0
         t0 = time.perf_counter()
         rdir = layout.report_dir(out_run)

@@ -21,16 +21,18 @@ from workflow.report.paper_section import Section
 PAPER_C = pr.C_LIQ       # 3.099: Roy et al. 2021, paper convention
 NAMES = ("field", "drain", "xc", "micro")
 
-WHY = ("Why the paper's 3.099 may differ (measured on the shipped paper-width run, 200 s of shear; "
-       "docs/workflow.md \"Is C_liq constant?\"): the DEM's liquid mobility is not constant. Fitted on "
-       "windows of shear time, the field and drain estimators give C* = 0.029 over 0-10 s, 0.018 over "
-       "0-20 s, 0.010 over 0-40 s and below 1e-4 on every window after 20 s, where the band-centre liquid "
-       "stops draining and refills (0.86 Q0 at 30 s, 0.93 Q0 at 200 s); a constant-C fit over a long run is "
-       "dominated by those late windows. The burst-based micro estimate falls the same way: 0.06 after 6 s "
-       "(tiny), 0.019 after 40 s (demo), 0.002 after 200 s (paper72), its rupture rate from 0.4-0.7 to 0.16 "
-       "to 0.0011 per unit strain. x_c(t) depends on C only through about ln C (second figure), so a fit to "
-       "x_c, as the paper's, moves by tens of per cent to factors of 2 for a 0.3 d_p shift of x_c or a 10 % "
-       "change of W.")
+WHY = ("Why the paper's 3.099 may differ (measured on the shipped paper-width run, L_y = 8 d_p, 200 s of "
+       "shear; docs/workflow.md \"Is C_liq constant?\" and \"Does the x_c fit's ill-conditioning explain "
+       "the paper's 3.099?\"): the DEM's liquid mobility is not constant. Fitted on windows of shear time, "
+       "the field estimator gives C* = 0.043 over 0-10 s, 0.036 over 0-20 s, 0.028 over 0-40 s and "
+       "0.001-0.005 on the windows after 20 s, while the band-centre liquid drains to 0.63 Q0 by about 60 s "
+       "and then stays; a constant-C fit over a long run is dominated by those late windows. The "
+       "burst-based micro estimate falls the same way: 0.06 after 6 s (tiny), 0.019 after 40 s (demo), "
+       "0.0033 after 200 s (paper72), its rupture rate from 0.4-0.7 to 0.16 to 0.027 per unit strain. "
+       "x_c(t) depends on C only through about ln C (second figure: 1.3-1.5 d_p per decade), so a fit to "
+       "x_c, as the paper's, moves by tens of per cent to factors of 2 for a 0.3 d_p shift of x_c or a "
+       "10 % change of W; but 3.099 would need the DEM's peak 2.5-2.8 d_p further out at t* = 72 than "
+       "measured, far beyond those uncertainties: the DEMs differ, not only the fits.")
 
 
 def load_ensemble(runs_root: Path, scene: str) -> dict | None:
