@@ -32,6 +32,10 @@ def test_run_json_and_complete_json(tiny_run):
     done = json.loads(dem_complete(tiny_run).read_text())
     assert done["ranks"] == 1 and done["wall_time_s"] > 0 and done["particle_steps_per_s"] > 0
     assert done["liquid_drift_max_rel"] <= LIQUID_TOLERANCE
+    # the code that ran: this checkout's commit at the run's start (what the reference export cites)
+    from workflow.code_version import code_record
+    here = code_record()
+    assert done["code"]["commit"] == here["commit"] and done["code"]["tree_clean"] in (True, False, None)
     for s in info["dump_steps"]:
         assert (tiny_run / "dem" / "dumps" / f"atoms.{s}.txt").exists()
         assert (tiny_run / "dem" / "dumps" / f"bridges.{s}.txt").exists()

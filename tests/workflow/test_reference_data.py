@@ -116,3 +116,18 @@ def test_shipped_run_uses_a_setting_the_dem_trade_supports():
     assert rj["timestep_fraction_tc"] <= 0.1 + 1e-12
     assert rj["L"] / rj["d_p"] == pytest.approx(60) and rj["H"] / rj["d_p"] == pytest.approx(8)
     assert rj["dump_times_since_shear_start"][-1] == pytest.approx(200, abs=1.0)
+
+
+def test_export_cites_the_commit_the_dem_runner_recorded():
+    """provenance.code_commit prefers complete.json's "code" (recorded at the DEM's start) over
+    guessing from `git worktree list` or this checkout's HEAD."""
+    from workflow.code_version import code_record
+    from workflow.reference.provenance import code_commit
+
+    here = code_record()
+    old = "0" * 40
+    c = code_commit("dem_inputs/scenes/paper72.toml", {"commit": old, "tree_clean": False})
+    assert c["dem_commit"] == old and "recorded by the DEM runner" in c["dem_commit_source"]
+    assert "local changes" in c["dem_commit_source"] and c["export_head"] == here["commit"]
+    c = code_commit("dem_inputs/scenes/paper72.toml", None)          # an older run: no record
+    assert c["dem_commit_source"] != "" and "recorded" not in c["dem_commit_source"]

@@ -342,6 +342,8 @@ def _run_chunks(scene: Scene, run: Path, state: dict, ranks: int, tools, lock, o
               f"{state['ranks']} (the result will not be bit-identical)", file=out)
     state["ranks"] = ranks
     state["n_chunks"] = len(chunks)
+    from workflow.code_version import code_record
+    state.setdefault("code", code_record())     # the code of the first start (a resume keeps it)
     progress = Progress(total, f"dem {scene.name}", enabled=True, stream=out, every=2.0, unit="steps")
     # current particle-steps/s on the progress line; one warning when it falls below a third of
     # the stage's start (a busy machine: workflow/dem/ranks.py)
@@ -478,7 +480,7 @@ def completion_record(scene: Scene, state: dict, chunks: list[Chunk], thermo: np
         "chunks": len(chunks), "liquid_reference_m3": state.get("liquid_reference"),
         "liquid_drift_max_rel": state.get("max_liquid_drift"),
         "finished_utc": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
-        "seed": scene.seed, "machine": machine_record(),
+        "seed": scene.seed, "machine": machine_record(), "code": state.get("code"),
     }
 
 

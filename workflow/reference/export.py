@@ -120,7 +120,8 @@ def export_run(run: Path, dest: Path, *, limit_bytes: int = LIMIT_BYTES, force: 
         manifest = {"scene": run.name, "source": port(str(run.resolve())), "fields": fields, "cg": cg,
                     "float32_check": check_res, "limit_bytes": limit_bytes,
                     "pipeline_command": pipeline_command or f"make validate SCENE={run.name}"}
-        commit = provenance.code_commit(records["run.json"].get("scene_file"))
+        commit = provenance.code_commit(records["run.json"].get("scene_file"),
+                                        records.get("complete.json", {}).get("code"))
         commit["scene"] = provenance.scene_file_commit(run.name, commit.get("dem_commit"))
         manifest["commit"] = commit
         files = sorted(p for p in tmp.rglob("*") if p.is_file())

@@ -2,18 +2,7 @@
 machine, the wall times (for validation/SCENE/README.md)."""
 from __future__ import annotations
 
-import subprocess
-from pathlib import Path
-
-from workflow import layout
-
-
-def _git(*args) -> str | None:
-    try:
-        out = subprocess.run(["git", "-C", str(layout.ROOT), *args], capture_output=True, text=True, timeout=20)
-    except (OSError, subprocess.SubprocessError):
-        return None
-    return out.stdout.strip() if out.returncode == 0 else None
+from workflow.code_version import git as _git   # one git helper for the runner and the export
 
 
 def scene_file_commit(scene: str, dem_commit: str | None) -> dict:
@@ -29,14 +18,22 @@ def scene_file_commit(scene: str, dem_commit: str | None) -> dict:
     return {"scene_file": rel, "scene_file_commit": last, "scene_file_same_at_dem_commit": same}
 
 
-def code_commit(scene_file: str | None) -> dict:
-    """The commit of the code: that of the git worktree the DEM's scene file lives in (a DEM
-    run from another worktree of this repository, ``git worktree list``), else this checkout's
-    HEAD; with this checkout's HEAD at export time and whether its tree had local changes."""
+def code_commit(scene_file: str | None, recorded: dict | None = None) -> dict:
+    """The commit of the code: the one the DEM runner recorded at its start (complete.json
+    "code"), else that of the git worktree the DEM's scene file lives in (a DEM run from another
+    worktree of this repository, ``git worktree list``), else this checkout's HEAD; with this
+    checkout's HEAD at export time and whether its tree had local changes."""
     head = _git("rev-parse", "HEAD")
     dirty = _git("status", "--porcelain", "--untracked-files=no")
     out = {"export_head": head, "export_tree_clean": dirty == "" if dirty is not None else None,
            "dem_commit": head, "dem_commit_source": "HEAD at export"}
+    if recorded and recorded.get("commit"):
+        out["dem_commit"] = recorded["commit"]
+        out["dem_commit_source"] = ("recorded by the DEM runner at its start (complete.json)"
+                                    + ("" if recorded.get("tree_clean") is not False else
+                                       ", with local changes to tracked files"))
+        out["dem_commit_subject"] = _git("log", "-1", "--format=%s (%ci)", out["dem_commit"])
+        return out
     wl = _git("worktree", "list", "--porcelain") or ""
     best = None
     for block in wl.split("\n\n"):
