@@ -25,6 +25,7 @@ from coarse_grain.bridges import BridgeColumns
 from coarse_grain.dump_reader import DumpFormatError, iter_file
 from continuum import profiles as pr
 from workflow import layout
+from workflow.analysis.inputs import band_fit_sane, measured_band, surface_width
 from workflow.analysis.records import read_json
 from workflow.dem.deck import FREE_TYPE
 from workflow.errors import UserError
@@ -79,31 +80,23 @@ def fit_scores(run: Path, d_p: float, H_bed: float | None = None) -> dict:
     """W_top, H, alpha of the (2.1) fit (d_p; alpha dimensionless) with their errors.  When the
     fit failed or does not describe the measured band (workflow.analysis.inputs.band_fit_sane,
     the test calibrate uses), they are NaN (left out of the seed spread) with the reason in
-    band_fit_note, and ``W_z_dp`` / ``z_dp`` (the measured W(z), z from the fit's origin z0)
-    stand in for the drain region."""
-    from workflow.analysis.inputs import band_fit_sane
-
+    band_fit_note, and ``W_z_dp`` / ``z_dp`` (the measured W(z), z from the floor) stand in for
+    the drain region."""
     path = layout.fit_file(run)
     fit = read_json(path, "W(z) fit; run `wetshear fit RUN`")
-    out = {"band_fit_ok": bool(fit.get("band_fit_ok", True)), "band_fit_note": ""}
-    for key, scale in (("W_top", d_p), ("H", d_p), ("alpha", 1.0)):
-        if out["band_fit_ok"]:
+    ok = bool(fit.get("band_fit_ok", True))
+    out = {"band_fit_ok": ok, "band_fit_note": "" if ok else "the (2.1) fit did not converge (fit.json "
+                                                               "band_fit_ok false)"}
+    if ok:                             # a failed fit may hold nulls: no number to check
+        for key, scale in (("W_top", d_p), ("H", d_p), ("alpha", 1.0)):
             out[key] = _num(fit, key, path) / scale
             out[key + "_err"] = _num(fit, key + "_err", path) / scale
-        else:                          # a failed fit may hold nulls: no number to check
-            out[key] = out[key + "_err"] = math.nan
-    W_list = np.asarray(fit.get("W") or [], float)
-    z_list = np.asarray(fit.get("z") or [], float)
-    good = np.isfinite(W_list) & np.isfinite(z_list) & (W_list > 0) if W_list.size == z_list.size \
-        else np.zeros(0, bool)
-    z0 = float(fit.get("z0") or 0.0)
-    W_list, z_list = W_list[good], z_list[good] + z0
-    if out["band_fit_ok"] and H_bed is not None:
+    W_list, z_list = measured_band(fit)
+    if ok and H_bed is not None:
+        z0 = float(fit.get("z0") or 0.0)
         out["band_fit_ok"], why = band_fit_sane(out["W_top"] * d_p, out["H"] * d_p, out["alpha"], H_bed - z0,
                                                 W_list, z_list)
         out["band_fit_note"] = "" if out["band_fit_ok"] else why
-    elif not out["band_fit_ok"]:
-        out["band_fit_note"] = "the (2.1) fit did not converge (fit.json band_fit_ok false)"
     if not out["band_fit_ok"]:
         if W_list.size < 2:
             raise UserError(f"{path}: the (2.1) fit is unusable ({out['band_fit_note']}) and fewer than 2 "
@@ -148,7 +141,8 @@ def drain_scores(run: Path, rj: dict, fit: dict) -> dict:
         W = pr.band_width(z / d_p, fit["W_top"], fit["H"], fit["alpha"], W_FLOOR_DP) * d_p   # (2.1)
     else:                  # the measured W(z), as calibrate's profile "auto" takes it then
         W = np.maximum(np.interp(z / d_p, fit["z_dp"], fit["W_z_dp"]), W_FLOOR_DP) * d_p
-    fit_W_top = fit["W_top"] if fit["band_fit_ok"] else float(np.interp(0.9 * H_bed / d_p, fit["z_dp"], fit["W_z_dp"]))
+    fit_W_top = fit["W_top"] if fit["band_fit_ok"] else surface_width(np.asarray(fit["W_z_dp"]), np.asarray(fit["z_dp"]),
+                                                                      H_bed / d_p)
     t_since = t - float(rj["shear_start_time"])
     gdot_c = math.sqrt(2 / math.pi) * float(rj["V"]) / (fit_W_top * d_p) * math.exp(-1.5)
     curves = {}

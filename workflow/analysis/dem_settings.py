@@ -274,10 +274,15 @@ def load_file(path) -> dict:
     return validate(read_json(path, "DEM settings; run `wetshear dem-settings RUN ...`"), str(path))
 
 
-def summary_for_study(doc: dict, source: str, sha256: str) -> dict:
-    """What a study.json keeps of a dem_settings document (``doc`` less its per-run scores), with
-    where it came from, so that `wetshear predict RUN --quantity C_liq` can choose a DEM setting."""
-    return {"source": source, "sha256": sha256, **{k: v for k, v in doc.items() if k != "runs"}}
+def summary_for_study(path, source: str | None = None) -> dict:
+    """What a study.json keeps of the dem_settings.json at ``path`` (load_file; the document less
+    its per-run scores), with where it came from (``source``, default the path as given) and its
+    SHA-256, so that `wetshear predict RUN --quantity C_liq` can choose a DEM setting."""
+    from workflow.atomic import sha256_file
+
+    doc = load_file(path)
+    return {"source": str(path) if source is None else source, "sha256": sha256_file(path),
+            **{k: v for k, v in doc.items() if k != "runs"}}
 
 
 def choose(doc: dict, tolerance: float, quantity: str = "C_liq") -> dict:

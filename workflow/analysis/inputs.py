@@ -66,6 +66,21 @@ def fold_half(x_full: np.ndarray, F: np.ndarray):
     return xh, out.reshape(F.shape[:-1] + (xh.size,))
 
 
+def measured_band(fit: dict) -> tuple[np.ndarray, np.ndarray]:
+    """The erf-fit widths W(z) of a fit.json that are finite and positive, as (W, z) in its
+    length unit, z from the floor (fit.json heights, like the (2.1) fit's, are measured from z0)."""
+    W = np.asarray(fit.get("W") or [], float)
+    z = np.asarray(fit.get("z") or [], float)
+    ok = np.isfinite(W) & np.isfinite(z) & (W > 0) if W.size == z.size else np.zeros(0, bool)
+    return W[ok], z[ok] + float(fit.get("z0") or 0.0)
+
+
+def surface_width(W_meas: np.ndarray, z_meas: np.ndarray, H_bed: float) -> float:
+    """The measured band width near the surface (at 0.9 H_bed): what stands in for W_top when
+    the (2.1) fit is unusable (same length unit as the arguments)."""
+    return float(np.interp(0.9 * H_bed, z_meas, W_meas))
+
+
 def band_fit_sane(W_top, H_fit, alpha, H_bed, W_meas, z_meas) -> tuple[bool, str]:
     """Whether the (2.1) parameters describe the measured band: 0 < alpha <= 1.5, H_fit within
     [0.5, 3] H_bed, W_top within [0.5, 2] x the largest measured W (all SI)."""
@@ -94,17 +109,13 @@ def load(run: Path) -> DemData:
         if k not in fit or fit[k] is None or not np.isfinite(float(fit[k])):
             raise UserError(f"{fit_path}: missing or non-finite field {k!r}")
     W_top = float(fit["W_top"])
-    W_list = np.asarray(fit.get("W", []), float)
-    Wz = np.asarray(fit.get("z", []), float)
-    ok = np.isfinite(W_list) & np.isfinite(Wz) & (W_list > 0) if W_list.size == Wz.size else np.zeros(0, bool)
-    W_list, Wz = W_list[ok], Wz[ok]
-    z0 = float(fit.get("z0") or 0.0)          # fit.json heights (and (2.1)) are measured from z0
-    Wz = Wz + z0
+    W_list, Wz = measured_band(fit)
+    z0 = float(fit.get("z0") or 0.0)
     sane, why = band_fit_sane(W_top, float(fit["H"]), float(fit["alpha"]), H - z0, W_list, Wz)
     if not sane and W_list.size < 3:
         raise UserError(f"{fit_path}: the (2.1) fit is unusable ({why}) and fewer than 3 measured W(z) values")
     # the time scale uses W_top (MODEL.md 2): the (2.1) value, or the measured W near the surface
-    W_scale = W_top if sane else float(np.interp(0.9 * H, Wz, W_list))
+    W_scale = W_top if sane else surface_width(W_list, Wz, H)
     scales = Scales(d_p=d_p, V=V, W_top=W_scale)
 
     try:

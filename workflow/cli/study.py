@@ -28,12 +28,8 @@ def run(args) -> int:
         raise UserError(f"--max-paper-steps must be >= 0, got {args.max_paper_steps}")
     dem_settings = None
     if args.dem_settings:                 # checked before the study's solver runs start
-        from pathlib import Path
-
-        from workflow.analysis.dem_settings import load_file, summary_for_study
-        from workflow.atomic import sha256_file
-        path = Path(args.dem_settings)
-        dem_settings = summary_for_study(load_file(path), str(path), sha256_file(path))
+        from workflow.analysis.dem_settings import summary_for_study
+        dem_settings = summary_for_study(args.dem_settings)
     run_dir = resolve_run(args.run, need=layout.calibration_file, what="calibration; run `wetshear calibrate RUN`")
     acquire(run_dir, "study")  # one study per run folder (workflow/locks.py)
     others = [resolve_run(r, what="a complete DEM run; run `wetshear cg` and `wetshear fit` on it too")

@@ -27,6 +27,7 @@ from coarse_grain.progress import Progress
 from workflow import layout as rp
 from workflow import locks
 from workflow.atomic import atomic_path, sha256_file, write_json
+from workflow.code_version import code_record
 from workflow.dem.deck import (ATOM_COLUMNS, BRIDGE_COLUMNS, FREE_TYPE, LEFT_TYPE, RIGHT_TYPE,
                                 THERMO_COLUMNS, Chunk, FilmsReader, films_record, glued_file_text,
                                 liquid_block, plan_chunks, render_chunk, stage_bounds)
@@ -342,7 +343,6 @@ def _run_chunks(scene: Scene, run: Path, state: dict, ranks: int, tools, lock, o
               f"{state['ranks']} (the result will not be bit-identical)", file=out)
     state["ranks"] = ranks
     state["n_chunks"] = len(chunks)
-    from workflow.code_version import code_record
     state.setdefault("code", code_record())     # the code of the first start (a resume keeps it)
     progress = Progress(total, f"dem {scene.name}", enabled=True, stream=out, every=2.0, unit="steps")
     # current particle-steps/s on the progress line; one warning when it falls below a third of

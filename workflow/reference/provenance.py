@@ -2,7 +2,7 @@
 machine, the wall times (for validation/SCENE/README.md)."""
 from __future__ import annotations
 
-from workflow.code_version import git as _git   # one git helper for the runner and the export
+from workflow.code_version import code_record, git as _git   # shared with the DEM runner
 
 
 def scene_file_commit(scene: str, dem_commit: str | None) -> dict:
@@ -23,10 +23,9 @@ def code_commit(scene_file: str | None, recorded: dict | None = None) -> dict:
     "code"), else that of the git worktree the DEM's scene file lives in (a DEM run from another
     worktree of this repository, ``git worktree list``), else this checkout's HEAD; with this
     checkout's HEAD at export time and whether its tree had local changes."""
-    head = _git("rev-parse", "HEAD")
-    dirty = _git("status", "--porcelain", "--untracked-files=no")
-    out = {"export_head": head, "export_tree_clean": dirty == "" if dirty is not None else None,
-           "dem_commit": head, "dem_commit_source": "HEAD at export"}
+    here = code_record()
+    out = {"export_head": here["commit"], "export_tree_clean": here["tree_clean"],
+           "dem_commit": here["commit"], "dem_commit_source": "HEAD at export"}
     if recorded and recorded.get("commit"):
         out["dem_commit"] = recorded["commit"]
         out["dem_commit_source"] = ("recorded by the DEM runner at its start (complete.json)"

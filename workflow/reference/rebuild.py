@@ -51,10 +51,8 @@ def rebuild_report(ref: Path, out_run: Path, *, study: bool = True, variants: bo
             st = run_study(run, dem_runs=[])
             dsf = layout.dem_settings_file()     # as the pipeline's study stage passes it
             if dsf.exists():
-                from workflow.analysis.dem_settings import load_file, summary_for_study
-                from workflow.atomic import sha256_file
-                st["dem_settings"] = summary_for_study(load_file(dsf), str(dsf.relative_to(layout.ROOT)),
-                                                       sha256_file(dsf))
+                from workflow.analysis.dem_settings import summary_for_study
+                st["dem_settings"] = summary_for_study(dsf, str(dsf.relative_to(layout.ROOT)))
             write_json(layout.study_file(run), st)
             walls["study"] = time.perf_counter() - t0
         t0 = time.perf_counter()
