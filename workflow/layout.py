@@ -9,6 +9,8 @@ runs/SCENE/
                   cg/fit.json: W(z) fit
   calibrate/      calibration.json
   continuum/      calibrated.h5 (calibrated continuum runs), study.json, variants.json
+  forecast/       forecast_T<T>[_<estimator>][_from-<RUN>].json (wetshear forecast), forecast.json
+                  (the forecast trade: wetshear forecast-trade)
   timings/        STAGE.json: wall time of each pipeline stage
   report/         index.html, metrics.json, *.png
 
@@ -123,6 +125,26 @@ def variants_file(run: Path) -> Path:
     return continuum_dir(run) / "variants.json"
 
 
+def forecast_dir(run: Path) -> Path:
+    """Forecasts of the run's long-time DEM from a short calibration (workflow.analysis.forecast)."""
+    return Path(run) / "forecast"
+
+
+def forecast_file(run: Path, T_s: float, estimator: str = "field", calibrated_on: str | None = None) -> Path:
+    """forecast/forecast_T<T>.json of a forecast calibrated on the run's own first T s with the
+    field estimator; _<estimator> and _from-<RUN> name the other choices."""
+    name = f"forecast_T{T_s:g}" + ("" if estimator == "field" else f"_{estimator}")
+    if calibrated_on is not None and calibrated_on != Path(run).name:
+        name += f"_from-{check_name(calibrated_on, 'run name')}"
+    return forecast_dir(run) / f"{name}.json"
+
+
+def forecast_trade_file(run: Path) -> Path:
+    """forecast/forecast.json: the measured trade of DEM length against forecast error
+    (workflow.analysis.forecast_trade; shipped as validation/SCENE/forecast.json)."""
+    return forecast_dir(run) / "forecast.json"
+
+
 def timings_dir(run: Path) -> Path:
     """Where the pipeline records each stage's wall time (STAGE.json: {"wall_s": s})."""
     return Path(run) / "timings"
@@ -146,7 +168,7 @@ def calibrate_dir(run: Path) -> Path:
 #: stage -> the folder that holds its lock file and its outputs
 STAGE_DIRS = {"dem": dem_dir, "cg": cg_dir, "fit": cg_dir, "calibrate": calibrate_dir,
               "continuum": continuum_dir, "study": continuum_dir, "variants": continuum_dir,
-              "report": report_dir}
+              "report": report_dir, "forecast": forecast_dir}
 
 
 def lock_file(run: Path, stage: str) -> Path:

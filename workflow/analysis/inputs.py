@@ -93,15 +93,21 @@ def band_fit_sane(W_top, H_fit, alpha, H_bed, W_meas, z_meas) -> tuple[bool, str
     return True, "ok"
 
 
-def load(run: Path) -> DemData:
-    """Read run.json, cg/fields.h5 and cg/fit.json of ``run`` and convert them (MODEL.md 2)."""
+def load(run: Path, fit: dict | None = None, fit_source: str | None = None) -> DemData:
+    """Read run.json, cg/fields.h5 and cg/fit.json of ``run`` and convert them (MODEL.md 2).
+
+    ``fit``: a fit.json content to use instead of the run's own (a W(z) fitted on other windows
+    or another run: workflow.analysis.forecast), named ``fit_source`` in errors and paths."""
     import h5py
 
     run = Path(run)
     rj_path = layout.run_json(run)
     rj = RunRecord.from_json(rj_path)
-    fit_path = layout.fit_file(run)
-    fit = read_json(fit_path, "W(z) fit; run `wetshear fit RUN_DIR`")
+    if fit is None:
+        fit_path = layout.fit_file(run)
+        fit = read_json(fit_path, "W(z) fit; run `wetshear fit RUN_DIR`")
+    else:
+        fit_path = Path(fit_source or "fit (given)")
     cg_path = _need(layout.cg_file(run), "coarse-grained fields; run `wetshear cg RUN_DIR`")
 
     d_p, V, L, H, t_shear = rj.d_p, rj.V, rj.L, rj.H_bed, rj.shear_start_time

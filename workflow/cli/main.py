@@ -30,6 +30,8 @@ COMMANDS: dict[str, tuple[str, str]] = {
                  "error, spread over seeds)"),
     "continuum": ("workflow.cli.continuum", "the calibrated continuum runs of a run (continuum RUN), or the "
                   "full (2D) / simplified (1D) continuum model on its own (continuum --model ...)"),
+    "forecast": ("workflow.cli.forecast", "calibrate on the first seconds of a DEM run and forecast the rest "
+                 "(scored against the DEM)"),
     "study": ("workflow.cli.study", "speed-accuracy study of every tier"),
     "variants": ("workflow.cli.variants", "calibrate and score the beyond-the-paper variants of a run"),
     "report": ("workflow.cli.report", "write the validation report of a run"),

@@ -14,6 +14,7 @@ from pathlib import Path
 
 from workflow import layout
 from workflow.analysis.records import CalibrationRecord
+from workflow.errors import UserError
 
 #: compared number -> relative tolerance (the report shows W_top, H, alpha, C* with 4
 #: significant digits, the uncertainties with 2, the rms residual with 3)
@@ -41,6 +42,21 @@ def stage_run(where: Path, scene: str, files: dict[str, Path], timings: Path | N
         for p in sorted(Path(timings).glob("*.json")):
             shutil.copyfile(p, layout.timing_file(run, p.stem))
     return run
+
+
+def stage_reference(where: Path, ref: Path, scene: str | None = None) -> Path:
+    """The shipped directory ``ref`` laid out as a run under ``where`` once its files match the
+    checksums of its export.json (workflow.reference.verify: UserError naming a changed file)."""
+    from workflow.reference.verify import verify
+
+    man = verify(ref)
+    names = [n for n in layout.reference_files(Path("x")) if n != "metrics.json"]
+    missing = [n for n in names if not (Path(ref) / n).is_file()]
+    if missing:
+        raise UserError(f"{Path(ref) / missing[0]}: missing; not a shipped reference directory "
+                        "(`wetshear export RUN DEST` writes one)")
+    return stage_run(Path(where), scene or layout.check_name(str(man.get("scene") or Path(ref).name)),
+                     {n: Path(ref) / n for n in names}, timings=Path(ref) / "timings")
 
 
 def rederive_fit(run: Path, fit_ref: dict) -> dict:

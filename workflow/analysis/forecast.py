@@ -1,0 +1,362 @@
+# SPDX-License-Identifier: GPL-2.0-or-later
+"""Forecast the long run from a short DEM (docs/workflow.md, "How much DEM is enough").
+
+A calibration takes the coarse-grained windows of the first T seconds of shear of one run (the
+calibration run): the band W(z) is fitted to their v_y alone (coarse_grain.fits, the settings of
+the run's own fit.json), and C_liq (docs/model.md eq. 3.1) is fitted with one estimator
+(field, drain or xc: workflow.analysis.estimators) to the same windows.  Nothing measured after
+T enters.  "The first T seconds" is the DEM a user must have run: a window counts when its *last*
+snapshot lies at or before T s of shear.
+
+The forecast then takes only the initial state (the first CG window) and the cell of the target
+run, solves the full model (3.1) with the calibrated C_liq and W(z) (fast scheme) to the target's
+last window, or to a later t* (``until_star``; everything past the DEM is extrapolation), and
+scores it against the target's DEM at the comparison heights (0.45 and 0.675 of the fill height,
+the paper's z = 3.6 and 5.4 d_p, docs/model.md section 5):
+
+- x_c(t) and phi(t) (docs/model.md eqs. 4.1, 4.2; threshold Q0_z (1 + eps_z) of the target's
+  first window, workflow.analysis.compare): mean relative error over the windows with
+  t* in [SCORE_FROM, t_end], or over the last three quarters of a run that ends before
+  t* = SHORT_RUN;
+- the profile RMS of (Q_forecast - Q_DEM) / Q0_z at the last window (bulk x <= L/2 - 3 d_p);
+- the band-centre liquid D(t) = <Q/Q0> over |x| < W(z)/sqrt(2), 1 d_p from plate and surface
+  (the drain estimator's region): mean absolute difference over the same windows, and the last
+  value of each.
+
+t* is on the paper's scale (gdot_c^s with W_top = 8.9 mm, docs/model.md section 6: t* = 72 at
+200 s of shear for every run), as in workflow.analysis.paper_comparison.
+"""
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from workflow import layout
+from workflow.analysis.compare import SURFACE_MARGIN, WALL_MARGIN, features, mean_relative_error, row_baseline
+from workflow.analysis.records import CalibrationRecord, read_json
+from workflow.errors import UserError
+
+#: the C_liq estimators a forecast can calibrate with (micro needs burst dumps after the shear:
+#: not a short-run measure)
+ESTIMATORS = ("field", "drain", "xc")
+#: paper t* from which x_c(t) and phi(t) are scored (the peak has left its initial place,
+#: docs/model.md section 5, by then)
+SCORE_FROM = 10.0
+#: runs ending before this paper t* are scored over their last three quarters instead
+SHORT_RUN = 40.0
+SHORT_RUN_SKIP = 0.25
+#: CG windows after the initial one that a calibration needs
+MIN_WINDOWS = 2
+
+
+def heights(fill_height_dp: float) -> list[float]:
+    """The comparison heights (d_p): 0.45 and 0.675 of the fill height (3.6, 5.4 for H = 8)."""
+    from continuum.profiles import COMPARISON_HEIGHT_FRACTIONS
+
+    return [round(f * fill_height_dp, 2) for f in COMPARISON_HEIGHT_FRACTIONS]
+
+
+def height_key(z: float) -> str:
+    """Key of a comparison height in the forecast records: 'z=3.6'."""
+    return f"z={z:g}"
+
+
+# ---- the windows of the first T seconds ------------------------------------------------------
+@dataclass(frozen=True)
+class Windows:
+    """Shear time (s) of every CG window of a run: its centre and its last snapshot."""
+
+    centre_s: np.ndarray
+    end_s: np.ndarray
+    dump_interval_s: float
+    snapshots: int
+
+
+def run_windows(run: Path, dem) -> Windows:
+    """The CG windows of ``dem`` (workflow.analysis.inputs.DemData of ``run``) in shear time: each
+    window's snapshots are the groups of run.json's dumps that coarse_grain.pipeline averaged
+    (coarse_grain.smoothing.window_groups; the last window may be shorter)."""
+    import h5py
+
+    from coarse_grain.smoothing import window_groups
+
+    rj = read_json(layout.run_json(run), "DEM run description")
+    times = rj.get("dump_times_since_shear_start")
+    if not (isinstance(times, list) and len(times) >= 2):
+        raise UserError(f"{layout.run_json(run)}: field 'dump_times_since_shear_start' missing or shorter than 2")
+    times = np.asarray(times, float)
+    with h5py.File(layout.cg_file(run), "r") as f:
+        n = int(f.attrs.get("window", 1))
+    t_all = np.asarray(dem.raw["t_all_s"], float)
+    t_shear = float(dem.raw["t_shear_s"])
+    groups = window_groups(times.size, n)
+    if len(groups) != t_all.size:
+        raise UserError(f"{layout.cg_file(run)}: {t_all.size} CG windows, but run.json's {times.size} dumps in "
+                        f"windows of {n} make {len(groups)}; coarse-grain the run again (`wetshear cg RUN`)")
+    keep = [int(np.argmin(np.abs(t_all - t))) for t in dem.t_si]
+    centre = np.asarray(dem.t_si, float) - t_shear
+    end = np.array([times[groups[k][-1]] for k in keep])
+    return Windows(centre_s=centre, end_s=end, dump_interval_s=float(times[1] - times[0]), snapshots=n)
+
+
+def windows_until(win: Windows, T_s: float, what: str) -> int:
+    """Index of the last CG window whose last snapshot is at or before T s of shear; UserError
+    when fewer than MIN_WINDOWS windows follow the initial one."""
+    if not (math.isfinite(T_s) and T_s > 0):
+        raise UserError(f"--calibrate-until {T_s:g}: must be > 0 (seconds of shear)")
+    last_end = float(win.end_s[-1])
+    tol = 0.05 * win.dump_interval_s          # dump times sit a round-off of dt below their nominal value
+    if T_s > last_end + tol:
+        raise UserError(f"--calibrate-until {T_s:g}: beyond the run {what} (its last CG window ends at "
+                        f"{last_end:.4g} s of shear)")
+    inside = np.nonzero(win.end_s <= T_s + tol)[0]
+    k = int(inside[-1]) if inside.size else -1
+    if k < MIN_WINDOWS:
+        ends = ", ".join(f"{e:.3g}" for e in win.end_s[1:MIN_WINDOWS + 2])
+        raise UserError(f"--calibrate-until {T_s:g}: {max(k, 0)} CG window(s) of {what} end by then (after the "
+                        f"initial one); a calibration needs >= {MIN_WINDOWS} (windows end at {ends}, ... s of shear)")
+    return k
+
+
+def dem_cost(run: Path, shear_s: float) -> dict:
+    """The DEM a calibration on the first ``shear_s`` s of shear needs: steps and particle-steps
+    (fill, settle and the shear up to then) and the wall time prorated from complete.json."""
+    rj = read_json(layout.run_json(run), "DEM run description")
+    comp = read_json(layout.dem_complete(run), "DEM completion record")
+    dt = float(rj["dt"])
+    steps = int(rj["shear_start_step"]) + int(round(shear_s / dt))
+    atoms, total = int(comp["atoms"]), int(comp["steps"])
+    wall = float(comp["wall_time_s"])
+    return {"shear_s": float(shear_s), "steps": steps, "atoms": atoms, "particle_steps": float(atoms) * steps,
+            "wall_s": wall * steps / total, "ranks": comp.get("ranks"),
+            "note": "wall time prorated by steps from the run's complete.json (its machine and load)"}
+
+
+def window_fit(run: Path, t_max_abs: float) -> dict:
+    """fit.json content of ``run``'s W(z) fitted to the CG windows with t <= t_max_abs (s, the
+    file's clock), with the settings of the run's own fit.json (z0, deconvolution, z_min)."""
+    from coarse_grain.fits import fit_shear_band
+    from coarse_grain.hdf5 import read_fields
+    from workflow.errors import user_errors
+
+    ref = read_json(layout.fit_file(run), "W(z) fit; run `wetshear fit RUN_DIR`")
+    with user_errors(ValueError):
+        cg = read_fields(layout.cg_file(run))
+        fit = fit_shear_band(cg, t_max=t_max_abs, z0=float(ref.get("z0") or 0.0),
+                             deconvolve=bool(ref.get("deconvolved")), z_min=ref.get("band_fit_z_min")).to_json()
+    fit["source"] = f"{layout.cg_file(run)} (windows t <= {t_max_abs:.6g} s)"
+    return fit
+
+
+# ---- the calibration on the first T seconds -------------------------------------------------
+@dataclass
+class WindowCalibration:
+    """C_liq and W(z) of the first T s of one run, with what they cost."""
+
+    run: Path
+    name: str
+    T_s: float
+    estimator: str
+    C_liq: float               # paper convention (docs/model.md eq. 2.2)
+    C_liq_err: float
+    resolved: bool             # C_liq > 0, finite and not at the search bound
+    note: str
+    fit: dict                  # the W(z) fit of the calibration windows (fit.json content)
+    band: str                  # BANDS: where fit comes from
+    record: CalibrationRecord
+    windows: int               # CG windows fitted (after the initial one)
+    shear_s_used: float        # shear time of the last snapshot used
+    cost: dict
+    wall_s: float = 0.0
+
+
+#: where the band W(z) of a calibration comes from: the calibration windows alone (default, what a
+#: user forecasting an unrun target has) or the calibration run's whole-run fit.json (to measure
+#: what the later windows would add)
+BANDS = ("window", "run")
+
+
+def calibrate_until(run: Path, T_s: float, *, estimator: str = "field", n_boot: int = 200,
+                    name: str | None = None, band: str = "window") -> WindowCalibration:
+    """W(z) and C_liq of ``run`` from the CG windows of its first ``T_s`` s of shear alone
+    (``band="run"``: W(z) of the whole run's fit.json instead)."""
+    from workflow.analysis.calibrate import calibrate
+    from workflow.analysis.inputs import load
+
+    if estimator not in ESTIMATORS:
+        raise UserError(f"--estimator {estimator!r}: unknown (known: {', '.join(ESTIMATORS)})")
+    t0 = time.perf_counter()
+    run = Path(run)
+    name = name or run.name
+    dem_all = load(run)
+    win = run_windows(run, dem_all)
+    k = windows_until(win, T_s, name)
+    if band not in BANDS:
+        raise UserError(f"band {band!r}: must be one of {', '.join(BANDS)}")
+    if band == "window":
+        fit = window_fit(run, float(dem_all.t_si[k]) + 1e-6 * max(1.0, float(dem_all.t_si[k])))
+    else:
+        fit = dict(read_json(layout.fit_file(run), "W(z) fit"), source=f"{layout.fit_file(run)} (whole run)")
+    dem = load(run, fit=fit, fit_source=fit["source"])
+    t1 = float(dem.scales.time_to_si(dem.t[k]))       # restrict's clock: s since the first window
+    cal = calibrate(dem, estimators=(estimator,), required=(estimator,), t_range=(0.0, t1), n_boot=n_boot,
+                    run_dir=run)
+    est = cal.estimators[estimator]
+    C, err = est.get("C_liq"), est.get("C_liq_err")
+    fitd = est.get("fit") or {}
+    ok = C is not None and math.isfinite(C) and C > 0 and not fitd.get("at_bound", False)
+    note = "" if ok else (f"{estimator} estimate unresolved (C_liq* = {C}, at the search bound)"
+                          if fitd.get("at_bound") else f"{estimator} estimate unresolved (C_liq* = {C})")
+    if estimator == "drain" and est.get("rate_resolved") is False:
+        note = (note + "; " if note else "") + "drain rate not resolved (plateau fit)"
+    used = float(win.end_s[k])
+    return WindowCalibration(run=run, name=name, T_s=float(T_s), estimator=estimator, C_liq=float(C or float("nan")),
+                             C_liq_err=float(err) if err is not None else float("nan"), resolved=bool(ok), note=note,
+                             fit=fit, band=band, record=cal, windows=k, shear_s_used=used, cost=dem_cost(run, used),
+                             wall_s=time.perf_counter() - t0)
+
+
+# ---- the forecast of a target run -----------------------------------------------------------
+@dataclass
+class Forecast:
+    """``record``: the JSON of forecast/forecast_T*.json; ``curves``: arrays for figures."""
+
+    record: dict
+    curves: dict = field(default_factory=dict)
+
+
+def _score_mask(tp: np.ndarray) -> tuple[np.ndarray, list[float]]:
+    """Windows (after the initial one) in the scoring range of paper times ``tp``."""
+    t_end = float(tp[-1])
+    lo = SCORE_FROM if t_end >= SHORT_RUN else SHORT_RUN_SKIP * t_end
+    m = tp >= lo - 1e-9
+    m[0] = False
+    if m.sum() < 1:
+        m = np.arange(tp.size) > 0
+    return m, [lo, t_end]
+
+
+def band_centre(x: np.ndarray, z: np.ndarray, W_rows: np.ndarray, H: float) -> np.ndarray:
+    """(nz, nx) mask |x| < W(z)/sqrt(2), SURFACE_MARGIN from plate and surface (the drain region)."""
+    rows = (z >= SURFACE_MARGIN) & (z <= H - SURFACE_MARGIN)
+    return rows[:, None] & (x[None, :] < np.asarray(W_rows)[:, None] / math.sqrt(2))
+
+
+def smoothed_forecast(dem, run: Path, setup, C: float) -> np.ndarray:
+    """(nt, nz, nx) the continuum at C on the DEM grid, coarse-grained with the run's CG kernel
+    and averaged over each window's dumps (the field estimator's comparison)."""
+    from workflow.analysis.estimators.model import build_context
+
+    ctx = build_context(dem, run, setup, c_lo=C / 1.5, c_hi=C * 1.5, n_s=160, n_boot=0)
+    return ctx.model(1.0).predict(C)
+
+
+def forecast(target: Path, cal: WindowCalibration, *, until_star: float | None = None,
+             target_name: str | None = None, fill_height_dp: float | None = None) -> Forecast:
+    """The calibrated continuum forecast of ``target`` from its initial state (see the module
+    docstring); ``until_star``: continue to this paper t* (past the DEM: extrapolation)."""
+    from continuum.grid import regrid
+    from workflow.analysis.calibrate import solve_setup
+    from workflow.analysis.continuum_runs import calibrated_setup
+    from workflow.analysis.inputs import load
+    from workflow.analysis.paper_comparison import paper_scales
+
+    t0 = time.perf_counter()
+    target = Path(target)
+    tname = target_name or target.name
+    dem = load(target, fit=cal.fit, fit_source=cal.fit["source"])    # the target with the calibration's band
+    rj = read_json(layout.run_json(target), "DEM run description")
+    if fill_height_dp is None:
+        fill_height_dp = float(rj.get("H", dem.scales.length_to_si(dem.H))) / dem.scales.d_p
+    hs = heights(fill_height_dp)
+    keys = [height_key(h) for h in hs]
+    to_star = paper_scales(dem.scales.d_p, dem.scales.V).shear_rate_1_s    # paper t* per second
+    t_s = np.asarray(dem.t_si, float) - float(dem.raw["t_shear_s"])
+    tp = t_s * to_star
+    t_end = float(tp[-1])
+    extra_star = np.zeros(0)
+    if until_star is not None:
+        if not (math.isfinite(until_star) and until_star >= t_end * (1 - 1e-9)):
+            raise UserError(f"--until {until_star:g}: before the end of {tname}'s DEM (t* = {t_end:.4g}); "
+                            "give a later t* (the forecast reaches the run's end anyway)")
+        step = float(np.median(np.diff(tp))) if tp.size > 1 else 1.0
+        extra_star = np.arange(t_end + step, until_star + 0.5 * step, step)
+        if extra_star.size and extra_star[-1] > until_star:
+            extra_star[-1] = until_star
+    # model times: the run's clock (dem.t, t = 0 at the first window) plus the extrapolation
+    t_nd_per_star = float(dem.t[-1] - dem.t[0]) / (tp[-1] - tp[0]) if tp[-1] > tp[0] else 0.0
+    times = np.concatenate([dem.t, dem.t[-1] + (extra_star - t_end) * t_nd_per_star])
+    setup = calibrated_setup(dem, cal.record)
+    C = cal.C_liq
+    if not cal.resolved:
+        raise UserError(f"{cal.name}: {cal.note}: no C_liq to forecast with (migration into the band or "
+                        "none; try --estimator field or a longer --calibrate-until)")
+    ts = time.perf_counter()
+    res = solve_setup(setup, times, C_liq=C)
+    solve_wall = time.perf_counter() - ts
+    Qc_all = np.asarray(res.Q)
+    Qc = Qc_all[: dem.t.size]
+    mass = Qc_all.reshape(Qc_all.shape[0], -1).sum(axis=1)
+    mass_drift = float(np.max(np.abs(mass / mass[0] - 1))) if mass[0] > 0 else float("nan")
+
+    Qd_h = regrid(dem.Q, dem.x, dem.z, dem.x, np.asarray(hs))                   # (nt, nh, nx)
+    Qc_h = regrid(Qc_all, setup.x, setup.z, dem.x, np.asarray(hs))             # (nt + ne, nh, nx)
+    mask, window = _score_mask(tp)
+    bulk = dem.x <= dem.Lx - WALL_MARGIN
+    out = {"x_c_error": {}, "phi_error": {}, "profile_rms_last": {}}
+    curves = {"t_star": tp, "t_star_extra": extra_star, "keys": keys, "x_c_dem": {}, "x_c_forecast": {},
+              "phi_dem": {}, "phi_forecast": {}, "x_c_extra": {}}
+    for i, k in enumerate(keys):
+        q0, eps = row_baseline(dem.x, Qd_h[0, i], dem.Lx)
+        xd, pd = features(dem.x, Qd_h[:, i], q0, eps)
+        xf, pf = features(dem.x, Qc_h[:, i], q0, eps)
+        out["x_c_error"][k] = mean_relative_error(xf[: tp.size][mask], xd[mask])
+        out["phi_error"][k] = mean_relative_error(pf[: tp.size][mask], pd[mask])
+        out["profile_rms_last"][k] = float(np.sqrt(np.mean((Qc_h[tp.size - 1, i, bulk] - Qd_h[-1, i, bulk]) ** 2)) / q0)
+        curves["x_c_dem"][k], curves["x_c_forecast"][k] = xd, xf[: tp.size]
+        curves["phi_dem"][k], curves["phi_forecast"][k] = pd, pf[: tp.size]
+        curves["x_c_extra"][k] = xf[tp.size:]
+    # band-centre liquid (the drain region of the calibrated W(z)), the forecast seen through the
+    # CG kernel and windows (the region is about as narrow as the kernel: estimators.model)
+    W_dem = setup.W_at(dem.z)
+    m = band_centre(dem.x, dem.z, W_dem, dem.H)
+    D_dem = (dem.Q * m).sum(axis=(1, 2)) / max(m.sum(), 1) / dem.Q0
+    D_fc = (smoothed_forecast(dem, target, setup, C) * m).sum(axis=(1, 2)) / max(m.sum(), 1) / dem.Q0
+    drain = {"region": f"|x| < W(z)/sqrt(2), {SURFACE_MARGIN:g} <= z <= H - {SURFACE_MARGIN:g} (d_p)",
+             "forecast_seen_through": "the CG kernel and windows (workflow.analysis.estimators.model)",
+             "mean_abs_error": float(np.mean(np.abs(D_fc[mask] - D_dem[mask]))) if m.any() else None,
+             "D_dem_last": float(D_dem[-1]), "D_forecast_last": float(D_fc[-1]),
+             "D_dem_min": float(D_dem.min()), "D_dem_min_t_star": float(tp[int(np.argmin(D_dem))]),
+             "rewetting_dem": float(D_dem[-1] - D_dem.min())}
+    curves.update(D_dem=D_dem, D_forecast=D_fc)
+
+    rec = {
+        "T_s": cal.T_s, "calibrated_on": cal.name, "target": tname, "estimator": cal.estimator,
+        "C_liq": C, "C_liq_err": cal.C_liq_err, "convention": "paper",
+        **out,
+        "drain": drain,
+        "t_end_star": t_end, "score_window_star": window, "scored_windows": int(mask.sum()),
+        "extrapolated": bool(extra_star.size), "until_star": float(extra_star[-1]) if extra_star.size else t_end,
+        "extrapolation": ({"t_star": extra_star.tolist(), "x_c": {k: curves["x_c_extra"][k].tolist() for k in keys},
+                           "note": "past the DEM's end: not scored"} if extra_star.size else None),
+        "calibration": {"run": cal.name, "windows": cal.windows, "shear_s_used": cal.shear_s_used,
+                        "resolved": cal.resolved, "note": cal.note, "wall_s": cal.wall_s,
+                        "band": {"W_top_dp": dem.W_top, "H_dp": dem.H_fit, "alpha": dem.alpha,
+                                 "band_fit_ok": dem.band_fit_ok, "profile": setup.profile,
+                                 "W_at_heights_dp": {k: float(setup.W_at(h)) for k, h in zip(keys, hs)}},
+                        "dem_cost": cal.cost},
+        "heights": hs,
+        "curves": {"t_star": tp.tolist(),
+                   "x_c_dem": {k: curves["x_c_dem"][k].tolist() for k in keys},
+                   "x_c_forecast": {k: curves["x_c_forecast"][k].tolist() for k in keys},
+                   "D_dem": D_dem.tolist(), "D_forecast": D_fc.tolist()},
+        "continuum": {"model": "full (3.1)", "scheme": "fast", "grid": [int(setup.nx), int(setup.nz)],
+                      "solve_wall_s": solve_wall, "mass_drift_max_rel": mass_drift,
+                      "initial_state": f"{tname}'s first CG window"},
+        "wall_s": time.perf_counter() - t0 + cal.wall_s,
+    }
+    return Forecast(record=rec, curves=curves)

@@ -1,0 +1,113 @@
+# SPDX-License-Identifier: GPL-2.0-or-later
+"""`wetshear forecast RUN --calibrate-until T [--calibrate-on OTHER] [--estimator E] [--until TSTAR]`:
+C_liq and W(z) from the first T s of shear (of RUN, or of OTHER), the continuum run from RUN's
+initial state to its end (or to TSTAR), scored against RUN's DEM (workflow.analysis.forecast).
+
+RUN and OTHER: a run directory, a scene name (runs/SCENE) or a shipped reference directory
+(validation/SCENE: checked against its export.json first).  The forecast is written to
+RUN's forecast/ folder (for a reference directory: runs/SCENE/forecast/)."""
+from __future__ import annotations
+
+import contextlib
+import math
+import tempfile
+from pathlib import Path
+
+from workflow import layout
+from workflow.analysis.forecast import ESTIMATORS
+from workflow.atomic import dumps, write_json
+from workflow.errors import UserError
+
+
+def add_arguments(p) -> None:
+    p.add_argument("run", metavar="RUN", help="run directory, scene name or shipped reference directory to forecast")
+    p.add_argument("--calibrate-until", type=float, required=True, metavar="T",
+                   help="calibrate on the CG windows of the first T s of shear (each window's last snapshot <= T)")
+    p.add_argument("--calibrate-on", metavar="OTHER", default=None,
+                   help="calibrate on this run of the same cell (another seed, a cheaper setting) instead of RUN")
+    p.add_argument("--estimator", choices=ESTIMATORS, default="field", help="C_liq estimator (default field)")
+    p.add_argument("--until", type=float, metavar="TSTAR", default=None,
+                   help="continue the forecast to this paper t* past the run's end (flagged as extrapolation)")
+    p.add_argument("--band", choices=("window", "run"), default="window",
+                   help="W(z) from the calibration windows (default) or from the calibration run's whole-run "
+                        "fit.json (to measure what the later windows add)")
+    p.add_argument("--bootstrap", type=int, default=200, help="bootstrap samples of the C_liq error (default 200)")
+    p.add_argument("--json", action="store_true", help="print the forecast record (without its curves) as JSON")
+
+
+def open_run(arg: str, stack: contextlib.ExitStack) -> tuple[Path, str, Path]:
+    """(run directory to read, its name, the run folder its outputs go to) for a RUN argument; a
+    reference directory is verified and staged in a temporary folder that ``stack`` removes."""
+    from workflow.cli.run_arg import resolve_run
+
+    p = Path(arg)
+    if p.is_dir() and (p / "export.json").exists() or (p.is_dir() and not layout.dem_dir(p).is_dir()
+                                                       and (p / "fields.h5").exists()):
+        from workflow.reference.rederive import stage_reference
+
+        where = stack.enter_context(tempfile.TemporaryDirectory(prefix="wetshear-forecast-"))
+        run = stage_reference(Path(where), p)
+        return run, run.name, layout.run_dir(run.name)
+    run = resolve_run(arg, need=layout.dem_complete)
+    for need, what in ((layout.cg_file, "coarse-grained fields; run `wetshear cg RUN`"),
+                       (layout.fit_file, "W(z) fit; run `wetshear fit RUN`")):
+        if not need(run).exists():
+            raise UserError(f"{need(run)}: missing ({what})")
+    return run, run.name, run
+
+
+def same_cell(target, other) -> None:
+    """UserError unless ``other`` has ``target``'s particles, shear velocity and fill height (the
+    cell width and periodic length may differ: a cheaper cell of the same material)."""
+    from workflow.analysis.records import read_json
+
+    a, b = (read_json(layout.run_json(r), "DEM run description") for r in (target, other))
+    for key, what in (("d_p", "particle diameter"), ("V", "shear velocity"), ("H", "fill height")):
+        va, vb = a.get(key), b.get(key)
+        if not (isinstance(va, (int, float)) and isinstance(vb, (int, float)) and math.isclose(va, vb, rel_tol=1e-6)):
+            raise UserError(f"--calibrate-on: {other.name} has {what} {key} = {vb!r}, {target.name} {va!r}; "
+                            "a forecast needs the same particles, shear velocity and fill height")
+
+
+def run(args) -> int:
+    from workflow.analysis.forecast import calibrate_until, forecast
+    from workflow.locks import acquire
+
+    if args.bootstrap < 0:
+        raise UserError(f"--bootstrap must be >= 0, got {args.bootstrap}")
+    T = args.calibrate_until
+    if not T > 0:
+        raise UserError(f"--calibrate-until {T:g}: must be > 0 (seconds of shear)")
+    with contextlib.ExitStack() as stack:
+        target, tname, out_run = open_run(args.run, stack)
+        if args.calibrate_on is not None:
+            other, oname, _ = open_run(args.calibrate_on, stack)
+            same_cell(target, other)
+        else:
+            other, oname = target, tname
+        if args.until is not None:          # refused before the calibration starts
+            from workflow.analysis.forecast import run_windows
+            from workflow.analysis.inputs import load
+            from workflow.analysis.paper_comparison import paper_scales
+
+            d = load(target)
+            end = float(run_windows(target, d).centre_s[-1]) * paper_scales(d.scales.d_p, d.scales.V).shear_rate_1_s
+            if not args.until >= end * (1 - 1e-9):
+                raise UserError(f"--until {args.until:g}: before the end of {tname}'s DEM (t* = {end:.4g})")
+        out = layout.forecast_file(out_run, T, args.estimator, oname)
+        layout.check_inside(out_run)
+        acquire(out_run, "forecast")       # one forecast per run folder at a time (workflow/locks.py)
+        cal = calibrate_until(other, T, estimator=args.estimator, n_boot=args.bootstrap, name=oname, band=args.band)
+        fc = forecast(target, cal, until_star=args.until, target_name=tname)
+        rec = dict(fc.record, band_source=args.band)
+        write_json(out, rec)
+    if args.json:
+        print(dumps({k: v for k, v in rec.items() if k != "curves"}, indent=2))
+    else:
+        errs = ", ".join(f"{k} {v:.3g}" for k, v in rec["x_c_error"].items())
+        print(f"wetshear forecast: {tname} from the first {T:g} s of {oname} ({rec['calibration']['windows']} CG "
+              f"windows, {cal.estimator} C_liq* = {rec['C_liq']:.4g} +- {rec['C_liq_err']:.2g}): x_c error {errs} "
+              f"over t* {rec['score_window_star'][0]:.3g}-{rec['score_window_star'][1]:.3g}"
+              + (f"; extrapolated to t* = {rec['until_star']:.4g}" if rec["extrapolated"] else ""))
+        print(out)
+    return 0
