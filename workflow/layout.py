@@ -281,3 +281,9 @@ def reference_files(run: Path) -> dict[str, Path]:
     return {"fields.h5": cg_file(run), "fit.json": fit_file(run), "calibration.json": calibration_file(run),
             "metrics.json": report_dir(run) / "metrics.json", "run.json": run_json(run),
             "complete.json": dem_complete(run)}
+
+
+def reference_optional_files(run: Path) -> dict[str, Path]:
+    """Shipped files a reference directory may hold besides reference_files: the forecast trade
+    (`wetshear forecast-trade`, its figure is figures/forecast.png)."""
+    return {"forecast.json": forecast_trade_file(run)}

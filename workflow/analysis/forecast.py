@@ -299,7 +299,6 @@ def forecast(target: Path, cal: WindowCalibration, *, until_star: float | None =
     res = solve_setup(setup, times, C_liq=C)
     solve_wall = time.perf_counter() - ts
     Qc_all = np.asarray(res.Q)
-    Qc = Qc_all[: dem.t.size]
     mass = Qc_all.reshape(Qc_all.shape[0], -1).sum(axis=1)
     mass_drift = float(np.max(np.abs(mass / mass[0] - 1))) if mass[0] > 0 else float("nan")
 

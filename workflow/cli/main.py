@@ -32,6 +32,8 @@ COMMANDS: dict[str, tuple[str, str]] = {
                   "full (2D) / simplified (1D) continuum model on its own (continuum --model ...)"),
     "forecast": ("workflow.cli.forecast", "calibrate on the first seconds of a DEM run and forecast the rest "
                  "(scored against the DEM)"),
+    "forecast-trade": ("workflow.cli.forecast_trade", "forecast error against the DEM length a calibration needs, "
+                       "over a scene's seed runs (forecast.json and its figure)"),
     "study": ("workflow.cli.study", "speed-accuracy study of every tier"),
     "variants": ("workflow.cli.variants", "calibrate and score the beyond-the-paper variants of a run"),
     "report": ("workflow.cli.report", "write the validation report of a run"),

@@ -80,11 +80,12 @@ def export_run(run: Path, dest: Path, *, limit_bytes: int = LIMIT_BYTES, force: 
         raise UserError(f"{dest}: inside the run {run}; export somewhere else")
     port = portable_paths(run)
     records = {name: read_json(p, name) for name, p in src.items() if name.endswith(".json")}
+    optional = {name: read_json(p, name) for name, p in layout.reference_optional_files(run).items() if p.exists()}
     dest.parent.mkdir(parents=True, exist_ok=True)
     tmp = Path(tempfile.mkdtemp(prefix=f".{dest.name}.", dir=dest.parent))
     try:
         fields = write_shipped_fields(src["fields.h5"], tmp / "fields.h5", port)
-        for name, data in records.items():
+        for name, data in {**records, **optional}.items():
             _write_json(tmp / name, port(data))
         timings = {}
         if layout.timings_dir(run).is_dir():

@@ -1,6 +1,7 @@
 """`wetshear reference-report`: a scene's report and metrics rebuilt from its shipped data alone.
 
-The shipped files (validation/SCENE/, workflow.reference.export) are laid out as a run in a
+The shipped files (validation/SCENE/, workflow.reference.export), once they match the SHA-256
+of their export.json (workflow.reference.verify), are laid out as a run in a
 temporary directory (fields.h5 linked, the JSON records and timings copied: no DEM dumps,
 restarts or logs), the stages after the calibration run on it (continuum, variants, study; the
 shipped fit.json and calibration.json are used as they are), and the report is written into
@@ -16,8 +17,7 @@ from pathlib import Path
 
 from workflow import layout
 from workflow.atomic import write_json
-from workflow.errors import UserError
-from workflow.reference.rederive import stage_run
+from workflow.reference.rederive import stage_reference
 
 
 def rebuild_report(ref: Path, out_run: Path, *, study: bool = True, variants: bool = True) -> dict:
@@ -27,16 +27,11 @@ def rebuild_report(ref: Path, out_run: Path, *, study: bool = True, variants: bo
     from workflow.report.build import build_report
 
     ref, out_run = Path(ref), Path(out_run)
-    names = list(layout.reference_files(Path("x")))
-    missing = [n for n in names if n != "metrics.json" and not (ref / n).exists()]
-    if missing:
-        raise UserError(f"{ref / missing[0]}: missing; not a shipped reference directory "
-                        "(`wetshear export RUN DEST` writes one)")
     walls = {}
     t_all = time.perf_counter()
     with tempfile.TemporaryDirectory(prefix="wetshear-reference-") as where:
-        files = {n: ref / n for n in names if n != "metrics.json"}
-        run = stage_run(Path(where), out_run.name, files, timings=ref / "timings")
+        # every file checked against export.json's SHA-256 first (workflow.reference.verify)
+        run = stage_reference(Path(where), ref, scene=out_run.name)
         t0 = time.perf_counter()
         run_calibrated(run)
         walls["continuum"] = time.perf_counter() - t0

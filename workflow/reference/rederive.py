@@ -29,7 +29,7 @@ def stage_run(where: Path, scene: str, files: dict[str, Path], timings: Path | N
     """A run directory ``where/scene`` laid out (layout.reference_files) from shipped ``files``
     (shipped name -> path; fields.h5 is linked, the JSON files copied); returns it."""
     run = Path(where) / scene
-    targets = layout.reference_files(run)
+    targets = {**layout.reference_files(run), **layout.reference_optional_files(run)}
     for name, src in files.items():
         dst = targets[name]
         dst.parent.mkdir(parents=True, exist_ok=True)
@@ -55,6 +55,7 @@ def stage_reference(where: Path, ref: Path, scene: str | None = None) -> Path:
     if missing:
         raise UserError(f"{Path(ref) / missing[0]}: missing; not a shipped reference directory "
                         "(`wetshear export RUN DEST` writes one)")
+    names += [n for n in layout.reference_optional_files(Path("x")) if (Path(ref) / n).is_file()]
     return stage_run(Path(where), scene or layout.check_name(str(man.get("scene") or Path(ref).name)),
                      {n: Path(ref) / n for n in names}, timings=Path(ref) / "timings")
 

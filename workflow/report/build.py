@@ -95,6 +95,10 @@ def build_report(run: Path, *, out_dir: Path | None = None, paper: bool | None =
     from workflow.report.cliq_section import cliq_section, load_ensemble   # the four C_liq estimators
     cliq = cliq_section(cal, rdir, load_ensemble(layout.runs_root(), run.name), dem=dem)
     figs += cliq.figs
+    from workflow.report.forecast_section import forecast_section   # how much DEM is enough
+    ff = layout.forecast_trade_file(run)
+    fc = forecast_section(read_json(ff, "forecast trade") if ff.exists() else None, rdir, run.name)
+    figs += fc.figs if fc else []
     from workflow.report.pictures import pictures_section     # DEM snapshots (OVITO), Q/Q0 animation
     pictures = pictures_section(run, rdir, dem, Qc_dem, cmp)
 
@@ -104,14 +108,17 @@ def build_report(run: Path, *, out_dir: Path | None = None, paper: bool | None =
     metrics["C_liq_estimators"] = cliq.metrics
     from workflow.report.lead import lead                      # what the run shows, in words
     head = lead(metrics, cmp, study, load_ensemble(layout.runs_root(), run.name),
-                read_json(cj, "DEM run summary") if cj.exists() else None)
+                read_json(cj, "DEM run summary") if cj.exists() else None,
+                forecast=fc.metrics["recommendation"] if fc else None)
     metrics["headline"] = head.headline
     if extra:
         metrics["paper_comparison"] = extra.metrics
+    if fc:
+        metrics["forecast"] = fc.metrics
     with report_file(rdir / "metrics.json") as tmp:
         tmp.write_text(dumps(metrics, indent=2) + "\n")  # NaN/inf -> null
     page = render_html(run, metrics, cal, study, variants, figs,
-                       sections=[pictures, cliq.html] + ([extra.html] if extra else []), lead=head.html)
+                       sections=[pictures, cliq.html] + ([fc.html] if fc else []) + ([extra.html] if extra else []), lead=head.html)
     with report_file(rdir / "index.html") as tmp:
         tmp.write_text(page)
     return rdir / "index.html"

@@ -48,9 +48,11 @@ def cheapest_tier(study: dict | None) -> dict | None:
     return {"tier": d["tier"], "wall_s": d["wall_s"], "error": d.get("error")} if d.get("tier") else None
 
 
-def lead(m: dict, cmp: dict, study: dict | None, ensemble: dict | None, complete: dict | None) -> Lead:
+def lead(m: dict, cmp: dict, study: dict | None, ensemble: dict | None, complete: dict | None,
+         forecast: dict | None = None) -> Lead:
     """The lead paragraph (HTML) and its numbers, from metrics.json ``m``, compare_fields ``cmp``,
-    the study, the seed ensemble (or None) and dem/complete.json (or None)."""
+    the study, the seed ensemble (or None), dem/complete.json (or None) and the forecast trade's
+    recommendation (report/forecast_section.recommendation, or None)."""
     hl: dict = {"C_liq": m.get("C_liq"), "C_liq_err": m.get("C_liq_err"), "C_liq_m2": m.get("C_liq_m2")}
     words = []
     sc = m.get("scales") or {}
@@ -84,6 +86,14 @@ def lead(m: dict, cmp: dict, study: dict | None, ensemble: dict | None, complete
                      f"{numbers_in(worst.removeprefix('z='))} d<sub>p</sub>)"
                      + (f", and its field at the last window by {pct(fe)} of Q<sub>0</sub> (RMS)"
                         if _finite(fe) else "") + ".")
+    if forecast and _finite(forecast.get("C_liq")):
+        words.append(f"For prediction, though, take <b>C<sub>liq</sub>* = {num(forecast['C_liq'])}</b> "
+                     f"({numbers_in(forecast['route'])}): it forecasts x<sub>c</sub>(t) of the seeds within "
+                     f"{pct(forecast['x_c_error_worst'])} (worst height and seed, cross-seed included), the whole-run "
+                     f"fit within {pct(forecast['whole_run_x_c_error_worst'])}, because the band centre's late stall "
+                     "and re-wetting, which a constant C cannot follow, pull the whole-run fit down (section "
+                     "\"How much DEM is enough\").")
+        hl["C_liq_forecast"] = forecast
     walls = m.get("stage_wall_s") or {}
     dem_s = (complete or {}).get("wall_time_s", walls.get("dem"))
     cont_s = walls.get("continuum")

@@ -1,0 +1,84 @@
+# SPDX-License-Identifier: GPL-2.0-or-later
+"""`wetshear forecast-trade RUN [RUN ...] --T LIST [--estimators LIST] [--cheap RUN,...]`: the
+forecast error against the length of the calibration run, over the seed runs of one scene
+(workflow.analysis.forecast_trade); writes forecast.json and its figure (default: the first
+RUN's forecast/ folder)."""
+from __future__ import annotations
+
+import contextlib
+from pathlib import Path
+
+from workflow import layout
+from workflow.analysis.forecast import ESTIMATORS
+from workflow.atomic import write_json
+from workflow.errors import UserError
+
+
+def add_arguments(p) -> None:
+    p.add_argument("runs", nargs="+", metavar="RUN", help="the seed runs of one scene (run directories, scene names "
+                   "or shipped reference directories)")
+    p.add_argument("--T", dest="T", required=True, metavar="LIST",
+                   help="calibration lengths, s of shear, comma-separated (those that do not fit a run are listed "
+                        "as skipped)")
+    p.add_argument("--estimators", default="field", metavar="LIST",
+                   help=f"comma-separated among {', '.join(ESTIMATORS)} (default field)")
+    p.add_argument("--cheap", default="", metavar="RUN,...",
+                   help="whole runs of a cheaper cell of the same particles and shear, as calibrations too")
+    p.add_argument("--bootstrap", type=int, default=100, help="bootstrap samples of each C_liq error (default 100)")
+    p.add_argument("--no-band-check", action="store_true",
+                   help="skip the field forecasts with the whole-run W(z) (what the later windows add)")
+    p.add_argument("--out", metavar="FILE.json", help="forecast.json to write (default: RUN1/forecast/forecast.json)")
+    p.add_argument("--figure", metavar="FILE.png", help="figure to write (default: beside --out, forecast.png)")
+
+
+def parse_list(text: str, what: str) -> list[float]:
+    try:
+        vals = [float(v) for v in text.split(",") if v.strip()]
+    except ValueError:
+        raise UserError(f"{what} {text!r}: give comma-separated numbers, e.g. 10,20,40") from None
+    if not vals or any(not (v > 0) or v != v for v in vals):
+        raise UserError(f"{what} {text!r}: give positive numbers (s of shear)")
+    return sorted(set(vals))
+
+
+def run(args) -> int:
+    from workflow.analysis.forecast_trade import trade
+    from workflow.analysis.records import read_json
+    from workflow.cli.forecast import open_run, same_cell
+    from workflow.locks import acquire
+    from workflow.report.forecast_figure import fig_forecast
+
+    Ts = parse_list(args.T, "--T")
+    ests = [e.strip() for e in args.estimators.split(",") if e.strip()]
+    bad = [e for e in ests if e not in ESTIMATORS]
+    if bad or not ests:
+        raise UserError(f"--estimators {args.estimators!r}: unknown {', '.join(bad) or 'empty list'} "
+                        f"(known: {', '.join(ESTIMATORS)})")
+    if args.bootstrap < 0:
+        raise UserError(f"--bootstrap must be >= 0, got {args.bootstrap}")
+    with contextlib.ExitStack() as stack:
+        def opened(arg):
+            run_dir, name, out_run = open_run(arg, stack)
+            seed = read_json(layout.run_json(run_dir), "DEM run description").get("seed")
+            return run_dir, name, seed, out_run
+        targets = [opened(a) for a in args.runs]
+        names = [t[1] for t in targets]
+        if len(set(names)) != len(names):
+            raise UserError(f"forecast-trade: a run is given twice ({', '.join(names)})")
+        cheap = [opened(a.strip()) for a in args.cheap.split(",") if a.strip()]
+        for t in targets[1:] + cheap:
+            same_cell(targets[0][0], t[0])
+        out = Path(args.out) if args.out else layout.forecast_trade_file(targets[0][3])
+        fig = Path(args.figure) if args.figure else out.with_suffix(".png")
+        if not args.out:
+            acquire(targets[0][3], "forecast")
+        doc = trade([(r, n, s) for r, n, s, _ in targets], Ts, ests, cheap=[(r, n, s) for r, n, s, _ in cheap],
+                    n_boot=args.bootstrap, band_check=not args.no_band_check)
+        doc["command"] = "wetshear forecast-trade " + " ".join(args.runs) + f" --T {args.T} --estimators {args.estimators}" \
+            + (f" --cheap {args.cheap}" if args.cheap else "")
+        write_json(out, doc)
+        fig_forecast(doc, fig)
+    print(f"wetshear forecast-trade: {len(doc['forecasts'])} forecasts in {doc['wall_s']:.3g} s; {doc['choice']['reason']}")
+    print(out)
+    print(fig)
+    return 0
