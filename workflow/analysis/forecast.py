@@ -342,7 +342,7 @@ def forecast(target: Path, cal: WindowCalibration, *, until_star: float | None =
         "extrapolated": bool(extra_star.size), "until_star": float(extra_star[-1]) if extra_star.size else t_end,
         "extrapolation": ({"t_star": extra_star.tolist(), "x_c": {k: curves["x_c_extra"][k].tolist() for k in keys},
                            "note": "past the DEM's end: not scored"} if extra_star.size else None),
-        "calibration": {"run": cal.name, "windows": cal.windows, "shear_s_used": cal.shear_s_used,
+        "calibration": {"run": cal.name, "band_source": cal.band, "windows": cal.windows, "shear_s_used": cal.shear_s_used,
                         "resolved": cal.resolved, "note": cal.note, "wall_s": cal.wall_s,
                         "band": {"W_top_dp": dem.W_top, "H_dp": dem.H_fit, "alpha": dem.alpha,
                                  "band_fit_ok": dem.band_fit_ok, "profile": setup.profile,

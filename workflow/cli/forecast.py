@@ -99,7 +99,7 @@ def run(args) -> int:
         acquire(out_run, "forecast")       # one forecast per run folder at a time (workflow/locks.py)
         cal = calibrate_until(other, T, estimator=args.estimator, n_boot=args.bootstrap, name=oname, band=args.band)
         fc = forecast(target, cal, until_star=args.until, target_name=tname)
-        rec = dict(fc.record, band_source=args.band)
+        rec = fc.record
         write_json(out, rec)
     if args.json:
         print(dumps({k: v for k, v in rec.items() if k != "curves"}, indent=2))

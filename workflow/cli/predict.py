@@ -11,12 +11,13 @@ from workflow.errors import UserError
 
 
 def add_arguments(p):
-    p.add_argument("run", nargs="?", metavar="RUN", help="run directory or scene name with a study "
-                   "(continuum/study.json)")
+    p.add_argument("run", nargs="*", metavar="RUN", help="run directory or scene name with a study "
+                   "(continuum/study.json); with --quantity forecast: runs, reference directories or "
+                   "forecast.json files of forecast trades (`wetshear forecast-trade`)")
     p.add_argument("--study", help="a study.json file instead of RUN")
     p.add_argument("--tolerance", type=float, required=True, help="largest acceptable relative error (e.g. 0.05)")
     p.add_argument("--quantity", default=None, help="error measure: x_c, phi or profile (default x_c) for a "
-                   "study; a DEM score (default C_liq) with --dem-settings, or with a study made with "
+                   "study; forecast: the cheapest calibration length T (forecast.json); a DEM score (default C_liq) with --dem-settings, or with a study made with "
                    "`wetshear study RUN --dem-settings FILE`")
     p.add_argument("--dem-settings", metavar="FILE", help="a dem_settings.json (`wetshear dem-settings`): pick "
                    "the cheapest DEM setting instead of a modelling tier")
@@ -48,9 +49,69 @@ def _print_choice(out: dict, key: str, as_json: bool) -> int:
     return 0 if out[key] else 1
 
 
+def _forecast_doc(arg: str) -> dict:
+    """forecast.json of a RUN argument: the file itself, a reference directory holding one, or a
+    run's forecast/forecast.json (a reference directory is checked against its export.json)."""
+    from workflow import layout
+    from workflow.analysis.records import read_json
+
+    p = Path(arg)
+    if p.is_file():
+        return read_json(p, "forecast trade; run `wetshear forecast-trade RUN ...`")
+    if p.is_dir() and (p / "export.json").exists():
+        from workflow.reference.verify import verify
+        verify(p)
+        return read_json(p / "forecast.json", "forecast trade of the reference directory")
+    from workflow.cli.run_arg import resolve_run
+    return read_json(layout.forecast_trade_file(resolve_run(arg, need=None)),
+                     "forecast trade; run `wetshear forecast-trade RUN ...`")
+
+
+def _run_forecast(args) -> int:
+    from workflow.analysis.forecast_trade import choose
+
+    if not args.run:
+        raise UserError("--quantity forecast: give RUN (a run, a reference directory or a forecast.json)")
+    docs = [_forecast_doc(a) for a in args.run]
+    for a, d in zip(args.run, docs):
+        if not isinstance(d.get("x_c_error"), dict) or not isinstance(d.get("cost"), dict):
+            raise UserError(f"{a}: not a forecast trade (fields 'x_c_error' and 'cost' missing)")
+    merged = docs[0] if len(docs) == 1 else {
+        "x_c_error": {}, "cross_seed": {}, "cost": {}, "seed_spread": {},
+        "cheap_cell": [r for d in docs for r in d.get("cheap_cell", [])]}
+    if len(docs) > 1:   # one route = (estimator, T): its worst error over every document
+        for d in docs:
+            for key in ("x_c_error", "cross_seed"):
+                for est, by_T in d[key].items():
+                    for T, v in by_T.items():
+                        cur = merged[key].setdefault(est, {}).get(T)
+                        merged[key][est][T] = v if cur is None else (cur if v is None else max(cur, v))
+            for T, c in d["cost"].items():
+                merged["cost"].setdefault(T, {}).update(c)
+            for k, v in (d.get("seed_spread") or {}).items():
+                cur = merged["seed_spread"].get(k)
+                merged["seed_spread"][k] = v if cur is None else max(cur, v or 0)
+    out = choose(merged, args.tolerance)
+    out["quantity"] = "forecast"
+    out["candidates"] = out.get("candidates", [])
+    if args.json:
+        print(dumps(out, indent=2))
+    else:
+        print(out["route"] or "none")
+        print(out["reason"])
+    return 0 if out["route"] else 1
+
+
 def run(args) -> int:
     from workflow.analysis.predict import predict
 
+    if args.quantity == "forecast":
+        if args.dem_settings or args.study:
+            raise UserError("--quantity forecast reads forecast trades (RUN ...), not --dem-settings or --study")
+        return _run_forecast(args)
+    if len(args.run) > 1:
+        raise UserError(f"give one RUN, got {len(args.run)} (several only with --quantity forecast)")
+    args.run = args.run[0] if args.run else None
     if args.dem_settings:
         if args.study or args.run:
             raise UserError("give either --dem-settings FILE or a study (RUN / --study FILE), not both")
