@@ -40,9 +40,10 @@ def open_run(arg: str, stack: contextlib.ExitStack) -> tuple[Path, str, Path]:
     reference directory is verified and staged in a temporary folder that ``stack`` removes."""
     from workflow.cli.run_arg import resolve_run
 
+    from workflow.reference.verify import looks_like_reference
+
     p = Path(arg)
-    if p.is_dir() and (p / "export.json").exists() or (p.is_dir() and not layout.dem_dir(p).is_dir()
-                                                       and (p / "fields.h5").exists()):
+    if looks_like_reference(p):
         from workflow.reference.rederive import stage_reference
 
         where = stack.enter_context(tempfile.TemporaryDirectory(prefix="wetshear-forecast-"))

@@ -58,8 +58,8 @@ def _forecast_doc(arg: str) -> dict:
     p = Path(arg)
     if p.is_file():
         return read_json(p, "forecast trade; run `wetshear forecast-trade RUN ...`")
-    if p.is_dir() and (p / "export.json").exists():
-        from workflow.reference.verify import verify
+    from workflow.reference.verify import looks_like_reference, verify
+    if looks_like_reference(p):
         verify(p)
         return read_json(p / "forecast.json", "forecast trade of the reference directory")
     from workflow.cli.run_arg import resolve_run

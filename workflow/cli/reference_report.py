@@ -22,6 +22,8 @@ def run(args) -> int:
     src = Path(args.source) if args.source else layout.validation_dir(args.scene)
     if not src.is_dir():
         raise UserError(f"{src}: no shipped reference data of scene {args.scene!r}")
+    from workflow.reference.verify import verify
+    verify(src)             # checksums first: nothing is written for a changed or damaged copy
     out = Path(args.out) if args.out else layout.run_dir(args.scene)
     from workflow.locks import acquire
     acquire(out, "report")  # one report per run folder (workflow/locks.py)

@@ -20,6 +20,13 @@ MANIFEST = "export.json"
 UNLISTED = (MANIFEST, "README.md")
 
 
+def looks_like_reference(path: Path) -> bool:
+    """A directory laid out as shipped reference data (its manifest, or fields.h5 at the top and
+    no dem/ folder), as opposed to a run directory; such a directory is verified before use."""
+    p = Path(path)
+    return p.is_dir() and ((p / MANIFEST).exists() or ((p / "fields.h5").exists() and not (p / "dem").is_dir()))
+
+
 def read_manifest(ref: Path) -> dict:
     """export.json of ``ref`` (UserError naming it when missing or not what export writes)."""
     path = Path(ref) / MANIFEST
