@@ -14,6 +14,7 @@ written next to itself and renamed into place (an interrupted export leaves no p
 from __future__ import annotations
 
 import json
+import os
 import shutil
 import tempfile
 import time
@@ -64,18 +65,46 @@ def _write_json(path: Path, data) -> None:
     path.write_text(dumps(data, indent=2) + "\n")  # NaN/inf -> null
 
 
+def check_replaceable(dest: Path, run: Path) -> None:
+    """UserError unless ``dest`` may be deleted by ``--force``: a folder an earlier export wrote
+    (its export.json manifest, workflow.reference.verify) that holds nothing but what that
+    manifest lists (and README.md), and none of: the runs root, an ancestor of ``run`` or of the
+    runs root, a run folder (holding dem/), the repository itself."""
+    from workflow.reference.verify import UNLISTED, read_manifest
+
+    real = Path(dest).resolve()
+    guarded = {layout.runs_root().resolve(), layout.ROOT.resolve(), Path.home().resolve(), Path("/")}
+    if real in guarded or any(real in g.parents for g in guarded | {Path(run).resolve()}) \
+            or real == Path(run).resolve() or (real / "dem").is_dir():
+        raise UserError(f"{dest}: is the runs root, a run, the repository or a folder above them; --force "
+                        "replaces only a folder an earlier export wrote")
+    try:
+        man = read_manifest(dest)
+    except UserError:
+        raise UserError(f"{dest}: exists and holds no export.json of an earlier export; --force replaces only "
+                        "a folder `wetshear export` wrote (remove it yourself if you mean it)") from None
+    listed = {f["name"] for f in man["files"]} | set(UNLISTED)
+    extra = [p for p in sorted(Path(dest).rglob("*")) if (p.is_file() or p.is_symlink())
+             and str(p.relative_to(dest)) not in listed]
+    if extra:
+        raise UserError(f"{extra[0]}: not written by the earlier export of {dest}; --force refuses to delete a "
+                        "folder holding other files")
+
+
 def export_run(run: Path, dest: Path, *, limit_bytes: int = LIMIT_BYTES, force: bool = False,
                pipeline_command: str | None = None, check: bool = True, note: str | None = None) -> dict:
     """Export ``run`` into ``dest`` (see the module docstring); returns the manifest (export.json)."""
     t0 = time.perf_counter()
     run, dest = Path(run), Path(dest)
+    if dest.exists() and not force:
+        raise UserError(f"{dest}: exists; give --force to replace it")
+    if dest.exists():
+        check_replaceable(dest, run)     # before anything else: --force never deletes what export did not write
     src = layout.reference_files(run)
     missing = [str(p) for p in src.values() if not p.exists()]
     if missing:
         raise UserError(f"{missing[0]}: missing; finish the run's pipeline (`make validate SCENE=...`) before "
                         "exporting it" + (f" ({len(missing) - 1} more missing)" if len(missing) > 1 else ""))
-    if dest.exists() and not force:
-        raise UserError(f"{dest}: exists; give --force to replace it")
     if dest.resolve().is_relative_to(run.resolve()):
         raise UserError(f"{dest}: inside the run {run}; export somewhere else")
     port = portable_paths(run)
@@ -140,9 +169,11 @@ def export_run(run: Path, dest: Path, *, limit_bytes: int = LIMIT_BYTES, force: 
         if total > limit_bytes:
             raise UserError(f"{dest}: the export holds {total / 1e6:.3g} MB, more than the limit "
                             f"{limit_bytes / 1e6:g} MB (coarse-grain on a coarser grid: `wetshear cg RUN --grid NX,NZ`)")
+        umask = os.umask(0)
+        os.umask(umask)                  # the files follow the umask like every other writer
         for p in tmp.rglob("*"):
-            p.chmod(0o755 if p.is_dir() else 0o644)
-        tmp.chmod(0o755)
+            p.chmod((0o777 if p.is_dir() else 0o666) & ~umask)
+        tmp.chmod(0o777 & ~umask)
         if dest.exists():
             shutil.rmtree(dest)
         tmp.rename(dest)
