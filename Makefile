@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: GPL-2.0-or-later
 # wetshear: the workflow's front door.  `make demo` and `make test` are the two set-up commands.
 SHELL := /bin/bash
 VENV  := .venv

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: GPL-2.0-or-later
 """Benchmark of the coarse graining (make bench-cg): one snapshot -> fields, one core.
 
 Target (issue 6): 10^4 particles and 2 x 10^4 bridges onto 400 x 100 cells in <= 0.2 s

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: GPL-2.0-or-later
 """Continuum benchmark (make bench-continuum; not a test).  Prints, measured in one run:
 
 * full model 400 x 100 to t = 72: paper theta scheme (dt = 1e-4) vs fast scheme (adaptive

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: GPL-2.0-or-later
 """Benchmark of the liquid/migration plugin (issue 3): particle-steps per second.
 
 A bed of N 2 mm particles (default 10,000) is poured under gravity onto a primitive wall in

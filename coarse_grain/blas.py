@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: GPL-2.0-or-later
 """Pin the BLAS (OpenBLAS) used by numpy to one thread around the kernel products.
 
 The matrix products of coarse_grain.kernel give last-bit different sums with a different

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: GPL-2.0-or-later
 """Liquid bridges from a `dump local` of `compute pair/gran/local pos id history`.
 
 Columns are found by a declared column map (1-based, as LIGGGHTS numbers c_ID[k]); the

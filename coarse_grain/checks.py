@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: GPL-2.0-or-later
 """Checks of every value that enters the coarse-grained fields.
 
 A NaN or a negative volume does not stop the kernel sums: one NaN film volume makes every

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: GPL-2.0-or-later
 """Wet-contact number per height: liquid bridges per particle in horizontal slabs.
 
 N_c(z) = (wet bridge ends in the slab) / (particle centres in the slab), summed over a set of

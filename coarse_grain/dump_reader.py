@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: GPL-2.0-or-later
 """Streaming readers for LIGGGHTS/LAMMPS text dumps (`dump custom` and `dump local`).
 
 A dump file holds one or many snapshots, each::

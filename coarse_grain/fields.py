@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: GPL-2.0-or-later
 """Continuum fields of one snapshot: liquid Q (film + bridge), solid fraction, density,
 momentum, particle counts (MODEL.md section 4).  Lengths and fields in the dump's units
 (SI for wetshear): Q and solid fraction are volume per volume, rho in kg/m^3, p_y in

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: GPL-2.0-or-later
 """Shear-band fits: v_y(x) at each height by an error function -> W(z), then
 W(z) = W_top [1 - (1 - z/H)^2]^alpha (MODEL.md eq. 2.1), both with uncertainties, and the
 fitted shear rate gdot(x, z) on the grid for the continuum solver.

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: GPL-2.0-or-later
 """The (x, z) grid of the coarse-grained fields (y is averaged over its periodic length)."""
 from __future__ import annotations
 

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: GPL-2.0-or-later
 """HDF5 file of coarse-grained fields (schema in docs/coarse_graining.md) and its XDMF twin.
 
 /x (nx), /z (nz) cell centres; /t (nt) window centre times; /step (nt) window centre

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: GPL-2.0-or-later
 """Liquid hops and particle self-diffusion from a dense series of dumps (no continuum model).
 
 The liquid-migration contact model (MODEL.md 3.3) moves liquid only when a bridge ruptures:

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: GPL-2.0-or-later
 """Gaussian coarse-graining kernel on the (x, z) grid, separable and vectorised.
 
 Each point i (a particle centre or a Gauss-Legendre point of a liquid bridge) carries

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: GPL-2.0-or-later
 """Dumps -> time-windowed fields: stream the snapshots, pair atoms and bridges by timestep,
 average over windows of N snapshots, optionally spread the windows over MPI ranks.
 

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: GPL-2.0-or-later
 """A tiny progress reporter (no dependency), shared by the coarse graining and the DEM runner.
 
 On a terminal the line is redrawn in place; on a pipe or file one line is written every

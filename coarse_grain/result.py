@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: GPL-2.0-or-later
 """The coarse-grained fields of a run, in memory (what coarse_grain.hdf5 writes and reads)."""
 from __future__ import annotations
 

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: GPL-2.0-or-later
 """The coarse-graining kernel applied to a continuum field (like-with-like comparisons).
 
 A coarse-grained DEM field is a kernel sum (coarse_grain.kernel.deposit, MODEL.md 4), so a

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: GPL-2.0-or-later
 """wetshear continuum: profiles, finite-volume solvers, analytical drift/diffusion, features.
 
 Non-dimensional units (docs/model.md section 2): lengths in d_p, time in 1/gdot_c^s.

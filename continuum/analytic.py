@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: GPL-2.0-or-later
 """Analytical drift and diffusion solutions of the simplified model (MODEL.md 'Drift + diffusion').
 
 Profile gdot = k (V/W) exp(-(x/W)^2) (2.2), k = sqrt(2/pi) ("paper") or 1/sqrt(pi) ("erf").

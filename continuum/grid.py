@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: GPL-2.0-or-later
 """Cell-centred finite-volume grids, linear interpolation between grids, and the
 conservative operator of (3.1)/(5.1).
 

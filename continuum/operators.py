@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: GPL-2.0-or-later
 """Conservative finite-volume operators beyond the paper's model (3.1), on the (nz, nx) cells of
 continuum.grid (Q.ravel() row-major, z the slow index), and their time integration.
 

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: GPL-2.0-or-later
 """Shear-band profiles of the split-bottom cell (non-dimensional, MODEL.md section 2).
 
 Lengths in particle diameters d_p, time in 1/gdot_c^s, velocities in d_p gdot_c^s.

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: GPL-2.0-or-later
 """Time integrators for the linear FV systems dQ/dt = M Q (M columns sum to zero).
 
 * ``ThetaTridiag`` / ``theta_integrate``: the paper's theta-weighted (Patankar) scheme

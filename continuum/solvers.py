@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: GPL-2.0-or-later
 """Finite-volume solvers of the full model (3.1) and the simplified model (5.1).
 
 Non-dimensional units (MODEL.md section 2): lengths in d_p, time in 1/gdot_c^s.

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: GPL-2.0-or-later
 """Additivity of the drift + diffusion split (MODEL.md 'Drift + diffusion', docs/model.md 2).
 
 From one state Q(x) of the simplified model, advance Delta t with (a) the simplified model

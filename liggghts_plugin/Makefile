@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: GPL-2.0-or-later
 # wetshear: builds build/libliquidmigration.so against Debian's LIGGGHTS 3.8 (libliggghts-dev).
 LIGGGHTS_INC ?= /usr/include/liggghts
 CXX          ?= mpicxx

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: GPL-2.0-or-later
 /* wetshear: the bridge law of the liquid/migration model (MODEL.md 3.2): Willett's capillary
  * force and Lian's rupture distance as pure inline functions of the geometry (r, s), the bridge
  * volume V_b and the liquid (gamma, theta).  No LIGGGHTS types and no state: the same law for

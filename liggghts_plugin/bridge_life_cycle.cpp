@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: GPL-2.0-or-later
 /* wetshear: pass 2 of the particle-particle bridge life cycle (see the header): rupture
  * redistribution (MODEL.md 3.3) and formation on contact (3.1).  Equation numbers: MODEL.md 3. */
 #include "bridge_life_cycle.h"

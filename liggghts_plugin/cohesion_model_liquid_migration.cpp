@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: GPL-2.0-or-later
 /* wetshear: the liquid/migration cohesion model's LIGGGHTS hooks (see the header for the units
  * they wire together, docs/plugin.md for the rules).  Equation numbers: MODEL.md section 3.
  *

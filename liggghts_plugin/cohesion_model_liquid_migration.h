@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: GPL-2.0-or-later
 /* wetshear: cohesion model "liquid/migration" for LIGGGHTS 3.8 (built out of tree).
  *
  * Physics: MODEL.md section 3 (docs/plugin.md is the user reference and lists which file

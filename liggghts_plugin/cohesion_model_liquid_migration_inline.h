@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: GPL-2.0-or-later
 /* wetshear: inline hot-path members of the liquid/migration cohesion model (pair loop),
  * included by cohesion_model_liquid_migration.h so LIGGGHTS' compute_force inlines them.
  * They only route each contact to the bridge law (bridge_law.h), the pair life cycle

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: GPL-2.0-or-later
 /* wetshear: in-place trimming of the granular pair list (docs/plugin.md, "Cost").
  *
  * The rupture distance of V_max (MODEL.md 3.2) forces the contact_distance_factor f > 1, and

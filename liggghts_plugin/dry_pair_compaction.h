@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: GPL-2.0-or-later
 /* wetshear: trims LIGGGHTS' granular pair list of the dry far pairs that are only listed
  * because the liquid/migration model raised the contact_distance_factor (see the .cpp). */
 #ifndef WETSHEAR_DRY_PAIR_COMPACTION_H

@@ -1,4 +1,5 @@
 #!/bin/sh
+# SPDX-License-Identifier: GPL-2.0-or-later
 # Generate the style_*.h and version_liggghts.h headers that Debian's /usr/include/liggghts
 # lacks, the way upstream src/Make.sh does it: each style_X.h #includes every header of the
 # installed tree that contains the style macro.  Usage: gen_style_headers.sh INCDIR OUTDIR

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: GPL-2.0-or-later
 /* wetshear: per-particle liquid properties, their communication and the lost-liquid
  * bookkeeping of the liquid/migration model (see the header). */
 #include "liquid_exchange.h"

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: GPL-2.0-or-later
 /* wetshear: the per-particle liquid state of the liquid/migration model (fix property/atom,
  * docs/plugin.md "Per-particle properties"), its communication between ranks, and the step's
  * bookkeeping: lost-liquid detection and the bridge shares held by each particle.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: GPL-2.0-or-later
 /* wetshear: reading, checking and tabulating the liquid/migration parameters (see the header). */
 #include "liquid_parameters.h"
 #include "bridge_law.h"

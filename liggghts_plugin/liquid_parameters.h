@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: GPL-2.0-or-later
 /* wetshear: the parameters of the liquid/migration model (docs/plugin.md, "LIGGGHTS syntax"),
  * read from the fix property/global values at every init, checked with a one-line error that
  * names the property, and tabulated per atom-type pair for the bridge law (bridge_law.h). */

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: GPL-2.0-or-later
 /* wetshear: the per-particle sums of the pair loop that the two-pass rule exchanges between
  * ranks (bridge_life_cycle.h writes them, liquid_exchange.h communicates them): the columns
  * of the per-atom vector liquidMigrationExchange. */

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: GPL-2.0-or-later
 /* wetshear: registers the cohesion model "liquid/migration" with LIGGGHTS' runtime factories
  * when the shared library is loaded (LD_PRELOAD on the stock liggghts executable).
  * Supported combinations (pair_style gran and fix wall/gran):

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: GPL-2.0-or-later
 /* wetshear: the cut-off of the liquid/migration model (see the header). */
 #include "rupture_range.h"
 #include "bridge_law.h"

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: GPL-2.0-or-later
 /* wetshear: the cut-off of the liquid/migration model (docs/plugin.md "Cut-off"): LIGGGHTS must
  * evaluate every wet pair up to its rupture distance, so the model registers a
  * contact_distance_factor covering the largest rupture distance s_c(V_max, theta_max) (MODEL.md

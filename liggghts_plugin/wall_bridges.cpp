@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: GPL-2.0-or-later
 /* wetshear: particle-wall bridges (see the header). */
 #include "wall_bridges.h"
 #include "bridge_force.h"

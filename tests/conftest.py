@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: GPL-2.0-or-later
 """Shared pytest fixtures.
 
 DEM fixtures run the real LIGGGHTS with the real liquid/migration plugin; they never mock it.

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: GPL-2.0-or-later
 """Atomic file output: write to a temporary name in the same folder, then rename.
 
 The temporary name is ``.NAME.XXXXXXXX.tmp`` (unique per writer, ``temp_glob``); the renamed file

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: GPL-2.0-or-later
 """The version of this checkout's code: the git commit and whether the tracked files had local
 changes (recorded by the DEM runner in complete.json, read by the reference export)."""
 from __future__ import annotations

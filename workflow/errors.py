@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: GPL-2.0-or-later
 """The one exception type the CLI turns into a one-line message and exit code 2."""
 from __future__ import annotations
 

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: GPL-2.0-or-later
 """On-disk layout of one wetshear run (the only place that knows it).
 
 runs/SCENE/
@@ -188,12 +189,22 @@ def stage_temp_targets(run: Path, stage: str) -> tuple[list[Path], list[Path]]:
     return files, folders
 
 
+def _checkout(sub: str) -> Path:
+    """ROOT/sub, the scenes and templates the commands read at run time: they ship with the
+    checkout, not with the Python packages (a wheel holds the code only)."""
+    p = ROOT / sub
+    if not p.is_dir():
+        raise UserError(f"{p}: not found; wetshear's scenes and LIGGGHTS templates come with its checkout "
+                        "(git clone, then `make setup`), not with an installed wheel")
+    return p
+
+
 def scenes_dir() -> Path:
-    return ROOT / "dem_inputs" / "scenes"
+    return _checkout("dem_inputs/scenes")
 
 
 def templates_dir() -> Path:
-    return ROOT / "dem_inputs" / "templates"
+    return _checkout("dem_inputs/templates")
 
 
 def plugin_library() -> Path:

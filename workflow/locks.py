@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: GPL-2.0-or-later
 """One process per stage of a run folder: an exclusive OS lock (``fcntl.flock``) on the stage's
 lock file (workflow.layout.lock_file: dem/.dem.lock, cg/.cg.lock, ...).
 

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: GPL-2.0-or-later
 """The memory a command may use, and the refusal of an allocation that cannot fit.
 
 Grids are sized by the user (``cg --grid``, ``continuum --nx --nz``, ``calibrate --nx --nz``,

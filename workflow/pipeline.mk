@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: GPL-2.0-or-later
 # The validation pipeline of one scene (included by the top-level Makefile):
 #   make validate SCENE=name     (make demo = make validate SCENE=demo)
 # Stages are file targets, each written atomically by its command (tmp name + rename), so an

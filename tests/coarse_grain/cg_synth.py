@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: GPL-2.0-or-later
 """Synthetic LIGGGHTS-format dumps with known content, for the coarse-graining tests."""
 from __future__ import annotations
 

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: GPL-2.0-or-later
 """A synthetic random walk of tagged liquid parcels on a lattice, written as LIGGGHTS dumps.
 
 Particles sit still on a cubic lattice (spacing d_p, periodic in y); each lattice bond is a

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: GPL-2.0-or-later
 """Liquid bridges: branch vectors across periodic boundaries, the line integral, column maps."""
 import numpy as np
 import pytest

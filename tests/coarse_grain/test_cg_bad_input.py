@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: GPL-2.0-or-later
 """`wetshear cg` on damaged copies of the real tiny-scene dumps (session fixture `tiny_run`).
 
 Every bad value that would enter the fields, every empty or missing snapshot, a grid that

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: GPL-2.0-or-later
 """`wetshear cg` and `wetshear fit` on synthetic dumps: outputs, errors, serial vs mpirun -np 2."""
 import json
 import os

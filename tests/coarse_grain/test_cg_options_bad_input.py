@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: GPL-2.0-or-later
 """`wetshear cg` options and paths (complementing test_cg_bad_input.py, which damages the
 dumps): a directory where a file is expected, a grid beyond the available memory (refused
 before it is allocated), non-finite numbers, an unsafe run name.  Exit 2, one line, no

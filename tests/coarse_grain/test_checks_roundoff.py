@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: GPL-2.0-or-later
 """A film volume a hair below zero (round-off of the plugin's bookkeeping) is not bad input;
 a truly negative or NaN one still is (coarse_grain.checks)."""
 import numpy as np

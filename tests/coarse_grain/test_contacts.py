@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: GPL-2.0-or-later
 """Wet-contact numbers per height: counts of a hand-made snapshot, and the /contacts round trip."""
 import numpy as np
 import pytest

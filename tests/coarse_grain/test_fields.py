@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: GPL-2.0-or-later
 """Fields of synthetic particle sets: uniform lattice, linear velocity, liquid bookkeeping."""
 import numpy as np
 import pytest

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: GPL-2.0-or-later
 """erf fits of v_y(x) -> W(z) and the (2.1) fit, on data with known answers."""
 import math
 

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: GPL-2.0-or-later
 """Hop statistics and self-diffusion recover the diffusivity of synthetic random walks."""
 import sys
 from pathlib import Path

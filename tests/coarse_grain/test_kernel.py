@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: GPL-2.0-or-later
 """Kernel and field sums on synthetic particle sets with known answers."""
 import math
 

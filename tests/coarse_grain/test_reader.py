@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: GPL-2.0-or-later
 """Dump readers: formats, streaming, and every error with file, timestep and line."""
 import gzip
 import warnings

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: GPL-2.0-or-later
 """Coarse graining of real LIGGGHTS 3.8 dumps: a small dry pour of our own (stock liggghts,
 no plugin) and, when the scene helper's `tiny` run works, the wetshear tiny scene."""
 import json

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: GPL-2.0-or-later
 """The CG kernel applied to continuum fields is the CG's own deposit, to round-off."""
 import numpy as np
 import pytest

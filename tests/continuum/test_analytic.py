@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: GPL-2.0-or-later
 """Analytical drift/diffusion split (MODEL.md 'Drift + diffusion') against numerics of each split equation."""
 import numpy as np
 import pytest

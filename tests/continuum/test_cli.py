@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: GPL-2.0-or-later
 """`wetshear continuum` and `wetshear analytic`: JSON contract, HDF5 output, bad arguments."""
 import json
 import os

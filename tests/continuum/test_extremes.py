@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: GPL-2.0-or-later
 """Stability at the extremes: every case stays positive, bounded and conservative, or is refused clearly."""
 import warnings
 

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: GPL-2.0-or-later
 """Features x_c (4.1), phi (4.2), v_c, eta, and full vs simplified model."""
 import numpy as np
 import pytest

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: GPL-2.0-or-later
 """Beyond-the-paper operators (continuum.operators): conservative, reduce to the baseline, and
 move liquid the right way."""
 import numpy as np

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: GPL-2.0-or-later
 """Conservation, positivity, symmetry, convergence in space and time of the FV schemes."""
 import numpy as np
 import pytest

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: GPL-2.0-or-later
 """Small readers for the DEM run outputs used by the tests in tests/dem (no LIGGGHTS mocks)."""
 from __future__ import annotations
 

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: GPL-2.0-or-later
 """`wetshear dem export` / `dem adopt`: one plain LIGGGHTS deck per scene (workflow/dem/export.py).
 
 The exported tiny deck, run by plain mpirun (no wetshear), writes dumps byte-identical to the

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: GPL-2.0-or-later
 """Liquid modes "off" (dry) and "passive" (bridges + migration, no capillary force) on real runs."""
 from __future__ import annotations
 

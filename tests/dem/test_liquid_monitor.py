@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: GPL-2.0-or-later
 """The runner stops a chunk whose total liquid drifts or whose liquid is lost (real LIGGGHTS).
 
 The input below is a real one-particle LIGGGHTS run whose films are changed between two `run`

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: GPL-2.0-or-later
 """Defaults that fit the machine (workflow/dem/ranks.py): --np auto and the DEM's rate warning."""
 from __future__ import annotations
 

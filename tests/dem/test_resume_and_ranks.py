@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: GPL-2.0-or-later
 """Checkpoints: SIGKILL mid-run + --resume equals the uninterrupted run; 2 ranks conserve liquid."""
 from __future__ import annotations
 

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: GPL-2.0-or-later
 """One process per run folder, and the checkpoint fallback, with real processes (no mocks).
 
 A real run of a small scene (the tiny scene's particles and contacts in a 10 x 3 x 4 d_p cell,

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: GPL-2.0-or-later
 """No scene value reaches the rendered LIGGGHTS input as anything but a validated number or one
 of the allowed words (LIGGGHTS has a `shell` command): a newline and a command in every key of a
 scene is refused, and a forged Scene whose words hold one cannot be rendered."""

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: GPL-2.0-or-later
 """Bad scenes stop with one clear line naming key and value, before LIGGGHTS starts."""
 from __future__ import annotations
 

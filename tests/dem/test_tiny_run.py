@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: GPL-2.0-or-later
 """The tiny scene on the real LIGGGHTS + plugin (session fixture `tiny_run`, 1 rank)."""
 from __future__ import annotations
 

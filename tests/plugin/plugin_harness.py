@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: GPL-2.0-or-later
 """Run the real LIGGGHTS with the liquid/migration plugin and parse its output.
 
 Used by the tests in tests/plugin only: write an input script, run

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: GPL-2.0-or-later
 """Liquid conservation in a wet, stirred, fully periodic assembly (MODEL.md 3.4).
 
 343 particles (2 mm, phi ~ 0.3) with 2e-11 m^3 of film each are kicked every 1000 steps

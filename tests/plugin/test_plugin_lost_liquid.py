@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: GPL-2.0-or-later
 """Lost-liquid accounting: a wet pair that leaves the range where LIGGGHTS evaluates it
 (s > (cdf-1)(r_i+r_j)) without rupturing is counted in liquidLost, and optionally stops.
 

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: GPL-2.0-or-later
 """Trimming of the pair list (trimDryPairs, liggghts_plugin/dry_pair_compaction.cpp).
 
 The model raises LIGGGHTS' contact_distance_factor so that a stretched bridge of V_max stays

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: GPL-2.0-or-later
 """Missing or invalid liquid/migration parameters stop LIGGGHTS with a message naming them."""
 from __future__ import annotations
 

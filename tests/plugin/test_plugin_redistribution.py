@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: GPL-2.0-or-later
 """Rupture redistribution to neighbour bridges (MODEL.md 3.3) with 3 and 4 particles.
 
 B sits at the origin touching A (-x), C (+x) and, with four particles, D (+y); all are held

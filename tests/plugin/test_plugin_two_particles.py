@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: GPL-2.0-or-later
 """Two particles brought together and pulled apart (MODEL.md 3.1-3.3), real LIGGGHTS.
 
 Positions are prescribed with `fix move linear`, so the pair separation is known at every

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: GPL-2.0-or-later
 """Helpers of the table-driven bad-input tests (tests/workflow/test_*_bad_input.py).
 
 Each case runs one `wetshear` command in this process (``main``, as `python -m workflow.cli`

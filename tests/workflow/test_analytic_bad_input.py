@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: GPL-2.0-or-later
 """`wetshear analytic` on bad input: exit 2, one line naming the option and (for a physically
 meaningless value) the valid range, no traceback, no output; a grid beyond the available memory
 is refused before it is allocated (workflow/memory.py)."""

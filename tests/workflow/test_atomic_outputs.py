@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: GPL-2.0-or-later
 """Atomic outputs get the normal file mode, JSON never holds NaN/Infinity tokens, stale
 temporaries are removed selectively, and the in-process lock API behaves (workflow/atomic.py,
 workflow/locks.py)."""

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: GPL-2.0-or-later
 """C_liq calibration on a synthetic continuum truth (known C_liq) and its uncertainty."""
 import math
 import sys

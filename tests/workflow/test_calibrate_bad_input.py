@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: GPL-2.0-or-later
 """`wetshear calibrate RUN` on bad input: exit 2, one line naming the option or file (and the
 valid range), no traceback, calibration.json neither created nor changed.  The run is the
 synthetic one of wf_synthetic.py (a continuum truth in the formats of the DEM and CG stages)."""

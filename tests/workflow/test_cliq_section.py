@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: GPL-2.0-or-later
 """The report's C_liq section on the shipped paper-width calibration and a synthetic ensemble."""
 import json
 from pathlib import Path

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: GPL-2.0-or-later
 """`wetshear continuum` (the standalone solver, and RUN) on bad input: exit 2, one line naming
 the option and (for a physically meaningless value) the valid range, no traceback, no output
 file created; grids beyond the available memory are refused before they are allocated

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: GPL-2.0-or-later
 """`wetshear dem run SCENE --check` on scenes that LIGGGHTS would refuse, that would not run as
 asked, or that do not fit the machine (workflow/dem/preflight.py): exit 2, one line naming the
 scene file and the key, no traceback, and nothing written (no run folder).  The same checks run

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: GPL-2.0-or-later
 """The DEM's speed-accuracy trade on synthetic score tables (workflow.analysis.dem_settings):
 grouping by setting, the seed spread, the within-the-spread decision, the error estimate, the
 cheapest setting within a tolerance (`predict --dem-settings`), and the band-centre and bridge

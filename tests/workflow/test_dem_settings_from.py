@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: GPL-2.0-or-later
 """`wetshear dem-settings --from FILE`: the scored runs of an earlier dem_settings.json are kept,
 so a new setting can be added without the old runs' DEM outputs.  Rebuilding the table from the
 kept runs alone must reproduce it exactly; a damaged FILE is refused naming the file and field."""

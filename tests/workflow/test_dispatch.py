@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: GPL-2.0-or-later
 """The `wetshear` dispatcher: user errors are one line and exit 2, a bug is not hidden as one,
 every command module exists, and the pipeline's stages, commands, make targets and the stage
 table of docs/workflow.md map one to one."""

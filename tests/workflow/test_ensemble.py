@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: GPL-2.0-or-later
 """Seed-ensemble aggregation (workflow.analysis.ensemble) on synthetic per-seed records, and the
 `wetshear ensemble` command on synthetic calibration files."""
 import json

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: GPL-2.0-or-later
 """The C_liq estimators on a coarse-grained synthetic truth (known C) and their plumbing."""
 import math
 import shutil

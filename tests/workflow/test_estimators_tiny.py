@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: GPL-2.0-or-later
 """The four C_liq estimators on the real tiny run (DEM with the plugin, its burst, CG, fit)."""
 import json
 import math

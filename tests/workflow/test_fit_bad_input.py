@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: GPL-2.0-or-later
 """`wetshear fit` on bad input: exit 2, one line, no traceback, no output created or changed.
 
 The CG file is made by `wetshear cg` from synthetic dumps of an erf velocity profile (no DEM)."""

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: GPL-2.0-or-later
 """The validation workflow end to end: synthetic run (seconds) and the real tiny scene
 (real LIGGGHTS run of the session fixture), resume after a killed stage, clear errors."""
 from __future__ import annotations

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: GPL-2.0-or-later
 """`predict` on known study data: the documented choice (cheapest tier within the tolerance)."""
 import json
 import subprocess

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: GPL-2.0-or-later
 """`wetshear predict` on bad input: exit 2, one line naming the file or option, no traceback,
 nothing written."""
 from __future__ import annotations

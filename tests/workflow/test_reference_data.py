@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: GPL-2.0-or-later
 """The shipped reference data of the paper-width run (validation/paper72, workflow/reference):
 a regression test of the analysis chain on real DEM data.
 

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: GPL-2.0-or-later
 """`wetshear render` (OVITO pictures of the DEM), the report's pictures section and the Q/Q0 animation.
 
 The OVITO tests render the real tiny DEM run (tests/conftest.py) and are skipped, with the reason

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: GPL-2.0-or-later
 """`wetshear report RUN` on bad input: exit 2, one line naming the run or file, no traceback,
 no report file created or changed.  The runs are copies of the synthetic run of wf_synthetic.py
 with a damaged or missing calibration stage."""

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: GPL-2.0-or-later
 """The report page as a reader gets it (workflow/report/html.py, numbers.py, lead.py).
 
 ``check_report_html(report_dir)`` parses a real index.html and checks that every image decodes

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: GPL-2.0-or-later
 """A run given by name cannot reach outside the runs root (docs/workflow.md, security).
 
 Scene files are downloaded and shared: a name is one path component of [A-Za-z0-9_.-] not

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: GPL-2.0-or-later
 """One process per stage of a run folder, with real processes (workflow/locks.py).
 
 A run folder whose inputs are present but damaged: every stage command gets past the run

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: GPL-2.0-or-later
 """Windowed calibration (--t-range): restrict() re-bases a run at the window start, and a fit on
 a late window of a constant-C truth recovers the same C as the whole run."""
 import math

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: GPL-2.0-or-later
 """Units of MODEL.md 2 and their round trips."""
 import math
 

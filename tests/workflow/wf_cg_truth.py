@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: GPL-2.0-or-later
 """A synthetic run whose 'DEM' field is a continuum truth coarse-grained like a real run.
 
 The truth: the full model (3.1), paper convention, C = C_true, from a uniform Q0 with 2 %

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: GPL-2.0-or-later
 """A synthetic run directory whose 'DEM' data is a continuum solution with a known C_liq.
 
 Writes dem/run.json, dem/complete.json, cg/fields.h5 (whole cell, mirrored about x = 0, SI)

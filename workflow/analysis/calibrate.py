@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: GPL-2.0-or-later
 """Calibrate C_liq of the continuum model (MODEL.md 3.1) against a DEM run.
 
 What is fitted, and why: C_liq is found by least squares of the continuum field Q(x, z, t)

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: GPL-2.0-or-later
 """The non-dimensional cell and shear-band parameters of a calibrated DEM run (MODEL.md 2).
 
 Shared by the calibration's continuum set-up (calibrate.ContinuumSetup) and the

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: GPL-2.0-or-later
 """DEM vs continuum comparison metrics (MODEL.md 4.1, 4.2 and 5), non-dimensional units.
 
 Definitions (the keys of metrics.json, docs/workflow.md):

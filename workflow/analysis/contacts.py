@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: GPL-2.0-or-later
 """The wet-contact numbers N_c(z) of one wetshear run (coarse_grain.contacts).
 
 Measured at the cg stage over the last MAX_SNAPSHOTS atoms snapshots after the start of

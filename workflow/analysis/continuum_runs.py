@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: GPL-2.0-or-later
 """The calibrated continuum runs of one DEM run (pipeline stage continuum/calibrated.h5).
 
 Full model (3.1) with the calibrated C_liq at the DEM snapshot times and on a fine time

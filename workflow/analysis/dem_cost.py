@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: GPL-2.0-or-later
 """Projected wall time of a DEM scene on P ranks from measured rates (docs/scenes.md, "Cost of the
 paper's own settings").  An extrapolation: only 1 and 2 ranks are measured.
 

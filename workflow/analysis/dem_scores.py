@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: GPL-2.0-or-later
 """Scores of one DEM run for the DEM's speed-accuracy trade (docs/scenes.md, "The DEM's
 speed-accuracy trade"; the grouping and decisions are in workflow.analysis.dem_settings).
 

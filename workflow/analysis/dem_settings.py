@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: GPL-2.0-or-later
 """The DEM's speed-accuracy trade: group scored DEM runs by setting, measure the seed spread, and
 decide which settings change the results (pure functions on score tables; the scores of one run
 come from workflow.analysis.dem_scores; docs/scenes.md, "The DEM's speed-accuracy trade").

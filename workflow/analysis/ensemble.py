@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: GPL-2.0-or-later
 """Seed ensembles of C_liq (issue 12, section 3; docs/workflow.md "Seeds and ensembles").
 
 ``aggregate({run: calibration.json dict})``: per estimator (field, drain, xc, micro) the per-run

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: GPL-2.0-or-later
 """Load what the validation needs from one DEM run, converted to non-dimensional units.
 
 Inputs (SI, see workflow/layout.py): dem/run.json (scene values), cg/fields.h5 (coarse-grained

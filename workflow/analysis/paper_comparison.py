@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: GPL-2.0-or-later
 """A paper-width DEM run against the paper's own numbers (Roy et al. 2021; MODEL.md 5, 6).
 
 What is compared (metrics.json ``paper_comparison``, docs/workflow.md):

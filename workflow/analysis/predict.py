@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: GPL-2.0-or-later
 """Pick the cheapest modelling tier whose measured error is within a tolerance ("model only
 what a scene requires").  Works on a study.json (workflow.analysis.study)."""
 from __future__ import annotations

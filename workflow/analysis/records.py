@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: GPL-2.0-or-later
 """Typed records of the files one stage writes and later stages read.
 
 - RunRecord: the fields of dem/run.json the analysis needs (SI; written by

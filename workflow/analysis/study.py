@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: GPL-2.0-or-later
 """Speed-accuracy study of every modelling tier on one calibrated DEM run.
 
 Every continuum tier solves the calibrated problem (C_liq, gdot(x, z) of calibration.json)

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: GPL-2.0-or-later
 """Restrict a DEM run to a window of shear time, to test whether C_liq is constant in time
 (docs/workflow.md, "Is C_liq constant?").
 

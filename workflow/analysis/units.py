@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: GPL-2.0-or-later
 """SI <-> non-dimensional units of the continuum model (MODEL.md section 2).
 
 Lengths are scaled by the particle diameter d_p, time by the shear rate at the initial

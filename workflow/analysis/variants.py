@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: GPL-2.0-or-later
 """Beyond the paper: the two causes it names for its DEM-continuum gap, as options.
 
 1. C_liq(depth): C(z) = C_1 n(z), n(z) = N_c(z) / <N_c> the wet-contact number (liquid bridges

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: GPL-2.0-or-later
 """`python -m workflow.cli`: the `wetshear` command."""
 import sys
 

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: GPL-2.0-or-later
 """`wetshear analytic drift|diffusion`: analytical split solutions of the simplified model.
 
 drift: characteristics in closed form (Ei); diffusion: heat-kernel convolution in xi (6.1).

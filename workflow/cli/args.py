@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: GPL-2.0-or-later
 """Option parsing shared by the `wetshear` commands: lists of numbers, output times, pairs,
 positive values, the shear-rate convention.  Every bad value is a UserError naming the option."""
 from __future__ import annotations

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: GPL-2.0-or-later
 """`wetshear calibrate RUN`: least-squares C_liq of the continuum model against the DEM run
 (calibrate/calibration.json; needs cg/fit.json).  The calibrated runs are the next stage,
 `wetshear continuum RUN`."""

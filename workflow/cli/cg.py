@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: GPL-2.0-or-later
 """`wetshear cg`: coarse-grain LIGGGHTS dumps into an HDF5 field file (+ XDMF).
 
     wetshear cg --atoms GLOB [--bridges GLOB] --out FILE.h5 [--width W] [--grid NX,NZ]

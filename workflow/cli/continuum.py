@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: GPL-2.0-or-later
 """`wetshear continuum`: the continuum stage of a run, or the standalone solver.
 
     wetshear continuum RUN     the calibrated continuum runs of a run directory or scene name

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: GPL-2.0-or-later
 """`wetshear dem run SCENE [--np N] [--resume] [--force]`: a split-bottom scene on LIGGGHTS
 (and `dem export` / `dem adopt`: one plain deck of a scene, workflow/cli/dem_deck.py)."""
 from __future__ import annotations

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: GPL-2.0-or-later
 """`wetshear dem export SCENE --out DIR` and `wetshear dem adopt DIR NAME` (sub-actions of `dem`).
 
 export: the scene as one plain LIGGGHTS deck in DIR (workflow/dem/export.py); adopt: a folder

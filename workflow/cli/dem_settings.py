@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: GPL-2.0-or-later
 """`wetshear dem-settings RUN [RUN ...]`: the DEM's speed-accuracy trade over scored DEM runs
 (each run needs its cg, fit and calibrate stages): the seed spread of the baseline setting, each
 other setting's difference from the finest one, and dem_settings.json for

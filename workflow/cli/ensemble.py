@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: GPL-2.0-or-later
 """`wetshear ensemble SCENE --seeds 1,2,3`: aggregate the calibrations of the seed runs
 runs/SCENE-sN (each calibrated by `wetshear calibrate`) into runs/SCENE-ensemble/ensemble.json:
 per estimator the mean, standard error and spread over seeds beside the per-run fit errors

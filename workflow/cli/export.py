@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: GPL-2.0-or-later
 """`wetshear export RUN DEST`: ship a finished run's reference data (workflow/reference/export.py):
 float32 compressed fields, fit, calibration, metrics, DEM records, timings, report figures,
 README.md and export.json, after checking that the float32 fields reproduce the fit and the

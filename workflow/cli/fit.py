@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: GPL-2.0-or-later
 """`wetshear fit`: erf fits of v_y(x) at each height -> W(z), then (W_top, H, alpha) of (2.1).
 
     wetshear fit FILE.h5 [--json] [--out FIT.json]

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: GPL-2.0-or-later
 """The `wetshear` command line: a thin dispatcher over one module per command.
 
 Each command module defines ``add_arguments(parser)`` and ``run(args) -> int``.  Bad input is

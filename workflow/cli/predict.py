@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: GPL-2.0-or-later
 """`wetshear predict --tolerance P --quantity x_c|phi|profile [RUN | --study FILE]`:
 the cheapest tier of a measured speed-accuracy study whose error is within P.
 `wetshear predict --dem-settings FILE --tolerance P [--quantity C_liq]`: the cheapest DEM setting

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: GPL-2.0-or-later
 """`wetshear reference-report [SCENE]`: rebuild a scene's report and metrics from its shipped
 reference data (validation/SCENE, no DEM) into runs/SCENE/report/ (workflow/reference/rebuild.py)."""
 from __future__ import annotations

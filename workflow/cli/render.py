@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: GPL-2.0-or-later
 """`wetshear render RUN`: a picture of one DEM snapshot (PNG), or with --movie the shear as a GIF/MP4,
 rendered headless with OVITO (optional extra: `make viz` or `pip install .[viz]`).
 

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: GPL-2.0-or-later
 """`wetshear report RUN`: the validation report runs/S/report/index.html + metrics.json + PNGs
 (needs the calibration and calibrated continuum runs; the study and variants when present)."""
 from __future__ import annotations

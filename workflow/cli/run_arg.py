@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: GPL-2.0-or-later
 """Resolve the RUN argument of the workflow commands: a run directory or a scene name."""
 from __future__ import annotations
 

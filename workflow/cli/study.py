@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: GPL-2.0-or-later
 """`wetshear study RUN`: cost and error of every modelling tier on a calibrated run
 (continuum/study.json; needs calibrate/calibration.json)."""
 from __future__ import annotations

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: GPL-2.0-or-later
 """`wetshear variants RUN`: calibrate and score the beyond-the-paper variants (C_liq(depth),
 gravity flux) against the DEM run (continuum/variants.json; needs calibrate/calibration.json).
 Default off: the report's main comparison always uses the baseline (docs/workflow.md)."""

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: GPL-2.0-or-later
 """Adopt a finished exported deck as a run: `wetshear dem adopt DIR NAME`.
 
 DIR is a folder `wetshear dem export` wrote (workflow/dem/export.py) in which the deck ran to the

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: GPL-2.0-or-later
 """Render a `Scene` into LIGGGHTS input files (templates in dem_inputs/templates).
 
 A run is a sequence of chunks, each one LIGGGHTS process: chunk 0 builds the cell and inserts

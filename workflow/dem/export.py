@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: GPL-2.0-or-later
 """A scene as one plain LIGGGHTS deck: `wetshear dem export SCENE --out DIR`.
 
 DIR gets everything a LIGGGHTS user (or a cluster node without the Python tooling) needs:

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: GPL-2.0-or-later
 """What `wetshear dem run SCENE --check` checks, and every real run before its folder is
 written (docs/scenes.md, "Checks before a run"): that LIGGGHTS will accept the run, that the
 run is the one the scene asks for, and that it fits the machine.

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: GPL-2.0-or-later
 """How many MPI ranks, and how fast the DEM is going (the machine may be shared).
 
 ``auto_ranks``: the default of `wetshear dem run --np auto` (and of `make ... NP=auto`): the

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: GPL-2.0-or-later
 """Run a scene on LIGGGHTS with mpirun, chunk by chunk, with checkpoints and --resume.
 
 Each chunk (workflow.dem.deck.plan_chunks) is one `mpirun -np N liggghts` process that starts

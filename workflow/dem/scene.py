@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: GPL-2.0-or-later
 """Split-bottom shear cell scenes: TOML file -> validated `Scene` in SI units.
 
 A scene file has the sections below; every key names its unit (``_m``, ``_s``, ``_kg_m3``,

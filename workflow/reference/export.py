@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: GPL-2.0-or-later
 """`wetshear export RUN DEST`: a finished run's reference data, shipped in the repository.
 
 DEST (validation/SCENE) receives: fields.h5 (workflow.reference.fields: float32, gzip), the

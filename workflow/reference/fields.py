@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: GPL-2.0-or-later
 """The shipped copy of a run's coarse-grained fields: float32, gzip-compressed HDF5.
 
 Every (nt, nz, nx) field is stored as float32 (7 significant digits: the CG noise of Q is a

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: GPL-2.0-or-later
 """How a shipped run was made, from its own records: the code commit, the commands, the
 machine, the wall times (for validation/SCENE/README.md)."""
 from __future__ import annotations

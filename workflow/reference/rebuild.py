@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: GPL-2.0-or-later
 """`wetshear reference-report`: a scene's report and metrics rebuilt from its shipped data alone.
 
 The shipped files (validation/SCENE/, workflow.reference.export), once they match the SHA-256

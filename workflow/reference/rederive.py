@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: GPL-2.0-or-later
 """Re-derive a run's fit.json and calibration.json from its (shipped) fields, and compare.
 
 The settings are the ones the originals record: fit.json's z0, deconvolved and band_fit_z_min

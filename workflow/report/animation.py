@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: GPL-2.0-or-later
 """The fields in motion: an animation of Q/Q0(x, z, t), DEM (cg/fields.h5) beside the calibrated
 continuum (continuum/calibrated.h5, regridded onto the DEM's CG grid), one frame per CG window,
 with the peak positions x_c (MODEL.md 4) of both at the comparison heights, so the migration of

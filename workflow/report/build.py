@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: GPL-2.0-or-later
 """The validation report of one run: runs/S/report/index.html + metrics.json + *.png.
 
 Orchestration only: load the stage outputs, compare the calibrated continuum run with the DEM,

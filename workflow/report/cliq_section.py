@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: GPL-2.0-or-later
 """The report's "C_liq" section (issue 12; docs/workflow.md "C_liq estimators", "Is C_liq constant?").
 
 Two figures from calibration.json (and ensemble.json of the scene's seed runs when it exists):

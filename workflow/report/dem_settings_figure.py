@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: GPL-2.0-or-later
 """Figure of the DEM's speed-accuracy trade (workflow.analysis.dem_settings): every score against
 the DEM work (particle-steps) per setting, each run a small dot, the setting's mean a marker,
 and the baseline's seed spread (mean +- std, and +- 2 std) as horizontal bands; a last panel

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: GPL-2.0-or-later
 """The report's figures (PNG, written atomically and readable; docs/workflow.md lists them).
 
 Every figure function takes the loaded stage outputs and the output path and returns the

@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import html
 import math
+import re
 from pathlib import Path
 
 from workflow.report.numbers import num, pct
@@ -29,12 +30,13 @@ def _mean(vals):
 
 
 def recommendation(doc: dict, run_name: str | None = None) -> dict | None:
-    """The C_liq to take for prediction: the forecast trade's choice (cheapest route within the
-    tolerance, else the most accurate route), its C_liq* (of ``run_name``'s own calibration when it
-    is one of the seeds, else the mean over the seeds), its measured worst error, and the whole-run
-    fit beside it."""
+    """The C_liq to take for prediction: the calibration route of the forecast trade that forecasts
+    best (least worst x_c error over heights and seeds, cross-seed included), its C_liq* (of
+    ``run_name``'s own calibration when it is one of the seeds, else the mean over the seeds), its
+    measured error, the cheapest route within the trade's tolerance, the whole-run fit beside
+    them, and why the two differ (``why``: plain text of why_text)."""
     ch = doc.get("choice") or {}
-    route = ch if ch.get("route") else min(ch.get("candidates") or [{}], key=lambda c: c.get("error", math.inf))
+    route = min(ch.get("candidates") or [{}], key=lambda c: c.get("error", math.inf))
     if not route.get("route"):
         return None
     T, est = route.get("T_s"), route.get("estimator")
@@ -46,11 +48,13 @@ def recommendation(doc: dict, run_name: str | None = None) -> dict | None:
     whole = [r for r in doc.get("whole_run", []) if r["calibrated_on"] == run_name] or doc.get("whole_run", [])
     w = whole[0] if whole else {}
     w_err = max((v for v in (w.get("x_c_error") or {}).values() if _finite(v)), default=None)
-    return {"C_liq": C, "route": route["route"], "T_s": T, "estimator": est, "x_c_error_worst": route.get("error"),
-            "within_tolerance": bool(ch.get("route")), "tolerance": ch.get("tolerance"),
-            "whole_run_C_liq": w.get("C_liq"), "whole_run_x_c_error_worst": w_err,
-            "D_dem_last": w.get("D_dem_last"), "D_forecast_last_whole_run": w.get("D_forecast_last"),
-            "convention": "paper"}
+    rec = {"C_liq": C, "route": route["route"], "T_s": T, "estimator": est, "x_c_error_worst": route.get("error"),
+           "within_tolerance": route.get("error", math.inf) <= (ch.get("tolerance") or 0), "tolerance": ch.get("tolerance"),
+           "cheapest_within_tolerance": ch.get("route"), "whole_run_C_liq": w.get("C_liq"),
+           "whole_run_x_c_error_worst": w_err, "D_dem_last": w.get("D_dem_last"),
+           "D_forecast_last_whole_run": w.get("D_forecast_last"), "convention": "paper"}
+    rec["why"] = html.unescape(re.sub("<[^>]+>", "", why_text(doc, rec)))
+    return rec
 
 
 def why_text(doc: dict, rec: dict) -> str:
@@ -100,11 +104,15 @@ def section_html(doc: dict, rec: dict | None) -> str:
                      + ", ".join(f"{html.escape(k)}: {pct(v)}" for k, v in spread.items() if _finite(v))
                      + "): no forecast of one seed can be judged below that.")
     if rec:
-        words.append(f"<b>For prediction take C<sub>liq</sub>* = {num(rec['C_liq'])}</b> ({html.escape(rec['route'])}; "
-                     f"worst x<sub>c</sub> error {pct(rec['x_c_error_worst'])}, own seeds and cross-seed"
+        words.append(f"<b>For prediction take C<sub>liq</sub>* = {num(rec['C_liq'])}</b> ({html.escape(rec['route'])}, "
+                     f"the route that forecasts best: worst x<sub>c</sub> error {pct(rec['x_c_error_worst'])}, own seeds "
+                     "and cross-seed"
                      + ("" if rec["within_tolerance"] else f", more than the tolerance {pct(rec['tolerance'])}")
                      + f"), not the whole-run fit C<sub>liq</sub>* = {num(rec['whole_run_C_liq'])} (worst error "
                      f"{pct(rec['whole_run_x_c_error_worst'])}).")
+        cheap = rec.get("cheapest_within_tolerance")
+        words.append(f"The cheapest route within {pct(rec['tolerance'])}: {html.escape(cheap)}." if cheap else
+                     f"No route is within {pct(rec['tolerance'])}.")
         words.append(why_text(doc, rec))
     g = doc.get("goal") or {}
     if g:
@@ -149,3 +157,49 @@ def forecast_section(doc: dict | None, rdir: Path, run_name: str | None = None) 
                                      "The lines from short calibrations should follow the DEM points; the last "
                                      "panel shows how the worst error falls (or not) with the DEM length.")],
                    html=section_html(doc, rec))
+
+
+def markdown_table(doc: dict) -> str:
+    """The trade's table for docs/workflow.md (tests/workflow/test_forecast_docs.py keeps the docs'
+    copy equal to the shipped forecast.json): per estimator and T, the worst x_c error of the own
+    seeds, cross-seed and against the seed mean, the C_liq* of each seed's calibration, and the
+    DEM it needs; the whole-run fits and the cheap cell below."""
+    def p(v):
+        return "–" if v is None or not _finite(v) else f"{100 * v:.1f} %"
+
+    full = max((r["dem_cost"]["shear_s"] for r in doc.get("whole_run", [])), default=None)
+    lines = ["| estimator | T (s of shear) | shear used (% of the run) | C* by seed | own seed | cross-seed | "
+             "vs seed mean |", "|---|---|---|---|---|---|---|"]
+    for est in doc["estimators"]:
+        for T in doc["x_c_error"][est]:
+            rows = [r for r in doc["forecasts"] if r["kind"] == "own" and r["estimator"] == est
+                    and r["band"] == "window" and f"{r['T_s']:g}" == T and not r.get("whole_run")]
+            if not rows:
+                continue
+            used = max(r["shear_s_used"] for r in rows)
+            Cs = " / ".join(f"{r['C_liq']:.3g}" for r in sorted(rows, key=lambda r: str(r["target_seed"])))
+            lines.append(f"| {est} | {T} | {100 * used / full:.1f} % | {Cs} | {p(doc['x_c_error'][est][T])} | "
+                         f"{p(doc['cross_seed'][est].get(T))} | {p(doc['vs_mean'][est].get(T))} |")
+    for r in doc.get("whole_run", []):
+        lines.append(f"| field, whole run ({r['calibrated_on']}) | {r['T_s']:.0f} | 100 % | {r['C_liq']:.3g} | "
+                     f"{p(max(v for v in r['x_c_error'].values() if v is not None))} | | |")
+    by = {}
+    for r in doc.get("cheap_cell", []):
+        by.setdefault(r["estimator"], []).append(r)
+    for est, rs in by.items():
+        names = sorted({r["calibrated_on"] for r in rs})
+        Cs = " / ".join(f"{c:.3g}" for c in sorted({r["C_liq"] for r in rs}))
+        lines.append(f"| {est}, cheap cell ({', '.join(names)}, whole runs) | | | {Cs} | "
+                     f"{p(max(r['x_c_error_worst'] for r in rs))} (all seeds) | | |")
+    sp = doc.get("seed_spread") or {}
+    lines.append("")
+    lines.append("Seed spread of x_c(t): " + ", ".join(f"{k}: {p(v)}" for k, v in sp.items()) + "." if sp else
+                 "Seed spread: one seed only.")
+    return "\n".join(lines)
+
+
+if __name__ == "__main__":      # python -m workflow.report.forecast_section FORECAST.json: the docs table
+    import json
+    import sys
+
+    print(markdown_table(json.loads(Path(sys.argv[1]).read_text())))

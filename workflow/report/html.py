@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: GPL-2.0-or-later
 """The report page index.html: self-contained (figures embedded as base64 PNGs, styles inline,
 no scripts), so it renders offline, and written like a paper's results page.
 

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: GPL-2.0-or-later
 """The report's lead paragraph: what the run shows, in words, with its headline numbers.
 
 The headline numbers (also metrics.json's ``headline``): the calibrated C_liq* with its fit

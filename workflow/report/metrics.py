@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: GPL-2.0-or-later
 """metrics.json of one run: the report's numbers (keys: docs/workflow.md, "metrics.json").
 
 Everything non-dimensional (MODEL.md 2) unless the key ends in _m2 or _s; NaN and inf are

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: GPL-2.0-or-later
 """Movie files from RGB frames: GIF (Pillow, one palette shared by all frames so a colour bar keeps
 its colours from frame to frame) and MP4 (H.264 by an ffmpeg: the one on PATH, else the binary
 that the imageio-ffmpeg wheel ships, part of `make viz`).  Both written atomically."""

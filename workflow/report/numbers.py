@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: GPL-2.0-or-later
 """Numbers as the report prints them: three significant digits and a unit, one helper for all.
 
 ``num(3.14159, "s")`` -> ``3.14 s``; ``num(1.234e-6, "m²")`` -> ``1.23 × 10<sup>-6</sup> m²``;

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: GPL-2.0-or-later
 """Report files: written atomically (workflow.atomic) and readable by everyone."""
 from __future__ import annotations
 

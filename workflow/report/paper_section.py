@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: GPL-2.0-or-later
 """The report's "against the paper" section (workflow.analysis.paper_comparison; MODEL.md 5).
 
 Shown for paper-width runs (L = 60 d_p) or when asked (``wetshear report RUN --paper``): three

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: GPL-2.0-or-later
 """The report's pictures section: the DEM as people picture it (the first and the last snapshot side
 by side, rendered with OVITO: workflow/report/render_dem.py) and the fields in motion (the Q/Q0
 animation of DEM and continuum: workflow/report/animation.py).

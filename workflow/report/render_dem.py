@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: GPL-2.0-or-later
 """Pictures of the DEM: one snapshot of the wet shear cell (PNG) or the shear as a movie, rendered
 headless with OVITO's Python module (optional extra ``viz``: `make viz` or `pip install .[viz]`)
 and its Tachyon ray tracer.

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: GPL-2.0-or-later
 """Stage wall times of one run for the report (seconds, this machine).
 
 The pipeline (workflow/pipeline.mk) records each stage's wall time in timings/STAGE.json as

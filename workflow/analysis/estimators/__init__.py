@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: GPL-2.0-or-later
 """Four estimators of C_liq side by side (issue 12 of the project; docs/workflow.md, "C_liq estimators").
 
 - field: the kernel-consistent least-squares fit of the whole coarse-grained field (default);

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: GPL-2.0-or-later
 """drain: the liquid left in the band centre as a function of time.
 
 D(t) = mean of Q/Q0 over the CG points with |x| < W(z)/sqrt(2) (inside the maximum of the

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: GPL-2.0-or-later
 """field: least squares of the whole coarse-grained liquid field (the default calibration).
 
 Q/Q0 of the kernel-consistent continuum prediction (estimators.model) against the DEM's at

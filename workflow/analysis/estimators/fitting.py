@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: GPL-2.0-or-later
 """One-parameter least-squares fit of C_liq with its uncertainty (shared by the estimators).
 
 ``residual(C) -> (nt, m)``: model minus data at every snapshot (rows) and observation

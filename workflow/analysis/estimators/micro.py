@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: GPL-2.0-or-later
 """micro: C_liq from the DEM's own microphysics, no continuum model (coarse_grain.hops).
 
 From the burst stage (dem/dumps/burst/: the shear continued after the main run with dumps

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: GPL-2.0-or-later
 """The continuum prediction every model-based estimator (field, drain, xc) compares with the DEM.
 
 Like with like (issue: the DEM field is a coarse graining): the continuum Q(x, z, t) of the

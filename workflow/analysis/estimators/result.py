@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: GPL-2.0-or-later
 """The common result of every C_liq estimator (workflow.analysis.estimators)."""
 from __future__ import annotations
 

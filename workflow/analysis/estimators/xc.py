@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: GPL-2.0-or-later
 """xc: the paper's procedure - C fitted to the peak trajectories x_c(t) (MODEL.md 4.1, 5).
 
 x_c(t) = int x Qt dx / int Qt dx over the half cell, Qt = max(Q - (1 + eps) Q0_z, 0), at the
