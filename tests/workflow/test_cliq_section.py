@@ -45,3 +45,15 @@ def test_xc_at_t72_grows_like_ln_C(tmp_path):
     sec = cliq_section(json.loads((ROOT / "validation" / "paper72" / "calibration.json").read_text()),
                        tmp_path, None, dem=dem)
     assert "x_c_t72_vs_C" in sec.metrics
+
+
+def test_estimator_at_or_below_zero_is_drawn_as_unresolved(tmp_path):
+    """Friction 0.01 on the demo cell gave micro C* = -1.1e-4 (migration into the band): the
+    report used to end in matplotlib's negative-yerr traceback."""
+    from workflow.report.cliq_section import fig_estimates
+
+    cal = {"estimators": {"field": {"C_liq": 1e-4, "C_liq_err": 1e-5}, "drain": {"C_liq": 1e-4, "C_liq_err": None},
+                          "xc": {"C_liq": 0.2, "C_liq_err": 0.1}, "micro": {"C_liq": -1.1e-4, "C_liq_err": 3e-5}}}
+    ens = {"estimators": {"micro": {"mean": -1e-4, "std": 1e-4, "n": 2}, "field": {"mean": 1e-4, "std": float("nan"), "n": 1}}}
+    out = fig_estimates(cal, ens, tmp_path / "est.png")
+    assert out.stat().st_size > 1000

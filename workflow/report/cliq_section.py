@@ -55,10 +55,18 @@ def fig_estimates(cal: dict, ens: dict | None, out: Path) -> Path:
     est = cal.get("estimators", {})
     for i, n in enumerate(NAMES):
         if n in est:
-            c, e = float(est[n]["C_liq"]), float(est[n].get("C_liq_err") or 0.0)
+            c = est[n].get("C_liq")
+            c = float(c) if c is not None else float("nan")
+            e = est[n].get("C_liq_err")
+            e = abs(float(e)) if e is not None and np.isfinite(float(e)) else 0.0
+            if not (np.isfinite(c) and c > 0):      # migration into the band or none: unresolved, no point
+                ax.annotate(f"{n}: unresolved\n(C* = {c:.2g})", (i, PAPER_C / 30), ha="center", fontsize=7,
+                            color="C0")
+                continue
             ax.errorbar([i - 0.1], [c], yerr=[[min(e, 0.95 * c)], [e]], fmt="o", color="C0", capsize=3,
                         label="this run" if i == 0 else None)
-        if ens and n in ens.get("estimators", {}):
+        if ens and n in ens.get("estimators", {}) and np.isfinite(ens["estimators"][n]["mean"]) \
+                and ens["estimators"][n]["mean"] > 0:
             s = ens["estimators"][n]
             sd = s["std"] if np.isfinite(s["std"]) else 0.0
             ax.errorbar([i + 0.1], [s["mean"]], yerr=[[min(sd, 0.95 * s["mean"])], [sd]], fmt="s", color="C1",
