@@ -32,8 +32,9 @@ NAME_PATTERN = re.compile(r"[A-Za-z0-9_.-]+")
 
 
 def runs_root() -> Path:
-    """Root of all runs: $WETSHEAR_RUNS or <repo>/runs."""
-    return Path(os.environ.get("WETSHEAR_RUNS", ROOT / "runs"))
+    """Root of all runs: $WETSHEAR_RUNS or <repo>/runs (an empty WETSHEAR_RUNS counts as unset,
+    as in the Makefile's $(or $(WETSHEAR_RUNS),runs): never the current directory)."""
+    return Path(os.environ.get("WETSHEAR_RUNS") or ROOT / "runs")
 
 
 def check_name(name, what: str = "scene name") -> str:

@@ -78,3 +78,10 @@ def test_run_dir_accepts_names_inside(tmp_path, monkeypatch):
 def test_reference_report_refuses_unsafe_scene(scene, capsys, tmp_path, monkeypatch):
     monkeypatch.setenv("WETSHEAR_RUNS", str(tmp_path / "runs"))
     refused(capsys, ["reference-report", scene], ["scene name"], tmp_path)
+
+
+def test_empty_runs_root_variable_is_unset(monkeypatch):
+    from workflow import layout
+
+    monkeypatch.setenv("WETSHEAR_RUNS", "")
+    assert layout.runs_root() == layout.ROOT / "runs"
