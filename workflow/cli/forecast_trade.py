@@ -78,6 +78,12 @@ def run(args) -> int:
             + (f" --cheap {args.cheap}" if args.cheap else "")
         write_json(out, doc)
         fig_forecast(doc, fig)
+        ref = out.resolve().parent
+        if (ref / "export.json").exists() or ref.parent == (layout.ROOT / "validation").resolve():
+            # shipped: the files join the directory's manifest (workflow.reference.verify)
+            from workflow.reference.verify import add_files
+            names = [str(q.resolve().relative_to(ref)) for q in (out, fig) if q.resolve().is_relative_to(ref)]
+            add_files(ref, names, scene=ref.name)
     print(f"wetshear forecast-trade: {len(doc['forecasts'])} forecasts in {doc['wall_s']:.3g} s; {doc['choice']['reason']}")
     print(out)
     print(fig)

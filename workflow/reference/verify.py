@@ -67,9 +67,15 @@ def verify(ref: Path) -> dict:
     return man
 
 
-def add_files(ref: Path, names: list[str]) -> dict:
-    """Record (or re-record) ``names`` (paths relative to ``ref``) in its manifest, atomically."""
+def add_files(ref: Path, names: list[str], *, scene: str | None = None) -> dict:
+    """Record (or re-record) ``names`` (paths relative to ``ref``) in its manifest, atomically; a
+    directory without one gets a new manifest of scene ``scene`` (a shipped trade, not a run)."""
     ref = Path(ref)
+    if scene is not None and not (ref / MANIFEST).exists():
+        p = ref / names[0]
+        man = {"scene": scene, "files": [{"name": names[0], "bytes": p.stat().st_size, "sha256": sha256_file(p)}]}
+        with atomic_path(ref / MANIFEST) as tmp:
+            tmp.write_text(dumps(man, indent=2) + "\n")
     man = read_manifest(ref)
     entries = {f["name"]: f for f in man["files"]}
     for name in names:

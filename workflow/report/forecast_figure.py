@@ -61,8 +61,11 @@ def fig_forecast(doc: dict, out: Path) -> Path:
     for r in doc.get("whole_run", []):
         ax.plot([r["T_s"]], [max(v for v in r["x_c_error"].values() if v is not None)], "k*", ms=8)
     ax.set_xscale("log")
-    ticks = sorted({float(T) for by_T in doc["x_c_error"].values() for T in by_T}
-                   | {float(r["T_s"]) for r in doc.get("whole_run", [])})
+    ticks = sorted({float(T) for by_T in doc["x_c_error"].values() for T, v in by_T.items() if v is not None})
+    for w in sorted({float(r["T_s"]) for r in doc.get("whole_run", [])}):
+        if all(abs(w / t - 1) > 0.15 for t in ticks):        # a label of its own unless it sits on a T
+            ticks.append(w)
+    ticks = sorted(ticks)
     ax.set_xticks(ticks, [f"{v:.0f}" for v in ticks], fontsize=7)
     ax.minorticks_off()
     ax.set_xlabel("calibrated on the first T s of shear")
