@@ -6,6 +6,32 @@
 # its last checkpoint (`wetshear dem run --resume`).  Each stage's wall time goes to
 # $(RUN)/timings/STAGE.json and into the report.  docs/workflow.md describes every stage.
 RUNS_ROOT   ?= $(or $(WETSHEAR_RUNS),runs)
+comma       := ,
+# The make variables that reach shell recipes are checked here, once, on their unexpanded text
+# and with make's own text functions (no shell sees them first): scene names against the CLI's
+# rule (workflow/layout.py NAME_PATTERN: letters, digits, '_', '.', '-', not starting with '.'),
+# NP a rank count or auto, RUNS_ROOT a path and the *_FLAGS options free of shell metacharacters.
+# A value that fails stops make with one line before anything runs (tests/workflow/test_pipeline.py).
+_ALNUM := A B C D E F G H I J K L M N O P Q R S T U V W X Y Z a b c d e f g h i j k l m n o p q r s t u v w x y z \
+          0 1 2 3 4 5 6 7 8 9
+# $(call _drop,CHARS,TEXT): TEXT without the characters of the list CHARS
+_drop = $(if $(1),$(call _drop,$(wordlist 2,$(words $(1)),$(1)),$(subst $(firstword $(1)),,$(2))),$(2))
+# $(call _unsafe,VAR,CHARS): what is left of VAR's text (unexpanded, when a user set it) after the
+# alphanumerics and CHARS
+_text = $(if $(filter command line environment environment override override,$(origin $(1))),$(value $(1)),$($(1)))
+_unsafe = $(strip $(call _drop,$(_ALNUM) $(2),$(call _text,$(1))))
+_name_ok = $(and $(if $(call _unsafe,$(1),_ . -),,ok),$(filter 1,$(words $(call _text,$(1)))),$(if $(filter .%,$(call _text,$(1))),,ok))
+ifneq ($(origin SCENE),undefined)
+ifeq ($(call _name_ok,SCENE),)
+$(error SCENE '$(value SCENE)': must be one scene name of letters, digits, '_', '.', '-', not starting with '.')
+endif
+endif
+ifneq ($(call _unsafe,NP,),)
+$(error NP '$(value NP)': must be a number of MPI ranks or auto)
+endif
+$(foreach v,RUNS_ROOT WETSHEAR_RUNS,$(if $(call _unsafe,$(v),_ . - / ~ +),$(error $(v) '$(call _text,$(v))': a path of letters, digits and _ . - / ~ + only)))
+$(foreach v,CG_FLAGS CAL_FLAGS STUDY_FLAGS DEM_SIZES REF_SCENE REPORT_WINDOW DEM_SETTINGS,$(if $(call _unsafe,$(v),_ . - / = : $(comma)),$(error $(v) '$(call _text,$(v))': letters, digits, spaces and _ . - / = : $(comma) only)))
+
 RUN         := $(RUNS_ROOT)/$(SCENE)
 WETSHEAR    := $(PY) -m workflow.cli
 STUDY_FLAGS ?=
@@ -14,10 +40,10 @@ CG_FLAGS    ?=
 
 # $(call timed,STAGE,COMMAND): run COMMAND, record its wall time (atomically) on success.
 define timed
-@mkdir -p $(RUN)/timings
+@mkdir -p '$(RUN)'/timings
 @s=$$(date +%s.%N); $(2) && e=$$(date +%s.%N) && \
-  printf '{"wall_s": %s}\n' "$$(awk "BEGIN{print $$e - $$s}")" > $(RUN)/timings/.$(1).tmp && \
-  mv -f $(RUN)/timings/.$(1).tmp $(RUN)/timings/$(1).json
+  printf '{"wall_s": %s}\n' "$$(awk "BEGIN{print $$e - $$s}")" > '$(RUN)'/timings/.$(1).tmp && \
+  mv -f '$(RUN)'/timings/.$(1).tmp '$(RUN)'/timings/$(1).json
 endef
 
 .PHONY: validate validate-check dem cg fit calibrate continuum study variants report
@@ -38,24 +64,24 @@ report:    validate-check $(RUN)/report/index.html
 # fail early, with one line, on a scene name that is neither a scene file nor an existing run
 validate-check:
 	@test -n "$(SCENE)" || { echo "validate: error: give SCENE=name"; exit 2; }
-	@test -f dem_inputs/scenes/$(SCENE).toml -o -f $(RUN)/dem/complete.json || \
+	@test -f 'dem_inputs/scenes/$(SCENE).toml' -o -f '$(RUN)/dem/complete.json' || \
 	  { echo "validate: error: unknown scene '$(SCENE)': no dem_inputs/scenes/$(SCENE).toml" \
 	    "(scenes: $$(ls dem_inputs/scenes/ 2>/dev/null | sed -n 's/\.toml$$//p' | tr '\n' ' '))"; exit 2; }
 
 $(RUN)/dem/complete.json:
-	$(call timed,dem,$(WETSHEAR) dem run $(SCENE) --np $(NP) --resume)
+	$(call timed,dem,$(WETSHEAR) dem run '$(SCENE)' --np $(NP) --resume)
 
 $(RUN)/cg/fields.h5: $(RUN)/dem/complete.json
-	$(call timed,cg,$(WETSHEAR) cg $(RUN) $(CG_FLAGS))
+	$(call timed,cg,$(WETSHEAR) cg '$(RUN)' $(CG_FLAGS))
 
 $(RUN)/cg/fit.json: $(RUN)/cg/fields.h5
-	$(call timed,fit,$(WETSHEAR) fit $(RUN))
+	$(call timed,fit,$(WETSHEAR) fit '$(RUN)')
 
 $(RUN)/calibrate/calibration.json: $(RUN)/cg/fit.json
-	$(call timed,calibrate,$(WETSHEAR) calibrate $(RUN) $(CAL_FLAGS))
+	$(call timed,calibrate,$(WETSHEAR) calibrate '$(RUN)' $(CAL_FLAGS))
 
 $(RUN)/continuum/calibrated.h5: $(RUN)/calibrate/calibration.json
-	$(call timed,continuum,$(WETSHEAR) continuum $(RUN))
+	$(call timed,continuum,$(WETSHEAR) continuum '$(RUN)')
 
 # Further DEM sizes of the scene, scored as DEM tiers by the study (each gets its own dem, cg and
 # fit stages under $(RUNS_ROOT)/NAME; their wall times land in this run's timings as dem_NAME, ...).
@@ -63,7 +89,6 @@ $(RUN)/continuum/calibrated.h5: $(RUN)/calibrate/calibration.json
 SIZES_demo  := demo_ly4
 DEM_SIZES   ?= $(SIZES_$(SCENE))
 SIZE_FITS   := $(foreach s,$(DEM_SIZES),$(RUNS_ROOT)/$(s)/cg/fit.json)
-comma       := ,
 empty       :=
 space       := $(empty) $(empty)
 DEM_RUNS_FLAG := $(if $(strip $(DEM_SIZES)),--dem-runs $(subst $(space),$(comma),$(strip $(DEM_SIZES))))
@@ -72,13 +97,13 @@ DEM_RUNS_FLAG := $(if $(strip $(DEM_SIZES)),--dem-runs $(subst $(space),$(comma)
 .PRECIOUS: $(RUNS_ROOT)/%/dem/complete.json $(RUNS_ROOT)/%/cg/fields.h5 $(RUNS_ROOT)/%/cg/fit.json
 
 $(RUNS_ROOT)/%/dem/complete.json:
-	$(call timed,dem_$*,$(WETSHEAR) dem run $* --np $(NP) --resume)
+	$(call timed,dem_$*,$(WETSHEAR) dem run '$*' --np $(NP) --resume)
 
 $(RUNS_ROOT)/%/cg/fields.h5: $(RUNS_ROOT)/%/dem/complete.json
-	$(call timed,cg_$*,$(WETSHEAR) cg $(RUNS_ROOT)/$* $(CG_FLAGS))
+	$(call timed,cg_$*,$(WETSHEAR) cg '$(RUNS_ROOT)/$*' $(CG_FLAGS))
 
 $(RUNS_ROOT)/%/cg/fit.json: $(RUNS_ROOT)/%/cg/fields.h5
-	$(call timed,fit_$*,$(WETSHEAR) fit $(RUNS_ROOT)/$*)
+	$(call timed,fit_$*,$(WETSHEAR) fit '$(RUNS_ROOT)/$*')
 
 # The DEM's own speed-accuracy trade (docs/scenes.md) goes into the study and its report when the
 # measured table exists: `make validate SCENE=x DEM_SETTINGS=` leaves it out.
@@ -86,13 +111,13 @@ DEM_SETTINGS ?= validation/dem_settings/dem_settings.json
 DEM_SETTINGS_FLAG := $(if $(wildcard $(DEM_SETTINGS)),--dem-settings $(DEM_SETTINGS))
 
 $(RUN)/continuum/study.json: $(RUN)/continuum/calibrated.h5 $(SIZE_FITS)
-	$(call timed,study,$(WETSHEAR) study $(RUN) $(DEM_RUNS_FLAG) $(DEM_SETTINGS_FLAG) $(STUDY_FLAGS))
+	$(call timed,study,$(WETSHEAR) study '$(RUN)' $(DEM_RUNS_FLAG) $(DEM_SETTINGS_FLAG) $(STUDY_FLAGS))
 
 $(RUN)/continuum/variants.json: $(RUN)/continuum/calibrated.h5
-	$(call timed,variants,$(WETSHEAR) variants $(RUN))
+	$(call timed,variants,$(WETSHEAR) variants '$(RUN)')
 
 $(RUN)/report/index.html: $(RUN)/continuum/study.json $(RUN)/continuum/variants.json
-	$(call timed,report,$(WETSHEAR) report $(RUN))
+	$(call timed,report,$(WETSHEAR) report '$(RUN)')
 
 # The report as a browser shows it: `make check-report SCENE=name` renders $(RUN)/report/index.html
 # in headless Chromium (Debian's `chromium`, installed here on first use, not by `make test`) into
@@ -100,11 +125,11 @@ $(RUN)/report/index.html: $(RUN)/continuum/study.json $(RUN)/continuum/variants.
 REPORT_WINDOW ?= 1200,4000
 .PHONY: check-report
 check-report: validate-check
-	@test -f $(RUN)/report/index.html || \
+	@test -f '$(RUN)'/report/index.html || \
 	  { echo "check-report: error: $(RUN)/report/index.html missing: run make report SCENE=$(SCENE)"; exit 2; }
 	@dpkg -s chromium >/dev/null 2>&1 || { \
 	  echo "apt: installing chromium"; SUDO=$$( [ "$$(id -u)" = 0 ] || echo sudo ); \
 	  $$SUDO apt-get update -qq && DEBIAN_FRONTEND=noninteractive $$SUDO apt-get install -y -qq chromium; }
 	@chromium --headless --no-sandbox --disable-gpu --hide-scrollbars --window-size=$(REPORT_WINDOW) \
-	  --screenshot=$(abspath $(RUN))/report_check.png file://$(abspath $(RUN))/report/index.html 2>/dev/null
+	  --screenshot='$(abspath $(RUN))/report_check.png' 'file://$(abspath $(RUN))/report/index.html' 2>/dev/null
 	@echo "check-report: $(RUN)/report_check.png (window $(REPORT_WINDOW))"

@@ -229,3 +229,17 @@ def test_tiny_pipeline_resumes_after_kill(tiny_run, tmp_path):
     assert r.returncode == 0 and "wetshear" not in r.stdout.replace("validate tiny", "")
     r = make(["continuum", "SCENE=tiny", "NP=1"], root, timeout=120)
     assert r.returncode == 0 and "wetshear" not in r.stdout, r.stdout + r.stderr
+
+
+@pytest.mark.parametrize("var", ["SCENE=x`date>{f}`", "SCENE=x;date>{f}", "SCENE=$(shell date>{f})",
+                                 "SCENE=two words", "SCENE=.hidden", "NP=2;date>{f}",
+                                 "CG_FLAGS=--grid 1,2;date>{f}", "STUDY_FLAGS=--quick`date>{f}`",
+                                 "DEM_SIZES=a$(shell date>{f})", "RUNS_ROOT=/tmp/a;date>{f}"])
+def test_make_refuses_unsafe_variables_before_any_shell(tmp_path, var):
+    """A make variable that reaches a recipe is checked on its unexpanded text: one line, exit 2,
+    and the injected command never runs (the hostile-input probe ran `date` through SCENE)."""
+    flag = tmp_path / "ran"
+    r = make(["validate", var.format(f=flag)], tmp_path / "runs", timeout=60)
+    assert r.returncode == 2, r.stdout[-500:] + r.stderr[-500:]
+    assert len(r.stderr.strip().splitlines()) == 1 and "***" in r.stderr, r.stderr
+    assert not flag.exists()
