@@ -168,7 +168,7 @@ def summarise(rows, skipped, targets, T_list, estimators, spread, base, keys, wh
         if r["kind"] == "own" and r["band"] == "window":
             c = r["dem_cost"]
             cost.setdefault(f"{r['T_s']:g}", {}).setdefault(r["calibrated_on"], c)
-    whole_rows = [r for r in rows if r["whole_run"] and r["kind"] == "own"]
+    whole_rows = [r for r in rows if r["whole_run"] and r["kind"] in ("own", "cross_seed")]
     cheap_rows = [r for r in rows if r["kind"] == "cheap_cell"]
     fig = base.pop("_figure", {})
     first = targets[0][1]
@@ -181,8 +181,9 @@ def summarise(rows, skipped, targets, T_list, estimators, spread, base, keys, wh
            "T_s": [float(T) for T in T_list], "estimators": list(estimators), "heights": keys,
            "x_c_error": table, "cross_seed": cross, "vs_mean": vs_mean, "band_from_whole_run": band_run,
            "seed_spread": spread, "cost": cost,
-           "whole_run": [{k: r[k] for k in ("calibrated_on", "T_s", "C_liq", "C_liq_err", "x_c_error", "phi_error",
-                                            "drain_mean_abs_error", "D_dem_last", "D_forecast_last", "dem_cost")}
+           "whole_run": [{k: r[k] for k in ("kind", "calibrated_on", "target", "T_s", "C_liq", "C_liq_err", "x_c_error",
+                                            "phi_error", "drain_mean_abs_error", "D_dem_last", "D_forecast_last",
+                                            "dem_cost")}
                          for r in whole_rows],
            "cheap_cell": cheap_rows, "forecasts": rows, "skipped": skipped, "figure": figure,
            "definitions": {

@@ -59,7 +59,8 @@ def fig_forecast(doc: dict, out: Path) -> Path:
         if cr:
             ax.plot(*zip(*cr), "s--", color=f"C{i}", label=f"{est}, cross-seed")
     for r in doc.get("whole_run", []):
-        ax.plot([r["T_s"]], [max(v for v in r["x_c_error"].values() if v is not None)], "k*", ms=8)
+        ax.plot([r["T_s"]], [max(v for v in r["x_c_error"].values() if v is not None)],
+                "k*" if r.get("kind", "own") == "own" else "kx", ms=8)
     ax.set_xscale("log")
     ticks = sorted({float(T) for by_T in doc["x_c_error"].values() for T, v in by_T.items() if v is not None})
     for w in sorted({float(r["T_s"]) for r in doc.get("whole_run", [])}):

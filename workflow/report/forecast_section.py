@@ -45,9 +45,12 @@ def recommendation(doc: dict, run_name: str | None = None) -> dict | None:
             and (T is None or math.isclose(r["T_s"], T)) and not r.get("whole_run")]
     own = [r for r in rows if r["calibrated_on"] == run_name]
     C = own[0]["C_liq"] if own else _mean(r["C_liq"] for r in rows)
-    whole = [r for r in doc.get("whole_run", []) if r["calibrated_on"] == run_name] or doc.get("whole_run", [])
+    own_whole = [r for r in doc.get("whole_run", []) if r.get("kind", "own") == "own"]
+    whole = [r for r in own_whole if r["calibrated_on"] == run_name] or own_whole
     w = whole[0] if whole else {}
-    w_err = max((v for v in (w.get("x_c_error") or {}).values() if _finite(v)), default=None)
+    # the whole-run fits' worst error, over the seeds and cross-seed like the routes'
+    w_err = max((v for r in doc.get("whole_run", []) for v in (r.get("x_c_error") or {}).values() if _finite(v)),
+                default=None)
     rec = {"C_liq": C, "route": route["route"], "T_s": T, "estimator": est, "x_c_error_worst": route.get("error"),
            "within_tolerance": route.get("error", math.inf) <= (ch.get("tolerance") or 0), "tolerance": ch.get("tolerance"),
            "cheapest_within_tolerance": ch.get("route"), "whole_run_C_liq": w.get("C_liq"),
@@ -180,9 +183,13 @@ def markdown_table(doc: dict) -> str:
             Cs = " / ".join(f"{r['C_liq']:.3g}" for r in sorted(rows, key=lambda r: str(r["target_seed"])))
             lines.append(f"| {est} | {T} | {100 * used / full:.1f} % | {Cs} | {p(doc['x_c_error'][est][T])} | "
                          f"{p(doc['cross_seed'][est].get(T))} | {p(doc['vs_mean'][est].get(T))} |")
-    for r in doc.get("whole_run", []):
+    whole = doc.get("whole_run", [])
+    for r in [r for r in whole if r.get("kind", "own") == "own"]:
+        cross = [max(v for v in c["x_c_error"].values() if v is not None) for c in whole
+                 if c.get("kind") == "cross_seed" and c["calibrated_on"] == r["calibrated_on"]]
         lines.append(f"| field, whole run ({r['calibrated_on']}) | {r['T_s']:.0f} | 100 % | {r['C_liq']:.3g} | "
-                     f"{p(max(v for v in r['x_c_error'].values() if v is not None))} | | |")
+                     f"{p(max(v for v in r['x_c_error'].values() if v is not None))} | "
+                     f"{p(max(cross)) if cross else ''} | |")
     by = {}
     for r in doc.get("cheap_cell", []):
         by.setdefault(r["estimator"], []).append(r)
