@@ -64,8 +64,14 @@ def lock(path: Path, what: str) -> Lock:
         path.parent.mkdir(parents=True, exist_ok=True)
     except (FileExistsError, NotADirectoryError):
         raise UserError(f"{path.parent}: exists and is not a directory") from None
+    except OSError as exc:          # a read-only or full file system, no permission
+        raise UserError(f"{path.parent}: cannot create the folder ({exc.strerror})") from None
     while True:
-        fd = os.open(path, os.O_RDWR | os.O_CREAT, 0o666)
+        try:
+            fd = os.open(path, os.O_RDWR | os.O_CREAT, 0o666)
+        except OSError as exc:
+            raise UserError(f"{path}: cannot create the lock file ({exc.strerror}); is the runs root "
+                            "writable?") from None
         try:
             fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
         except BlockingIOError:

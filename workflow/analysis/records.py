@@ -197,6 +197,8 @@ class CalibrationRecord:
         """The record of the content ``d`` of the calibration.json ``path`` (named in errors)."""
         vals = {f.name: _field(d, f.name, path) for f in fields(cls)
                 if f.name in d or (f.default is MISSING and f.default_factory is MISSING)}
+        if not _number(d, "C_liq", path) > 0:     # the continuum stages solve with it
+            raise UserError(f"{path}: field 'C_liq' must be > 0, got {d['C_liq']!r}")
         try:
             vals["fit"] = FitResult(**vals["fit"])
             vals["setup"] = SetupRecord(**vals["setup"])

@@ -249,9 +249,13 @@ def load_scene(scene: str) -> Scene:
     """Read, complete with defaults and validate a scene; UserError names file/key/value."""
     path = scene_path(scene)
     try:
-        raw = tomllib.loads(path.read_text())
+        raw = tomllib.loads(path.read_text(encoding="utf-8"))
     except tomllib.TOMLDecodeError as exc:
         raise UserError(f"{path}: not valid TOML: {exc}") from None
+    except UnicodeDecodeError as exc:       # TOML is UTF-8 (a binary file, a latin-1 comment)
+        raise UserError(f"{path}: not UTF-8 text (byte {exc.start}: {exc.reason}); TOML files are UTF-8") from None
+    except OSError as exc:
+        raise UserError(f"{path}: cannot read ({exc.strerror})") from None
     return scene_from_dict(raw, name=path.stem, source=str(path))
 
 
