@@ -65,8 +65,8 @@ void PairBridgeLifeCycle::shareOutAndForm(const LiquidParameters &p, double **x,
     if (b.flags) *b.flags |= LIGGGHTS::ContactModels::CONTACT_COHESION_MODEL;
     debit[b.i] += di;
     newshare[b.i] += 0.5 * Vb;
-    events[b.i][0] += 0.5;
-    if (own_j) { debit[b.j] += dj; newshare[b.j] += 0.5 * Vb; events[b.j][0] += 0.5; }
+    events[b.i][EVENT_FORMED] += 0.5;
+    if (own_j) { debit[b.j] += dj; newshare[b.j] += 0.5 * Vb; events[b.j][EVENT_FORMED] += 0.5; }
   }
 
   // the owned films

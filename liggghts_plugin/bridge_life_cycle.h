@@ -65,8 +65,8 @@ public:
     if (flags) *flags &= ~LIGGGHTS::ContactModels::CONTACT_COHESION_MODEL;
     sums[i][PASS_RELEASED] += 0.5 * Vb;
     seen[i] += 0.5 * Vb;
-    events[i][1] += 0.5;
-    if (own_j) { sums[j][PASS_RELEASED] += 0.5 * Vb; seen[j] += 0.5 * Vb; events[j][1] += 0.5; }
+    events[i][EVENT_RUPTURED] += 0.5;
+    if (own_j) { sums[j][PASS_RELEASED] += 0.5 * Vb; seen[j] += 0.5 * Vb; events[j][EVENT_RUPTURED] += 0.5; }
   }
 
   // this rank saw a rupture or a formation candidate in pass 1

@@ -3,6 +3,7 @@
  * bookkeeping of the liquid/migration model (see the header). */
 #include "liquid_exchange.h"
 #include "liquid_parameters.h"
+#include "plugin_error.h"
 
 #include "atom.h"
 #include "error.h"
@@ -39,17 +40,14 @@ void LiquidExchange::createPerAtomProperties()
       {"liquidPairShare", "scalar", "yes", "no", 1},
       {"liquidWallBridge", "scalar", "yes", "no", 1},
       {"liquidLost", "scalar", "yes", "no", 1},
-      {"liquidBridgeEvents", "vector", "yes", "no", 2},
+      {"liquidBridgeEvents", "vector", "yes", "no", EVENT_COLUMNS},
       {EXCH, "vector", "no", "yes", PASS_NSUMS},
   };
   for (const Spec &s : specs) {
     if (modify->find_fix_property(s.name, "property/atom", s.style, 0, 0, LIQUID_MIGRATION_CALLER, false)) continue;
-    if (modify->find_fix(s.name) >= 0) {
-      char msg[256];
-      snprintf(msg, sizeof msg, "liquid/migration: fix ID %s exists but is not a fix property/atom %s %s",
+    if (modify->find_fix(s.name) >= 0)
+      fail_all(error, FLERR, "liquid/migration: fix ID %s exists but is not a fix property/atom %s %s",
                s.name, s.name, s.style);
-      error->all(FLERR, msg);
-    }
     std::vector<const char *> args = {s.name, "all", "property/atom", s.name, s.style, s.restart, s.ghost, "no"};
     for (int k = 0; k < s.nval; k++) args.push_back("0");
     modify->add_fix((int)args.size(), const_cast<char **>(args.data()));
@@ -67,7 +65,7 @@ void LiquidExchange::findPerAtomProperties()
   pairshare = find("liquidPairShare", "scalar", 0);
   wallshare = find("liquidWallBridge", "scalar", 0);
   lost = find("liquidLost", "scalar", 0);
-  events = find("liquidBridgeEvents", "vector", 2);
+  events = find("liquidBridgeEvents", "vector", EVENT_COLUMNS);
   exch = find(EXCH, "vector", PASS_NSUMS);
   if (film->comm_forward != 1)
     error->all(FLERR, "liquid/migration: fix liquidFilmVolume must communicate to ghosts "
@@ -126,12 +124,9 @@ void LiquidExchange::checkLost(const double *seen, bool stop_on_lost)
   if (stop_on_lost) {
     int nlost_all = 0;
     MPI_Allreduce(&nlost, &nlost_all, 1, MPI_INT, MPI_SUM, world);
-    if (nlost_all > 0) {
-      char msg[256];
-      snprintf(msg, sizeof msg, "liquid/migration: %d particle(s) lost bridge liquid at step " BIGINT_FORMAT
+    if (nlost_all > 0)
+      fail_all(error, FLERR, "liquid/migration: %d particle(s) lost bridge liquid at step " BIGINT_FORMAT
                " (wet pair left the neighbour list before rupture; stopOnLostLiquid = 1)", nlost_all, update->ntimestep);
-      error->all(FLERR, msg);
-    }
   }
 }
 

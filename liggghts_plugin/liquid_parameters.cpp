@@ -2,6 +2,7 @@
 /* wetshear: reading, checking and tabulating the liquid/migration parameters (see the header). */
 #include "liquid_parameters.h"
 #include "bridge_law.h"
+#include "plugin_error.h"
 
 #include "atom.h"
 #include "error.h"
@@ -50,21 +51,16 @@ void read_liquid_parameters(LAMMPS *lmp, LiquidParameters &p)
   Modify *modify = lmp->modify;
   Error *error = lmp->error;
   const char *CALLER = LIQUID_MIGRATION_CALLER;
-  char msg[512];
   auto scalar = [&](const char *name, bool required, double dflt) -> double {
     Fix *f = modify->find_fix_property(name, "property/global", "scalar", 0, 0, CALLER, false);
     if (!f) {
-      if (required) {
-        snprintf(msg, sizeof msg, "liquid/migration: missing fix property/global %s (scalar)", name);
-        error->all(FLERR, msg);
-      }
+      if (required) fail_all(error, FLERR, "liquid/migration: missing fix property/global %s (scalar)", name);
       return dflt;
     }
     return static_cast<FixPropertyGlobal *>(f)->compute_scalar();
   };
   auto invalid = [&](const char *name, double v, const char *rule) {
-    snprintf(msg, sizeof msg, "liquid/migration: invalid %s = %g (%s)", name, v, rule);
-    error->all(FLERR, msg);
+    fail_all(error, FLERR, "liquid/migration: invalid %s = %g (%s)", name, v, rule);
   };
 
   p.surfaceTension = scalar("surfaceTension", true, 0.);
@@ -91,10 +87,9 @@ void read_liquid_parameters(LAMMPS *lmp, LiquidParameters &p)
   p.contactAngle.assign(ntypes + 1, 0.);
   for (int t = 1; t <= ntypes; t++) {
     const double deg = ca->compute_vector(t - 1);
-    if (!(deg >= 0. && deg < 90.)) {
-      snprintf(msg, sizeof msg, "liquid/migration: invalid contactAngle = %g for atom type %d (must be in [0, 90) degrees)", deg, t);
-      error->all(FLERR, msg);
-    }
+    if (!(deg >= 0. && deg < 90.))
+      fail_all(error, FLERR, "liquid/migration: invalid contactAngle = %g for atom type %d (must be in [0, 90) degrees)",
+               deg, t);
     p.contactAngle[t] = deg * M_PI / 180.;
   }
   tabulate_type_pairs(p);
@@ -111,11 +106,9 @@ void check_atom_types(LAMMPS *lmp, const LiquidParameters &p)
     const int tmin = f->min_type(), tmax = f->max_type();
     const int bad = (tmax > ntypes) ? tmax : (tmin < 0) ? tmin : 0;
     if (bad == 0) continue;
-    char msg[512];
-    snprintf(msg, sizeof msg, "liquid/migration: fix %s (%s) uses atom type %d, but contactAngle and the "
+    fail_all(lmp->error, FLERR, "liquid/migration: fix %s (%s) uses atom type %d, but contactAngle and the "
              "other per-type parameters cover atom types 1..%d only (create_box): raise the number of "
              "types in create_box and give contactAngle one value per type", f->id, f->style, bad, ntypes);
-    lmp->error->all(FLERR, msg);
   }
 }
 

@@ -3,6 +3,7 @@
 #include "rupture_range.h"
 #include "bridge_law.h"
 #include "liquid_parameters.h"
+#include "plugin_error.h"
 
 #include "atom.h"
 #include "comm.h"
@@ -50,13 +51,10 @@ void register_rupture_range(LAMMPS *lmp, ::PropertyRegistry &registry, const Liq
       if (strcmp(modify->fix[k]->style, "wall/gran") != 0) continue;
       FixWallGran *fw = dynamic_cast<FixWallGran *>(modify->fix[k]);
       if (fw && !fw->is_mesh_wall() && fw->contact_match("cohesion", "liquid/migration") &&
-          neighbor->skin < skin_needed) {
-        char msg[512];
-        snprintf(msg, sizeof msg, "liquid/migration: primitive fix wall/gran %s only sees particles within the neighbor skin "
-                 "(%g m); wall bridges rupture up to s_c(V_max) = %g m: use a neighbor skin >= %g m",
+          neighbor->skin < skin_needed)
+        fail_all(error, FLERR, "liquid/migration: primitive fix wall/gran %s only sees particles within the neighbor "
+                 "skin (%g m); wall bridges rupture up to s_c(V_max) = %g m: use a neighbor skin >= %g m",
                  modify->fix[k]->id, neighbor->skin, scmax, skin_needed);
-        error->all(FLERR, msg);
-      }
     }
   }
   neighbor->register_contact_dist_factor(cdf);

@@ -36,7 +36,7 @@ void WallBridges::contact(LIGGGHTS::ContactModels::SurfacesCloseData &scdata, bo
         film[i] -= V;
         liquid.wallshare->vector_atom[i] += V;
         liquid.share->vector_atom[i] += V;
-        liquid.events->array_atom[i][0] += 1.;
+        liquid.events->array_atom[i][EVENT_FORMED] += 1.;
       }
     }
     return;
@@ -51,7 +51,7 @@ void WallBridges::contact(LIGGGHTS::ContactModels::SurfacesCloseData &scdata, bo
       liquid.film->vector_atom[i] += Vb;
       liquid.wallshare->vector_atom[i] -= Vb;
       liquid.share->vector_atom[i] -= Vb;
-      liquid.events->array_atom[i][1] += 1.;
+      liquid.events->array_atom[i][EVENT_RUPTURED] += 1.;
     }
     return;
   }
