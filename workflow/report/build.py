@@ -116,6 +116,8 @@ def build_report(run: Path, *, out_dir: Path | None = None, paper: bool | None =
         metrics["paper_comparison"] = extra.metrics
     if fc:
         metrics["forecast"] = fc.metrics
+        # the C_liq to use for prediction, beside the run's own whole-run fit ("C_liq")
+        metrics["C_liq_prediction"] = fc.metrics["recommendation"]
     with report_file(rdir / "metrics.json") as tmp:
         tmp.write_text(dumps(metrics, indent=2) + "\n")  # NaN/inf -> null
     page = render_html(run, metrics, cal, study, variants, figs,

@@ -30,13 +30,16 @@ def _mean(vals):
 
 
 def recommendation(doc: dict, run_name: str | None = None) -> dict | None:
-    """The C_liq to take for prediction: the calibration route of the forecast trade that forecasts
-    best (least worst x_c error over heights and seeds, cross-seed included), its C_liq* (of
+    """The C_liq to take for prediction: the calibration route on the scene's own seeds (first T s)
+    that forecasts best (least worst x_c error over heights and seeds, cross-seed included), its C_liq* (of
     ``run_name``'s own calibration when it is one of the seeds, else the mean over the seeds), its
     measured error, the cheapest route within the trade's tolerance, the whole-run fit beside
     them, and why the two differ (``why``: plain text of why_text)."""
     ch = doc.get("choice") or {}
-    route = min(ch.get("candidates") or [{}], key=lambda c: c.get("error", math.inf))
+    # routes on the scene's own seeds (one C per seed, each measured); a cheap cell's seeds give
+    # several Cs of which none is the scene's own (the section reports them beside)
+    own_routes = [c for c in ch.get("candidates") or [] if c.get("T_s") is not None]
+    route = min(own_routes or [{}], key=lambda c: c.get("error", math.inf))
     if not route.get("route"):
         return None
     T, est = route.get("T_s"), route.get("estimator")
@@ -45,6 +48,7 @@ def recommendation(doc: dict, run_name: str | None = None) -> dict | None:
             and (T is None or math.isclose(r["T_s"], T)) and not r.get("whole_run")]
     own = [r for r in rows if r["calibrated_on"] == run_name]
     C = own[0]["C_liq"] if own else _mean(r["C_liq"] for r in rows)
+    D_route = own[0]["D_forecast_last"] if own else _mean(r["D_forecast_last"] for r in rows)
     own_whole = [r for r in doc.get("whole_run", []) if r.get("kind", "own") == "own"]
     whole = [r for r in own_whole if r["calibrated_on"] == run_name] or own_whole
     w = whole[0] if whole else {}
@@ -55,7 +59,7 @@ def recommendation(doc: dict, run_name: str | None = None) -> dict | None:
            "within_tolerance": route.get("error", math.inf) <= (ch.get("tolerance") or 0), "tolerance": ch.get("tolerance"),
            "cheapest_within_tolerance": ch.get("route"), "whole_run_C_liq": w.get("C_liq"),
            "whole_run_x_c_error_worst": w_err, "D_dem_last": w.get("D_dem_last"),
-           "D_forecast_last_whole_run": w.get("D_forecast_last"), "convention": "paper"}
+           "D_forecast_last_whole_run": w.get("D_forecast_last"), "D_forecast_last": D_route, "convention": "paper"}
     rec["why"] = html.unescape(re.sub("<[^>]+>", "", why_text(doc, rec)))
     return rec
 
@@ -73,7 +77,9 @@ def why_text(doc: dict, rec: dict) -> str:
             "constant-C model keeps draining it towards its steady level; the whole-run fit lowers C to "
             f"match that late band centre (its forecast ends there at {num(rec.get('D_forecast_last_whole_run'))} "
             "Q<sub>0</sub>) and so moves the peak too slowly. The early windows see the drain that moves the "
-            "peak; neither C follows the band centre's late stall.")
+            f"peak, and their C drains the band centre far below the DEM's (to {num(rec.get('D_forecast_last'))} "
+            "Q<sub>0</sub> at the end): neither C follows the band centre's late stall, and only the early one "
+            "follows the peak.")
 
 
 def section_html(doc: dict, rec: dict | None) -> str:
@@ -86,6 +92,8 @@ def section_html(doc: dict, rec: dict | None) -> str:
         head += [f"{e}: own (%)", f"{e}: cross-seed (%)", f"{e}: vs seed mean (%)"]
     rows = []
     for T in doc["x_c_error"][ests[0]]:
+        if all(doc["x_c_error"][e].get(T) is None for e in ests):     # too short for a calibration
+            continue
         costs = doc["cost"].get(T) or {}
         c = max(costs.values(), key=lambda c: c["particle_steps"]) if costs else None
         r = [T, pct(c["particle_steps"] / full) if c and full else "–", num(c["wall_s"]) if c else "–"]
