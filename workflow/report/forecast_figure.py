@@ -71,7 +71,7 @@ def fig_forecast(doc: dict, out: Path) -> Path:
     ax.minorticks_off()
     ax.set_xlabel("calibrated on the first T s of shear")
     ax.set_ylabel("worst x_c error (heights, seeds)")
-    ax.set_title("forecast error against DEM length (* whole run)", fontsize=9)
+    ax.set_title("forecast error against DEM length (whole run: * own, x cross-seed)", fontsize=9)
     ax.legend(fontsize=6)
     with atomic_path(out) as tmp:
         fig.savefig(tmp, dpi=110, format="png")
