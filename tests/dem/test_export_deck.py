@@ -142,3 +142,26 @@ def test_exported_tiny_deck_reproduces_the_runner_and_is_adopted(tiny_run, tmp_p
         assert done[k] == ref[k], k
     r = ws(["cg", "tiny_deck", "--no-progress"], runs)                  # the pipeline takes it
     assert (runs / "tiny_deck" / "cg" / "fields.h5").stat().st_size > 10_000, r.stdout
+
+
+@pytest.mark.parametrize("where", ["../secret.txt", "/etc/hostname", "link.liggghts"])
+def test_adopt_takes_only_the_deck_folders_own_files(tmp_path, where):
+    """deck.json naming a file outside the folder (with its SHA-256 recomputed) or a symlink out of
+    it is refused in one line before anything is written: no copy, no hard link outward."""
+    import hashlib
+
+    runs = tmp_path / "runs"
+    out = tmp_path / "deck"
+    ws(["dem", "export", "tiny", "--out", out], runs)
+    (tmp_path / "secret.txt").write_text("create_atoms 1 single 0 0 0\n")
+    target = tmp_path / "secret.txt" if where != "/etc/hostname" else Path(where)
+    if where == "link.liggghts":
+        (out / where).symlink_to(target)
+    rec = json.loads((out / "deck.json").read_text())
+    rec["glued_file"] = where
+    rec["glued_sha256"] = hashlib.sha256(target.read_text().encode()).hexdigest()
+    (out / "deck.json").write_text(json.dumps(rec))
+    r = ws(["dem", "adopt", out, "t"], runs, check=False)
+    assert r.returncode == 2 and len(r.stderr.splitlines()) == 1, r.stderr
+    assert ("outside the deck folder" in r.stderr) or ("not a regular file" in r.stderr), r.stderr
+    assert not (runs / "t").exists()

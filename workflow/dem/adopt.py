@@ -60,9 +60,22 @@ def read_record(folder: Path) -> tuple[dict, Scene]:
     return rec, scene
 
 
+def _inside(folder: Path, path: Path) -> Path:
+    """``path`` if it is a regular file (not a link) inside ``folder``, else UserError: adopt reads
+    and copies only the deck folder's own files, whatever deck.json names."""
+    path = Path(path)
+    try:
+        path.resolve().relative_to(Path(folder).resolve())
+    except ValueError:
+        raise UserError(f"{path}: outside the deck folder {folder}; adopt takes only the folder's own files") from None
+    if path.is_symlink() or (path.exists() and not path.is_file()):
+        raise UserError(f"{path}: not a regular file (a link or a folder); adopt copies regular files only")
+    return path
+
+
 def _check_unedited(folder: Path, rec: dict) -> None:
     for name, key in ((rec.get("deck", DECK_NAME), "deck_sha256"), (rec.get("glued_file"), "glued_sha256")):
-        path = folder / str(name)
+        path = _inside(folder, folder / str(name))
         if not path.is_file():
             raise UserError(f"{path}: missing")
         if _sha256(path.read_text()) != rec.get(key):
@@ -117,7 +130,9 @@ def _check_dumps(folder: Path, record: dict) -> None:
         raise UserError(f"{missing[0]}: missing ({len(missing)} of the {len(want)} atom dumps of the run are)")
 
 
-def _link_or_copy(src: Path, dst: Path) -> None:
+def _link_or_copy(src: Path, dst: Path, folder: Path) -> None:
+    """A hard link to (or a copy of) ``src``, a regular file inside the deck ``folder``."""
+    _inside(folder, src)
     dst.parent.mkdir(parents=True, exist_ok=True)
     try:
         os.link(src, dst)
@@ -152,6 +167,15 @@ def adopt(folder: Path, name: str, *, logs: list[Path] | None = None, force: boo
     log_path = logs[-1]
     run = rp.run_dir(scene.name)
     _check_dumps(folder, runner.run_record(scene, run, {}, chunks, bounds))
+    # every file adopt will take, checked before anything is written: the folder's own regular
+    # files (no link, nothing outside it, whatever deck.json names), the logs regular files
+    paths = deck_paths()
+    for q in [folder / paths["settled_file"], folder / str(rec["glued_file"]), folder / str(rec.get("deck", DECK_NAME)),
+              *sorted((folder / paths["dumps_dir"]).rglob("*.txt"))]:
+        _inside(folder, q)
+    for log in logs:
+        if Path(log).is_symlink() or not Path(log).is_file():
+            raise UserError(f"{log}: not a regular file (a link or a folder); give the LIGGGHTS log itself")
     with locks.hold(run, "dem"):
         dem = rp.dem_dir(run)
         if dem.exists() and any(p.name != rp.lock_file(run, "dem").name for p in dem.iterdir()):
@@ -162,7 +186,7 @@ def adopt(folder: Path, name: str, *, logs: list[Path] | None = None, force: boo
         settled = folder / deck_paths()["settled_file"]  # checked by _check_dumps
         for d in (rp.dumps_dir(run), rp.logs_dir(run)):
             d.mkdir(parents=True, exist_ok=True)
-        _link_or_copy(settled, rp.settled_file(run))
+        _link_or_copy(settled, rp.settled_file(run), folder)
         state = {"n_free": None}
         runner._set_films(scene, run, state)
         if scene.liquid_mode != "off":
@@ -172,11 +196,13 @@ def adopt(folder: Path, name: str, *, logs: list[Path] | None = None, force: boo
         record = runner.run_record(scene, run, state, chunks, bounds)
         record["scene_file"] = rec.get("scene_file")
         for p in sorted(src_dumps.rglob("*.txt")):
-            _link_or_copy(p, rp.dumps_dir(run) / p.relative_to(src_dumps))
-        _link_or_copy(folder / rec["glued_file"], rp.glued_file(run))
-        _link_or_copy(folder / rec.get("deck", DECK_NAME), rp.dem_dir(run) / DECK_NAME)
+            _link_or_copy(p, rp.dumps_dir(run) / p.relative_to(src_dumps), folder)
+        _link_or_copy(folder / rec["glued_file"], rp.glued_file(run), folder)
+        _link_or_copy(folder / rec.get("deck", DECK_NAME), rp.dem_dir(run) / DECK_NAME, folder)
         for k, log in enumerate(logs):
-            _link_or_copy(log, rp.logs_dir(run) / (f"deck.{k}.log" if len(logs) > 1 else "deck.log"))
+            # the logs the user names may lie anywhere: copied, never linked (checked above)
+            rp.logs_dir(run).mkdir(parents=True, exist_ok=True)
+            shutil.copyfile(log, rp.logs_dir(run) / (f"deck.{k}.log" if len(logs) > 1 else "deck.log"))
         with atomic_path(rp.thermo_file(run)) as tmp:
             np.savetxt(tmp, thermo, fmt="%.17g", header=" ".join(THERMO_COLUMNS))
         s0 = bounds["shear"][0]
