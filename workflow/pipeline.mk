@@ -35,7 +35,11 @@ $(foreach v,CG_FLAGS CAL_FLAGS STUDY_FLAGS DEM_SIZES REF_SCENE REPORT_WINDOW DEM
 RUN         := $(RUNS_ROOT)/$(SCENE)
 WETSHEAR    := $(PY) -m workflow.cli
 STUDY_FLAGS ?=
-CAL_FLAGS   ?=
+# The calibration that forecasts the run, where a measured forecast trade supports it (docs/workflow.md,
+# "How much DEM is enough"): paper72's first 20 s forecast x_c better than its whole run on both seeds
+# and cross-seed (validation/paper72/forecast.json); on the demo cell the two forecast alike.
+CAL_FLAGS_paper72 := --calibrate-until 20
+CAL_FLAGS   ?= $(CAL_FLAGS_$(SCENE))
 CG_FLAGS    ?=
 
 # $(call timed,STAGE,COMMAND): run COMMAND, record its wall time (atomically) on success.

@@ -14,7 +14,8 @@ import numpy as np
 import pytest
 
 from workflow import layout
-from workflow.analysis.forecast import calibrate_until, forecast, run_windows
+from workflow.analysis.forecast import calibrate_until, forecast
+from workflow.analysis.windows import run_windows
 from workflow.analysis.inputs import load
 from workflow.reference.rederive import stage_reference
 
@@ -44,15 +45,16 @@ def cal20(ref_run):
 
 def test_calibration_on_the_whole_run_is_the_pipeline_calibration(ref_run):
     """T = the run's end selects every window and fits W(z) on all of them: the shipped
-    calibration.json's C_liq (the pipeline's `wetshear calibrate`, on the float64 fields) comes
-    back to the float32 check's tolerance (workflow.reference.rederive.TOLERANCES)."""
-    end = float(run_windows(ref_run, load(ref_run)).end_s[-1])
+    calibration.json's whole-run fit (`wetshear calibrate` beside its default, the first 20 s)
+    comes back to the float32 check's tolerance (workflow.reference.rederive.TOLERANCES)."""
+    dem = load(ref_run)
+    end = float(run_windows(ref_run, dem).end_s[-1])
     cal = calibrate_until(ref_run, end, n_boot=0)
     shipped = json.loads((REF / "calibration.json").read_text())
     fit = json.loads((REF / "fit.json").read_text())
-    assert cal.windows == len(shipped["t"]) - 1
+    assert cal.windows == dem.t.size - 1
     assert cal.fit["W_top"] == pytest.approx(fit["W_top"], rel=1e-6)
-    assert cal.C_liq == pytest.approx(shipped["C_liq"], rel=1e-4)
+    assert cal.C_liq == pytest.approx(shipped["C_liq_whole_run"], rel=1e-4)
 
 
 def test_nothing_after_T_enters_the_calibration(ref_run, cal20, tmp_path):
@@ -85,7 +87,23 @@ def test_forecast_conserves_liquid_and_scores_from_t10(ref_run, cal20):
         m = t >= 10.0
         assert e == pytest.approx(np.mean(np.abs(xf[m] - xd[m]) / xd[m]), rel=1e-12)
     # a shorter calibration moves the peak faster than the whole-run one (C falls with T)
-    assert cal20.C_liq > 2 * json.loads((REF / "calibration.json").read_text())["C_liq"]
+    assert cal20.C_liq > 2 * json.loads((REF / "calibration.json").read_text())["C_liq_whole_run"]
+
+
+def test_calibrate_until_is_the_forecast_calibration_with_the_runs_band(ref_run, tmp_path, monkeypatch):
+    """`wetshear calibrate --calibrate-until 20` (paper72's default, workflow/pipeline.mk) is the
+    forecast's calibration on the first 20 s with the whole run's W(z) (band "run"), and the
+    shipped calibration.json holds it."""
+    monkeypatch.setenv("WETSHEAR_RUNS", str(ref_run.parent))
+    from workflow.cli.main import main
+
+    assert main(["calibrate", str(ref_run), "--calibrate-until", "20", "--estimators", "field", "--bootstrap", "0"]) == 0
+    cal = json.loads(layout.calibration_file(ref_run).read_text())
+    fc = calibrate_until(ref_run, 20.0, n_boot=0, band="run")
+    assert cal["until_s"] == 20.0 and cal["C_liq"] == pytest.approx(fc.C_liq, rel=1e-9)
+    shipped = json.loads((REF / "calibration.json").read_text())
+    assert shipped["until_s"] == 20.0 and shipped["C_liq"] == pytest.approx(cal["C_liq"], rel=1e-6)
+    assert shipped["C_liq_whole_run"] < shipped["C_liq"] / 2
 
 
 def test_extrapolation_is_flagged_and_not_scored(ref_run, cal20):
@@ -128,7 +146,7 @@ def copies(tmp_path, monkeypatch, ref_run):
     tampered = tmp_path / "tampered"
     shutil.copytree(REF, tampered)
     cal = tampered / "calibration.json"
-    cal.write_text(cal.read_text().replace('"C_liq": 0.01', '"C_liq": 3.09', 1))
+    cal.write_text(json.dumps({**json.loads(cal.read_text()), "C_liq": 3.099}, indent=2))
     no_manifest = tmp_path / "no_manifest"
     shutil.copytree(REF, no_manifest)
     (no_manifest / "export.json").unlink()

@@ -253,7 +253,7 @@ def calibrate(dem, *, nx: int = 120, nz: int = 48, W_min: float = W_MIN, convent
               initial: str = "dem", profile: str = "auto", c_lo: float = C_RANGE_DEFAULT[0], c_hi: float = C_RANGE_DEFAULT[1], n_s: int = 320,
               n_boot: int = 200, margin: float = SURFACE_MARGIN, smooth: bool = True,
               estimators=("field", "drain", "xc", "micro"), required=(), run_dir=None,
-              t_range=None) -> CalibrationRecord:
+              t_range=None, until_s=None) -> CalibrationRecord:
     """Calibrate C_liq of ``dem`` (workflow.analysis.inputs.DemData); returns the calibration
     record (``.to_json()``: the calibration.json content).
 
@@ -264,7 +264,10 @@ def calibrate(dem, *, nx: int = 120, nz: int = 48, W_min: float = W_MIN, convent
     ``estimators`` (drain, xc, micro) are evaluated beside it; one in ``required`` that cannot
     run (micro without burst dumps) is an error, the others are listed as unavailable.
     ``t_range`` (T0, T1): fit only the snapshots of shear times [T0, T1] s, the continuum starting
-    from the DEM field at T0 (workflow.analysis.time_window; micro is unaffected)."""
+    from the DEM field at T0 (workflow.analysis.time_window; micro is unaffected).
+    ``until_s`` T: fit the CG windows of the first T s of shear (each window's last snapshot <= T,
+    workflow.analysis.windows), the calibration that forecasts the run; the whole run's field fit
+    goes beside it (``C_liq_whole_run``)."""
     from dataclasses import replace as _replace
 
     from workflow.analysis import estimators as est
@@ -277,6 +280,18 @@ def calibrate(dem, *, nx: int = 120, nz: int = 48, W_min: float = W_MIN, convent
     if run_dir is None and dem.paths.get("run_json"):
         from pathlib import Path
         run_dir = Path(dem.paths["run_json"]).parent.parent
+    whole = None
+    if until_s is not None:
+        from pathlib import Path
+
+        from workflow.analysis.windows import until
+        if t_range is not None:
+            raise UserError("give either a time range (--t-range) or --calibrate-until, not both")
+        _, _, t1 = until(Path(run_dir), dem, float(until_s), Path(run_dir).name)
+        whole = calibrate(dem, nx=nx, nz=nz, W_min=W_min, convention=convention, initial=initial, profile=profile,
+                          c_lo=c_lo, c_hi=c_hi, n_s=n_s, n_boot=n_boot, margin=margin, smooth=smooth,
+                          estimators=("field",), run_dir=run_dir)
+        t_range = (0.0, t1)
     smooth_initial = "level"
     if t_range is not None:
         from workflow.analysis.time_window import restrict
@@ -323,4 +338,6 @@ def calibrate(dem, *, nx: int = 120, nz: int = 48, W_min: float = W_MIN, convent
         convention="paper", fit_convention=convention, C_liq_erf=field.C_liq_erf,
         C_liq_err_erf=field.C_liq_err * PAPER_OVER_ERF,
         smoothing=smoothing, estimators={n: r.to_json() for n, r in done.items()},
-        estimators_unavailable=missing, t_range=list(t_range) if t_range is not None else None)
+        estimators_unavailable=missing, t_range=list(t_range) if t_range is not None else None,
+        until_s=float(until_s) if until_s is not None else None,
+        C_liq_whole_run=whole.C_liq if whole else None, C_liq_whole_run_err=whole.C_liq_err if whole else None)

@@ -38,6 +38,7 @@ import numpy as np
 from workflow import layout
 from workflow.analysis.compare import SURFACE_MARGIN, WALL_MARGIN, features, mean_relative_error, row_baseline
 from workflow.analysis.records import CalibrationRecord, read_json
+from workflow.analysis.windows import until
 from workflow.errors import UserError
 
 #: the C_liq estimators a forecast can calibrate with (micro needs burst dumps after the shear:
@@ -49,8 +50,6 @@ SCORE_FROM = 10.0
 #: runs ending before this paper t* are scored over their last three quarters instead
 SHORT_RUN = 40.0
 SHORT_RUN_SKIP = 0.25
-#: CG windows after the initial one that a calibration needs
-MIN_WINDOWS = 2
 
 
 def heights(fill_height_dp: float) -> list[float]:
@@ -63,63 +62,6 @@ def heights(fill_height_dp: float) -> list[float]:
 def height_key(z: float) -> str:
     """Key of a comparison height in the forecast records: 'z=3.6'."""
     return f"z={z:g}"
-
-
-# ---- the windows of the first T seconds ------------------------------------------------------
-@dataclass(frozen=True)
-class Windows:
-    """Shear time (s) of every CG window of a run: its centre and its last snapshot."""
-
-    centre_s: np.ndarray
-    end_s: np.ndarray
-    dump_interval_s: float
-    snapshots: int
-
-
-def run_windows(run: Path, dem) -> Windows:
-    """The CG windows of ``dem`` (workflow.analysis.inputs.DemData of ``run``) in shear time: each
-    window's snapshots are the groups of run.json's dumps that coarse_grain.pipeline averaged
-    (coarse_grain.smoothing.window_groups; the last window may be shorter)."""
-    import h5py
-
-    from coarse_grain.smoothing import window_groups
-
-    rj = read_json(layout.run_json(run), "DEM run description")
-    times = rj.get("dump_times_since_shear_start")
-    if not (isinstance(times, list) and len(times) >= 2):
-        raise UserError(f"{layout.run_json(run)}: field 'dump_times_since_shear_start' missing or shorter than 2")
-    times = np.asarray(times, float)
-    with h5py.File(layout.cg_file(run), "r") as f:
-        n = int(f.attrs.get("window", 1))
-    t_all = np.asarray(dem.raw["t_all_s"], float)
-    t_shear = float(dem.raw["t_shear_s"])
-    groups = window_groups(times.size, n)
-    if len(groups) != t_all.size:
-        raise UserError(f"{layout.cg_file(run)}: {t_all.size} CG windows, but run.json's {times.size} dumps in "
-                        f"windows of {n} make {len(groups)}; coarse-grain the run again (`wetshear cg RUN`)")
-    keep = [int(np.argmin(np.abs(t_all - t))) for t in dem.t_si]
-    centre = np.asarray(dem.t_si, float) - t_shear
-    end = np.array([times[groups[k][-1]] for k in keep])
-    return Windows(centre_s=centre, end_s=end, dump_interval_s=float(times[1] - times[0]), snapshots=n)
-
-
-def windows_until(win: Windows, T_s: float, what: str) -> int:
-    """Index of the last CG window whose last snapshot is at or before T s of shear; UserError
-    when fewer than MIN_WINDOWS windows follow the initial one."""
-    if not (math.isfinite(T_s) and T_s > 0):
-        raise UserError(f"--calibrate-until {T_s:g}: must be > 0 (seconds of shear)")
-    last_end = float(win.end_s[-1])
-    tol = 0.05 * win.dump_interval_s          # dump times sit a round-off of dt below their nominal value
-    if T_s > last_end + tol:
-        raise UserError(f"--calibrate-until {T_s:g}: beyond the run {what} (its last CG window ends at "
-                        f"{last_end:.4g} s of shear)")
-    inside = np.nonzero(win.end_s <= T_s + tol)[0]
-    k = int(inside[-1]) if inside.size else -1
-    if k < MIN_WINDOWS:
-        ends = ", ".join(f"{e:.3g}" for e in win.end_s[1:MIN_WINDOWS + 2])
-        raise UserError(f"--calibrate-until {T_s:g}: {max(k, 0)} CG window(s) of {what} end by then (after the "
-                        f"initial one); a calibration needs >= {MIN_WINDOWS} (windows end at {ends}, ... s of shear)")
-    return k
 
 
 def dem_cost(run: Path, shear_s: float) -> dict:
@@ -193,8 +135,7 @@ def calibrate_until(run: Path, T_s: float, *, estimator: str = "field", n_boot: 
     run = Path(run)
     name = name or run.name
     dem_all = load(run)
-    win = run_windows(run, dem_all)
-    k = windows_until(win, T_s, name)
+    win, k, t1 = until(run, dem_all, T_s, name)
     if band not in BANDS:
         raise UserError(f"band {band!r}: must be one of {', '.join(BANDS)}")
     if band == "window":
@@ -202,7 +143,6 @@ def calibrate_until(run: Path, T_s: float, *, estimator: str = "field", n_boot: 
     else:
         fit = dict(read_json(layout.fit_file(run), "W(z) fit"), source=f"{layout.fit_file(run)} (whole run)")
     dem = load(run, fit=fit, fit_source=fit["source"])
-    t1 = float(dem.scales.time_to_si(dem.t[k]))       # restrict's clock: s since the first window
     cal = calibrate(dem, estimators=(estimator,), required=(estimator,), t_range=(0.0, t1), n_boot=n_boot,
                     run_dir=run)
     est = cal.estimators[estimator]

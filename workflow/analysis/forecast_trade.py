@@ -93,7 +93,7 @@ def trade(targets: list[tuple[Path, str, int]], T_list: list[float], estimators:
             progress(f"forecast-trade: calibrated {name} T = {T:g} s {est} ({band} band): C* = {cal.C_liq:.4g}"
                      + ("" if cal.resolved else f" ({cal.note})"))
     # the whole runs as calibrations too (today's headline C_liq), field estimator
-    from workflow.analysis.forecast import run_windows
+    from workflow.analysis.windows import run_windows
     from workflow.analysis.inputs import load
 
     whole = {}

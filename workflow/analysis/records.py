@@ -181,6 +181,11 @@ class CalibrationRecord:
     estimators: dict = field(default_factory=dict)     # name -> EstimatorResult.to_json()
     estimators_unavailable: dict = field(default_factory=dict)   # name -> why it could not run
     t_range: list | None = None        # [T0, T1] s since shear start of a windowed fit (None: whole run)
+    # --calibrate-until T: C_liq from the CG windows of the first T s of shear (the C that forecasts the
+    # run, docs/workflow.md "How much DEM is enough"); the whole run's field fit beside it
+    until_s: float | None = None
+    C_liq_whole_run: float | None = None
+    C_liq_whole_run_err: float | None = None
 
     def to_json(self) -> dict:
         out = {f.name: getattr(self, f.name) for f in fields(self)}

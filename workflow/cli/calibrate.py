@@ -40,6 +40,10 @@ def add_arguments(p):
                    help="fit only shear times T0..T1 (seconds since shear start), the continuum starting from "
                         "the DEM field at T0; written to calibrate/calibration_tT0-T1.json (the run's "
                         "calibration.json is left alone)")
+    p.add_argument("--calibrate-until", type=float, metavar="T", default=None,
+                   help="fit the CG windows of the first T s of shear (each window's last snapshot <= T), the "
+                        "calibration that forecasts the run (docs/workflow.md, \"How much DEM is enough\"); "
+                        "written to calibration.json with the whole run's field fit beside it (C_liq_whole_run)")
     p.add_argument("--json", action="store_true",
                    help='print {"convention": "paper", "estimators": {NAME: {"C_liq", "C_liq_err", "conditioning", '
                         '...}}} (calibration.json holds the same)')
@@ -71,11 +75,15 @@ def run(args) -> int:
     if args.t_range is not None:
         from workflow.analysis.time_window import parse_range
         t_range = parse_range(args.t_range)
+    if args.calibrate_until is not None and t_range is not None:
+        raise UserError("give either --t-range or --calibrate-until, not both")
+    if args.calibrate_until is not None and not args.calibrate_until > 0:
+        raise UserError(f"--calibrate-until {args.calibrate_until:g}: must be > 0 (seconds of shear)")
     names = parse_names(args.estimators) if args.estimators is not None else list(NAMES)
     cal = calibrate(dem, nx=args.nx, nz=args.nz, convention=args.convention, initial=args.initial,
                     profile=args.profile, c_lo=lo, c_hi=hi, n_boot=args.bootstrap, smooth=not args.no_smooth,
                     estimators=names, required=names if args.estimators is not None else (),
-                    t_range=t_range).to_json()
+                    t_range=t_range, until_s=args.calibrate_until).to_json()
     out_file = layout.calibration_file(run_dir)
     if t_range is not None:
         out_file = out_file.with_name(f"calibration_t{t_range[0]:g}-{t_range[1]:g}.json")
@@ -91,7 +99,9 @@ def run(args) -> int:
         print(f"C_liq* = {cal['C_liq']:.4g} +- {err} (paper convention; erf {cal['C_liq_erf']:.4g}; "
               f"C_liq = {cal['C_liq_m2']:.3g} m^2; {cal['fit']['n_snapshots']} snapshots, rms residual "
               f"{cal['fit']['rms_residual']:.3g} Q0, {'kernel-consistent' if cal['smoothing']['applied'] else 'unsmoothed'})"
-              + ("  WARNING: at the search bound" if cal["fit"]["at_bound"] else ""))
+              + ("  WARNING: at the search bound" if cal["fit"]["at_bound"] else "")
+              + (f"; first {args.calibrate_until:g} s of shear (whole run: {cal['C_liq_whole_run']:.4g})"
+                 if cal.get("until_s") is not None else ""))
         for n, e in cal["estimators"].items():
             cond = ", ".join(f"{k} {v:+.0%}" for k, v in e["conditioning"].items() if v is not None)
             err = "n/a" if e["C_liq_err"] is None else f"{e['C_liq_err']:.2g}"  # None: not estimated (--bootstrap 0)

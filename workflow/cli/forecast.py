@@ -87,7 +87,7 @@ def run(args) -> int:
         else:
             other, oname = target, tname
         if args.until is not None:          # refused before the calibration starts
-            from workflow.analysis.forecast import run_windows
+            from workflow.analysis.windows import run_windows
             from workflow.analysis.inputs import load
             from workflow.analysis.paper_comparison import paper_scales
 

@@ -98,6 +98,8 @@ def rederive_calibration(run: Path, cal_ref: CalibrationRecord) -> dict:
         kw["estimators"] = ("field",)
     if "run_dir" in params:
         kw["run_dir"] = Path(run)
+    if cal_ref.t_range:                 # a calibration on a window (--t-range, --calibrate-until)
+        kw["t_range"] = tuple(cal_ref.t_range)
     return calibrate(load(run), **kw).to_json()
 
 
