@@ -73,10 +73,18 @@ def lead(m: dict, cmp: dict, study: dict | None, ensemble: dict | None, complete
         spread = (f"; over {e['n']} seeds of the scene it is {pm(e['mean'], e['sem'])} (standard error; "
                   f"run-to-run standard deviation {num(e['std'])})")
         hl["C_liq_seeds"] = {k: e.get(k) for k in ("n", "mean", "sem", "std", "min", "max")}
-    words.append("Calibrated on the whole coarse-grained field, the continuum model dQ/dt = C<sub>liq</sub> "
+    until = m.get("C_liq_until_s")
+    where = (f"on the coarse-grained field of the first {num(until, 's')} of shear (the calibration that "
+             "forecasts this run, section \"How much DEM is enough\")" if _finite(until)
+             else "on the whole coarse-grained field")
+    words.append(f"Calibrated {where}, the continuum model dQ/dt = C<sub>liq</sub> "
                  "∇²(γ̇Q) (docs/model.md, section 2, eq. 3.1) needs "
                  f"<b>C<sub>liq</sub>* = {pm(m.get('C_liq'), m.get('C_liq_err'))}</b> "
-                 f"(C<sub>liq</sub> = {num(m.get('C_liq_m2'), 'm²')}; paper convention of eq. 2.2){spread}.")
+                 f"(C<sub>liq</sub> = {num(m.get('C_liq_m2'), 'm²')}; paper convention of eq. 2.2){spread}"
+                 + (f"; fitted to the whole run it would be {pm(m.get('C_liq_whole_run'), m.get('C_liq_whole_run_err'))}"
+                    if _finite(until) and _finite(m.get("C_liq_whole_run")) else "") + ".")
+    if _finite(until):
+        hl["C_liq_until_s"], hl["C_liq_whole_run"] = until, m.get("C_liq_whole_run")
     xe = [v for v in (m.get("x_c_rel_error") or {}).values() if _finite(v)]
     fe = m.get("field_l2_error")
     if xe:
@@ -88,8 +96,9 @@ def lead(m: dict, cmp: dict, study: dict | None, ensemble: dict | None, complete
                      + (f", and its field at the last window by {pct(fe)} of Q<sub>0</sub> (RMS)"
                         if _finite(fe) else "") + ".")
     if forecast and _finite(forecast.get("C_liq")):
-        words.append(f"For prediction, though, take <b>C<sub>liq</sub>* = {num(forecast['C_liq'])}</b> "
-                     f"({numbers_in(forecast['route'])}): it forecasts x<sub>c</sub>(t) of the seeds within "
+        words.append(f"For prediction{'' if _finite(until) else ', though,'} take "
+                     f"<b>C<sub>liq</sub>* = {num(forecast['C_liq'])}</b> "
+                     f"({numbers_in(forecast['route'])}, the route that forecasts best): it forecasts x<sub>c</sub>(t) of the seeds within "
                      f"{pct(forecast['x_c_error_worst'])} (worst height and seed, cross-seed included), the whole-run "
                      f"fit within {pct(forecast['whole_run_x_c_error_worst'])}, because the band centre's late stall "
                      "and re-wetting, which a constant C cannot follow, pull the whole-run fit down (section "

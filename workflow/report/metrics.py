@@ -69,6 +69,9 @@ def build_metrics(run: Path, dem, cal: dict, cmp: dict, cont: dict, times: Stage
         # C_liq is in the paper's (2.2) convention; C_liq_erf the same diffusivity with 1/sqrt(pi)
         "C_liq_convention": cal.get("convention") or cal["setup"]["convention"],
         "C_liq_erf": cal.get("C_liq_erf"), "C_liq_err_erf": cal.get("C_liq_err_erf"),
+        # calibrate --calibrate-until T: C_liq is the fit of the first T s, the whole run's beside it
+        "C_liq_until_s": cal.get("until_s"), "C_liq_whole_run": cal.get("C_liq_whole_run"),
+        "C_liq_whole_run_err": cal.get("C_liq_whole_run_err"),
         "C_liq_estimators": {n: {k: e.get(k) for k in ("C_liq", "C_liq_err", "C_liq_erf", "conditioning")}
                              for n, e in (cal.get("estimators") or {}).items()},
         "calibration_rms_residual": cal["fit"]["rms_residual"],
