@@ -212,3 +212,16 @@ def test_forecast_of_the_tiny_run(tiny_run, tmp_path):
     same = json.loads(ws("forecast", "tiny", "--calibrate-until", "3", "--bootstrap", "20",
                          "--calibrate-on", str(root / "tiny"), "--json"))
     assert same["C_liq"] == own["C_liq"] and same["x_c_error"] == own["x_c_error"]
+
+
+@pytest.mark.parametrize("extra,words", [
+    (["--calibrate-until", "0"], ["must be > 0"]),
+    (["--calibrate-until", "500"], ["beyond the run", "201"]),
+    (["--calibrate-until", "10"], ["needs >= 2"]),
+    (["--calibrate-until", "20", "--t-range", "0,20"], ["either --t-range or --calibrate-until"]),
+])
+def test_calibrate_until_bad_input(capsys, monkeypatch, tmp_path, ref_run, extra, words):
+    root = env_runs(monkeypatch, tmp_path / "runs")
+    run = root / "paper72"
+    shutil.copytree(ref_run, run, symlinks=True)
+    refused(capsys, ["calibrate", "paper72", *extra], words, root)
