@@ -103,7 +103,14 @@ def hold(run: Path, stage: str):
 
 
 def stage_lock(run: Path, stage: str) -> Lock:
-    """Take the lock of ``stage`` in ``run`` and remove the stage's stale temporaries."""
+    """Take the lock of ``stage`` in ``run`` and remove the stage's stale temporaries; a stage
+    folder that is a symbolic link (runs/R/cg -> /elsewhere) is refused: a stage writes only into
+    its own folders, never through a link."""
+    folder = layout.STAGE_DIRS[stage](run)
+    for d in (folder, *[q for q in folder.parents if q != Path(run) and Path(run) in q.parents]):
+        if d.is_symlink():
+            raise UserError(f"{d}: a symbolic link (to {d.resolve()}); a stage writes into its own folder only, "
+                            "not through a link: replace the link by a folder")
     lk = lock(layout.lock_file(run, stage), f"{Path(run)} (stage {stage})")
     files, folders = layout.stage_temp_targets(run, stage)
     remove_stale(files, folders)

@@ -68,3 +68,14 @@ def test_calibration_with_a_bad_C(capsys, staged, value):
     d["C_liq"] = value
     cal.write_text(json.dumps(d))
     refused(capsys, ["continuum", "paper72"], ["calibration.json", "C_liq"], root)
+
+
+def test_symlinked_stage_folder_is_refused(capsys, staged, tmp_path):
+    """runs/R/calibrate -> /elsewhere used to be written through."""
+    root, run = staged
+    elsewhere = tmp_path / "elsewhere"
+    elsewhere.mkdir()
+    shutil.rmtree(layout.calibrate_dir(run), ignore_errors=True)
+    layout.calibrate_dir(run).symlink_to(elsewhere, target_is_directory=True)
+    refused(capsys, ["calibrate", "paper72"], ["symbolic link"], root, elsewhere)
+    assert not any(elsewhere.iterdir())
