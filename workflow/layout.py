@@ -29,6 +29,9 @@ ROOT = Path(__file__).resolve().parent.parent
 
 #: a scene or run name: one path component of these characters, not starting with '.'
 NAME_PATTERN = re.compile(r"[A-Za-z0-9_.-]+")
+#: longest name: a run folder's files add suffixes (NAME-ensemble, forecast_T*_from-NAME.json) to
+#: it within the 255 bytes a file name may have
+NAME_MAX = 100
 
 
 def runs_root() -> Path:
@@ -45,6 +48,9 @@ def check_name(name, what: str = "scene name") -> str:
     if not isinstance(name, str) or not NAME_PATTERN.fullmatch(name) or name.startswith("."):
         raise UserError(f"{what} {name!r}: must be one path component of letters, digits, '_', '.', '-' "
                         "and not start with '.'")
+    if len(name) > NAME_MAX:
+        raise UserError(f"{what} {name[:20]}...: {len(name)} characters, more than {NAME_MAX} (its run folder and "
+                        "files must fit the file system's name limit)")
     return name
 
 

@@ -49,6 +49,8 @@ CASES = [  # id, arguments ("T/" = the test folder), words
     ("types-words", ["--atoms", "T/d/atoms.*.txt", "--out", "T/x.h5", "--types", "a,b"],
      ["--types: expected comma-separated integers"]),
     ("no-match", ["--atoms", "T/d/none.*.txt", "--out", "T/x.h5"], ["no atoms dump files match"]),
+    ("window-beyond-the-dumps", ["--atoms", "T/d/atoms.*.txt", "--out", "T/x.h5", "--window", "1000"],
+     ["--window 1000", "2 atom dumps"]),
     ("unsafe-run-name", [".hidden"], ["'.hidden'"]),
     ("unknown-run", ["norun"], ["no run of scene 'norun'"]),
 ]

@@ -10,6 +10,7 @@ delete what it points to.
 """
 from __future__ import annotations
 
+import shutil
 from pathlib import Path
 
 import pytest
@@ -85,3 +86,16 @@ def test_empty_runs_root_variable_is_unset(monkeypatch):
 
     monkeypatch.setenv("WETSHEAR_RUNS", "")
     assert layout.runs_root() == layout.ROOT / "runs"
+
+
+def test_a_name_longer_than_the_limit_is_refused_before_any_run(tmp_path, monkeypatch, capsys):
+    monkeypatch.setenv("WETSHEAR_RUNS", str(tmp_path / "runs"))
+    scene = tmp_path / ("s" * 150 + ".toml")
+    shutil.copyfile(Path(__file__).resolve().parents[2] / "dem_inputs" / "scenes" / "tiny.toml", scene)
+    refused(capsys, ["dem", "run", str(scene), "--check"], ["150 characters", "more than 100"], tmp_path)
+
+
+def test_runs_root_with_white_space_is_refused_by_the_preflight(tmp_path, monkeypatch, capsys):
+    root = tmp_path / "my runs"
+    monkeypatch.setenv("WETSHEAR_RUNS", str(root))
+    refused(capsys, ["dem", "run", "tiny", "--check"], ["white space"], tmp_path)

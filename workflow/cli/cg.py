@@ -173,6 +173,9 @@ def _run(args, comm, rank) -> int:
     # (coarse_grain reports bad input as FileNotFoundError / DumpFormatError / ValueError)
     with user_errors(FileNotFoundError, ValueError):
         atoms = expand_glob(atoms_glob, "atoms dump")
+        if args.window > len(atoms):
+            raise UserError(f"--window {args.window}: more snapshots per window than the {len(atoms)} atom dumps "
+                            f"({atoms_glob}) hold; give --window <= {len(atoms)}")
         bridges = expand_glob(bridges_glob, "bridges dump") if bridges_glob else None
         if ztop is not None and cfg.zlim is None:
             from dataclasses import replace

@@ -146,6 +146,10 @@ def check(scene: Scene, ranks: int = 1, *, runs_root: Path | None = None) -> tup
                         f"{0.5 * scene.shear_velocity_m_s * dt / d:.3g} d_p per time step, more than half the "
                         f"neighbour skin ({0.5 * skin / d:g} d_p); lower the velocity or the time step")
     _check_rounding(scene)
+    if runs_root is not None and any(c.isspace() for c in str(Path(runs_root).resolve())):
+        # LIGGGHTS' include and dump commands split their arguments at white space
+        raise UserError(f"{runs_root}: the runs root holds white space, which LIGGGHTS' include and dump "
+                        "commands cannot take; set WETSHEAR_RUNS to a path without spaces")
     chunks = deck.plan_chunks(scene)
     steps = chunks[-1].step1
     disk = _disk_bytes(scene, chunks, n)
