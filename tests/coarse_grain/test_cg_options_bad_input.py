@@ -49,8 +49,6 @@ CASES = [  # id, arguments ("T/" = the test folder), words
     ("types-words", ["--atoms", "T/d/atoms.*.txt", "--out", "T/x.h5", "--types", "a,b"],
      ["--types: expected comma-separated integers"]),
     ("no-match", ["--atoms", "T/d/none.*.txt", "--out", "T/x.h5"], ["no atoms dump files match"]),
-    ("window-beyond-the-dumps", ["--atoms", "T/d/atoms.*.txt", "--out", "T/x.h5", "--window", "1000"],
-     ["--window 1000", "2 atom dumps"]),
     ("unsafe-run-name", [".hidden"], ["'.hidden'"]),
     ("unknown-run", ["norun"], ["no run of scene 'norun'"]),
 ]
@@ -62,3 +60,13 @@ def test_cg_refuses(dumps, capsys, case):
     args = [a.replace("T/", str(dumps) + "/") for a in args]
     words = [w.replace("T/", str(dumps) + "/") for w in words]
     refused(capsys, ["cg", *args, "--no-progress"], words, dumps)
+
+
+def test_window_beyond_the_dumps_says_how_many_it_averaged(dumps, capsys):
+    """`cg --window 1000` on 2 snapshots used to report "1 windows of 1000 snapshots"."""
+    from workflow.cli.main import main
+
+    capsys.readouterr()
+    assert main(["cg", "--atoms", f"{dumps}/d/atoms.*.txt", "--out", f"{dumps}/x.h5", "--window", "1000"]) == 0
+    out = capsys.readouterr().out
+    assert "1 windows of up to 2 of the 2 snapshots" in out and "1000 snapshots" not in out, out

@@ -173,9 +173,6 @@ def _run(args, comm, rank) -> int:
     # (coarse_grain reports bad input as FileNotFoundError / DumpFormatError / ValueError)
     with user_errors(FileNotFoundError, ValueError):
         atoms = expand_glob(atoms_glob, "atoms dump")
-        if args.window > len(atoms):
-            raise UserError(f"--window {args.window}: more snapshots per window than the {len(atoms)} atom dumps "
-                            f"({atoms_glob}) hold; give --window <= {len(atoms)}")
         bridges = expand_glob(bridges_glob, "bridges dump") if bridges_glob else None
         if ztop is not None and cfg.zlim is None:
             from dataclasses import replace
@@ -226,7 +223,9 @@ def _run(args, comm, rank) -> int:
     if args.json:
         print(dumps(summary))
     else:
-        print(f"wetshear cg: wrote {out}: {nt} windows of {cfg.window} snapshots, "
+        per = (f"{cfg.window} snapshots" if len(atoms) % cfg.window == 0 and len(atoms) >= cfg.window else
+               f"up to {min(cfg.window, len(atoms))} of the {len(atoms)} snapshots")   # the last window may be shorter
+        print(f"wetshear cg: wrote {out}: {nt} windows of {per}, "
               f"{grid.nx} x {grid.nz} cells, w = {summary['kernel_width']:.4g}, {liquid}")
     sys.stdout.flush()
     return 0
