@@ -97,7 +97,7 @@ def test_real_run_refused_before_the_folder_is_written(tmp_path, monkeypatch, ca
 @pytest.mark.parametrize("name", ["tiny", "demo", "paper72", "paper"])
 def test_shipped_scenes_pass_and_print_the_estimate(monkeypatch, capsys, tmp_path, name):
     env_runs(monkeypatch, tmp_path / "runs")
-    assert main(["dem", "run", name, "--check"]) == 0
+    assert main(["dem", "run", name, "--check", "--np", "1"]) == 0   # --np auto would follow the load
     out, err = capsys.readouterr()
     est = [l for l in out.splitlines() if "estimate:" in l]
     assert len(est) == 1 and "particles" in est[0] and "steps" in est[0] and "memory" in est[0] \
@@ -116,6 +116,6 @@ def test_cost_warning(tmp_path, monkeypatch, capsys):
     scene.write_text(_edit(("shear_duration_s = 6.0", "shear_duration_s = 20000.0"),
                            ("dump_interval_s = 0.2", "dump_interval_s = 20.0"),
                            ("checkpoint_interval_s = 1.0", "checkpoint_interval_s = 100.0")))
-    assert main(["dem", "run", str(scene), "--check"]) == 0
+    assert main(["dem", "run", str(scene), "--check", "--np", "1"]) == 0   # --np auto would follow the load
     out, err = capsys.readouterr()
     assert "would take ~" in err and " h on 1 rank" in err, err

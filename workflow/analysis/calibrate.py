@@ -314,6 +314,21 @@ def calibrate(dem, *, nx: int = 120, nz: int = 48, W_min: float = W_MIN, convent
     done = {"field": field, **done}
     k = ctx.to_paper
     fit = FitResult(**{**f, **{key: f[key] * k for key in ("C", "C_err", "C_err_jacobian", "C_err_bootstrap")}})
+    # migration into the band (or none) is a result: the model's drift only drains the band, so a
+    # field fit pinned at the lower bound then has no C_liq to give (docs/workflow.md, "Calibration")
+    from workflow.analysis.estimators import drain as _drain
+    from workflow.analysis.estimators.result import Unavailable
+    try:
+        mig = _drain.direction(_drain.curve(dem.Q, _drain.region(ctx), dem.Q0))
+    except Unavailable as exc:
+        mig = {"direction": "none", "note": str(exc)}
+    low = f["at_bound"] and f["C"] <= c_lo * 1.02
+    resolved = mig["direction"] == "outward" and not low and fit.C > 0
+    why = {"inward": "migrates into the band", "none": "does not measurably leave the band"}.get(mig["direction"])
+    note = ("" if resolved else
+            f"C_liq unresolved: the DEM's liquid {why} ({mig.get('note', '')}), which the model's drift (it only "
+            "drains the band) cannot describe" if why else
+            f"C_liq unresolved: the field fit stops at its lower bound {c_lo:g}")
     sc = dem.scales
     what = ("continuum coarse-grained with the CG kernel and averaged over each CG window's dumps"
             if ctx.smooth else "continuum regridded on the CG points (no smoothing)")
@@ -340,4 +355,5 @@ def calibrate(dem, *, nx: int = 120, nz: int = 48, W_min: float = W_MIN, convent
         smoothing=smoothing, estimators={n: r.to_json() for n, r in done.items()},
         estimators_unavailable=missing, t_range=list(t_range) if t_range is not None else None,
         until_s=float(until_s) if until_s is not None else None,
-        C_liq_whole_run=whole.C_liq if whole else None, C_liq_whole_run_err=whole.C_liq_err if whole else None)
+        C_liq_whole_run=whole.C_liq if whole else None, C_liq_whole_run_err=whole.C_liq_err if whole else None,
+        migration=mig, C_liq_resolved=bool(resolved), C_liq_note=note)

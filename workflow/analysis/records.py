@@ -186,6 +186,11 @@ class CalibrationRecord:
     until_s: float | None = None
     C_liq_whole_run: float | None = None
     C_liq_whole_run_err: float | None = None
+    # which way the DEM's liquid migrates (estimators.drain.direction of the band-centre Q/Q0), and
+    # whether C_liq is resolved: a field fit at the lower bound with migration inward or none is not
+    migration: dict = field(default_factory=dict)
+    C_liq_resolved: bool | None = None
+    C_liq_note: str = ""
 
     def to_json(self) -> dict:
         out = {f.name: getattr(self, f.name) for f in fields(self)}

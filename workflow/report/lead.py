@@ -85,6 +85,9 @@ def lead(m: dict, cmp: dict, study: dict | None, ensemble: dict | None, complete
                     if _finite(until) and _finite(m.get("C_liq_whole_run")) else "") + ".")
     if _finite(until):
         hl["C_liq_until_s"], hl["C_liq_whole_run"] = until, m.get("C_liq_whole_run")
+    if m.get("C_liq_resolved") is False:          # migration into the band, or none: a result
+        words.append(f"<b>That C<sub>liq</sub> is not resolved</b>: {numbers_in(m.get('C_liq_note') or '')}.")
+        hl["C_liq_resolved"], hl["migration"] = False, m.get("migration")
     xe = [v for v in (m.get("x_c_rel_error") or {}).values() if _finite(v)]
     fe = m.get("field_l2_error")
     if xe:

@@ -72,6 +72,9 @@ def build_metrics(run: Path, dem, cal: dict, cmp: dict, cont: dict, times: Stage
         # calibrate --calibrate-until T: C_liq is the fit of the first T s, the whole run's beside it
         "C_liq_until_s": cal.get("until_s"), "C_liq_whole_run": cal.get("C_liq_whole_run"),
         "C_liq_whole_run_err": cal.get("C_liq_whole_run_err"),
+        # which way the liquid migrates (outward: the band drains), and whether C_liq is resolved
+        "migration": cal.get("migration") or {}, "C_liq_resolved": cal.get("C_liq_resolved"),
+        "C_liq_note": cal.get("C_liq_note") or "",
         "C_liq_estimators": {n: {k: e.get(k) for k in ("C_liq", "C_liq_err", "C_liq_erf", "conditioning")}
                              for n, e in (cal.get("estimators") or {}).items()},
         "calibration_rms_residual": cal["fit"]["rms_residual"],

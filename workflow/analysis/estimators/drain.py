@@ -36,6 +36,30 @@ def rate_resolved(D_model) -> tuple[bool, float]:
     return frac <= FIRST_WINDOW_FRACTION_MAX, frac
 
 
+#: the band-centre change that counts as migration: this many times the window-to-window scatter
+DIRECTION_SIGMAS = 3.0
+
+
+def direction(D) -> dict:
+    """Which way the DEM's liquid migrates, from its band-centre liquid D(t) (Q/Q0 of each CG
+    window, the first one the initial state): "outward" (the band drains, as the model's drift
+    does, docs/model.md section 2), "inward" (it wets: the model has no C_liq for that) or "none"
+    (no change beyond DIRECTION_SIGMAS times the scatter).  The change is the mean of the last
+    quarter of the windows minus the first; the scatter the standard deviation of the
+    window-to-window differences over sqrt(2)."""
+    D = np.asarray(D, float)
+    if D.size < 3 or not np.all(np.isfinite(D)):
+        return {"direction": "none", "change": None, "noise": None, "D_first": None, "D_last": None,
+                "note": "fewer than 3 windows: no direction"}
+    last = D[-max(1, D.size // 4):].mean()
+    change = float(last - D[0])
+    noise = float(np.std(np.diff(D[1:]), ddof=1) / math.sqrt(2)) if D.size > 3 else 0.0
+    way = ("outward" if change < -DIRECTION_SIGMAS * noise else "inward" if change > DIRECTION_SIGMAS * noise
+           else "none")
+    return {"direction": way, "change": change, "noise": noise, "D_first": float(D[0]), "D_last": float(last),
+            "note": f"band-centre Q/Q0 from {D[0]:.3g} to {last:.3g} (last quarter), scatter {noise:.2g}"}
+
+
 def region(ctx, factor: float = 1.0) -> np.ndarray:
     """(nz, nx) mask of the band centre on the DEM grid."""
     dem = ctx.dem
