@@ -7,8 +7,9 @@ from dataclasses import dataclass, field
 
 from workflow.atomic import json_safe
 
-#: default search range of C_liq* (paper convention): the paper-width run fits 0.0012, the
-#: paper claims 3.1; wider ranges are allowed up to workflow.cli.args.C_RANGE_LIMITS
+#: default search range of C_liq* (paper convention): this project's runs fit 1e-3 to 0.3
+#: (docs/workflow.md, "C_liq estimators"), the paper claims 3.1; wider ranges are allowed up to
+#: workflow.cli.args.C_RANGE_LIMITS
 C_RANGE_DEFAULT = (1e-4, 1e2)
 
 #: prefactor k of gdot = k (V/W) exp(-(x/W)^2) (MODEL.md 2.2): only C_liq gdot enters the model,
