@@ -64,6 +64,16 @@ def check_inside(path: Path, root: Path | None = None) -> Path:
     return Path(path)
 
 
+def seed_run_name(scene: str, seed: int) -> str:
+    """The run name of a scene's seed run, SCENE-sN (`wetshear dem run SCENE --seed N`)."""
+    return f"{scene}-s{int(seed)}"
+
+
+def base_scene(name: str) -> str:
+    """The scene a run name belongs to: a seed run's SCENE-sN suffix dropped."""
+    return re.sub(r"-s\d+$", "", name or "")
+
+
 def run_dir(scene: str) -> Path:
     """runs_root()/SCENE for a safe name (check_name) that resolves inside the runs root."""
     return check_inside(runs_root() / check_name(scene))

@@ -37,6 +37,7 @@ import numpy as np
 
 from workflow import layout
 from workflow.analysis.compare import SURFACE_MARGIN, WALL_MARGIN, features, mean_relative_error, row_baseline
+from workflow.analysis.paper_comparison import key as height_key     # 'z=3.6', as the paper comparison
 from workflow.analysis.records import CalibrationRecord, read_json
 from workflow.analysis.windows import until
 from workflow.errors import UserError
@@ -57,11 +58,6 @@ def heights(fill_height_dp: float) -> list[float]:
     from continuum.profiles import COMPARISON_HEIGHT_FRACTIONS
 
     return [round(f * fill_height_dp, 2) for f in COMPARISON_HEIGHT_FRACTIONS]
-
-
-def height_key(z: float) -> str:
-    """Key of a comparison height in the forecast records: 'z=3.6'."""
-    return f"z={z:g}"
 
 
 def dem_cost(run: Path, shear_s: float) -> dict:

@@ -7,6 +7,7 @@ import dataclasses
 import signal
 import sys
 
+from workflow import layout
 from workflow.errors import UserError
 
 
@@ -48,13 +49,12 @@ def run(args) -> int:
     if args.seed is not None:
         if args.seed <= 0:
             raise UserError(f"--seed {args.seed}: must be a positive integer")
-        scene = dataclasses.replace(scene, seed=args.seed, name=f"{scene.name}-s{args.seed}")
+        scene = dataclasses.replace(scene, seed=args.seed, name=layout.seed_run_name(scene.name, args.seed))
     if args.ranks == "auto":      # the cores free of load (workflow/dem/ranks.py)
         from workflow.dem.ranks import auto_ranks
         args.ranks, why = auto_ranks()
         print(f"dem {scene.name}: --np auto: {why} (give --np N to choose)", flush=True)
     if args.check:  # the checks every run makes before its folder is written (workflow/dem/preflight.py)
-        from workflow import layout
         from workflow.dem.preflight import check
 
         if args.ranks < 1:

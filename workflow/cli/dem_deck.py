@@ -9,6 +9,8 @@ from __future__ import annotations
 
 import dataclasses
 
+from workflow import layout
+
 
 def add_arguments(sub) -> None:
     """Add the two actions to the `dem` sub-parsers ``sub``."""
@@ -48,7 +50,7 @@ def run(args) -> int:
         if args.seed is not None:
             if args.seed <= 0:
                 raise UserError(f"--seed {args.seed}: must be a positive integer")
-            scene = dataclasses.replace(scene, seed=args.seed, name=f"{scene.name}-s{args.seed}")
+            scene = dataclasses.replace(scene, seed=args.seed, name=layout.seed_run_name(scene.name, args.seed))
         files = export_deck(scene, args.out, ranks=args.ranks, force=args.force)
         print(f"wetshear dem export: wrote {len(files)} files into {args.out}; run it there with: "
               f"{mpirun_line(scene, args.ranks)}")

@@ -27,7 +27,7 @@ def run(args) -> int:
         raise UserError(f"--seeds {args.seeds!r}: give comma-separated integers, e.g. 1,2,3") from None
     if not seeds:
         raise UserError("--seeds: no seed given")
-    names = [f"{args.scene}-s{s}" for s in seeds] + [r.strip() for r in args.extra.split(",") if r.strip()]
+    names = [layout.seed_run_name(args.scene, s) for s in seeds] + [r.strip() for r in args.extra.split(",") if r.strip()]
     cals = {}
     for name in names:
         path = layout.calibration_file(layout.runs_root() / name)

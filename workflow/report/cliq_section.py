@@ -39,9 +39,10 @@ WHY = ("Why the paper's 3.099 may differ (measured on the shipped paper-width ru
 def load_ensemble(runs_root: Path, scene: str) -> dict | None:
     """ensemble.json of runs/SCENE-ensemble (the base scene name, a -sN suffix dropped), or None."""
     import json
-    import re
 
-    base = re.sub(r"-s\d+$", "", scene or "")
+    from workflow import layout
+
+    base = layout.base_scene(scene)
     p = Path(runs_root) / f"{base}-ensemble" / "ensemble.json"
     return json.loads(p.read_text()) if base and p.is_file() else None
 
