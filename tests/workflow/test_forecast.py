@@ -225,3 +225,25 @@ def test_calibrate_until_bad_input(capsys, monkeypatch, tmp_path, ref_run, extra
     run = root / "paper72"
     shutil.copytree(ref_run, run, symlinks=True)
     refused(capsys, ["calibrate", "paper72", *extra], words, root)
+
+
+def test_trade_on_one_seed_reproduces_the_shipped_rows(ref_run):
+    """forecast_trade.trade on the shipped seed alone: its own-seed rows (first 20 s and the whole
+    run, field) are the shipped trade's, and a single seed has no cross-seed score or spread."""
+    from workflow.analysis.forecast_trade import trade
+
+    doc = trade([(ref_run, "paper72", 1)], [10.0, 20.0], ["field"], n_boot=100, band_check=False,
+                progress=lambda *_: None)
+    shipped = json.loads((REF / "forecast.json").read_text())
+
+    def row(d, whole):
+        return next(r for r in d["forecasts"] if r["kind"] == "own" and r["estimator"] == "field"
+                    and r["band"] == "window" and r["target"] == "paper72" and r["whole_run"] == whole
+                    and (whole or r["T_s"] == 20.0))
+    for whole in (False, True):
+        a, b = row(doc, whole), row(shipped, whole)
+        assert a["C_liq"] == pytest.approx(b["C_liq"], rel=1e-9)
+        for k, e in b["x_c_error"].items():
+            assert a["x_c_error"][k] == pytest.approx(e, rel=1e-9)
+    assert doc["x_c_error"]["field"]["10"] is None and doc["cross_seed"]["field"]["20"] is None
+    assert doc["seed_spread"] == {} and [s["T_s"] for s in doc["skipped"]] == [10.0]

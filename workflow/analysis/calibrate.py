@@ -286,7 +286,7 @@ def calibrate(dem, *, nx: int = 120, nz: int = 48, W_min: float = W_MIN, convent
 
         from workflow.analysis.windows import until
         if t_range is not None:
-            raise UserError("give either a time range (--t-range) or --calibrate-until, not both")
+            raise UserError("give either --t-range or --calibrate-until, not both")
         _, _, t1 = until(Path(run_dir), dem, float(until_s), Path(run_dir).name)
         whole = calibrate(dem, nx=nx, nz=nz, W_min=W_min, convention=convention, initial=initial, profile=profile,
                           c_lo=c_lo, c_hi=c_hi, n_s=n_s, n_boot=n_boot, margin=margin, smooth=smooth,

@@ -30,13 +30,14 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
 from workflow import layout
-from workflow.analysis.compare import SURFACE_MARGIN, WALL_MARGIN, features, mean_relative_error, row_baseline
+from workflow.analysis.compare import (SURFACE_MARGIN, WALL_MARGIN, default_heights, features, mean_relative_error,
+                                       row_baseline)
 from workflow.analysis.paper_comparison import key as height_key     # 'z=3.6', as the paper comparison
 from workflow.analysis.records import CalibrationRecord, read_json
 from workflow.analysis.windows import until
@@ -51,13 +52,6 @@ SCORE_FROM = 10.0
 #: runs ending before this paper t* are scored over their last three quarters instead
 SHORT_RUN = 40.0
 SHORT_RUN_SKIP = 0.25
-
-
-def heights(fill_height_dp: float) -> list[float]:
-    """The comparison heights (d_p): 0.45 and 0.675 of the fill height (3.6, 5.4 for H = 8)."""
-    from continuum.profiles import COMPARISON_HEIGHT_FRACTIONS
-
-    return [round(f * fill_height_dp, 2) for f in COMPARISON_HEIGHT_FRACTIONS]
 
 
 def dem_cost(run: Path, shear_s: float) -> dict:
@@ -79,13 +73,13 @@ def window_fit(run: Path, t_max_abs: float) -> dict:
     file's clock), with the settings of the run's own fit.json (z0, deconvolution, z_min)."""
     from coarse_grain.fits import fit_shear_band
     from coarse_grain.hdf5 import read_fields
+    from workflow.analysis.inputs import fit_settings
     from workflow.errors import user_errors
 
     ref = read_json(layout.fit_file(run), "W(z) fit; run `wetshear fit RUN_DIR`")
     with user_errors(ValueError):
         cg = read_fields(layout.cg_file(run))
-        fit = fit_shear_band(cg, t_max=t_max_abs, z0=float(ref.get("z0") or 0.0),
-                             deconvolve=bool(ref.get("deconvolved")), z_min=ref.get("band_fit_z_min")).to_json()
+        fit = fit_shear_band(cg, t_max=t_max_abs, **fit_settings(ref)).to_json()
     fit["source"] = f"{layout.cg_file(run)} (windows t <= {t_max_abs:.6g} s)"
     return fit
 
@@ -159,13 +153,12 @@ def calibrate_until(run: Path, T_s: float, *, estimator: str = "field", n_boot: 
 # ---- the forecast of a target run -----------------------------------------------------------
 @dataclass
 class Forecast:
-    """``record``: the JSON of forecast/forecast_T*.json; ``curves``: arrays for figures."""
+    """``record``: the JSON of forecast/forecast_T*.json (its ``curves`` feed the figures)."""
 
     record: dict
-    curves: dict = field(default_factory=dict)
 
 
-def _score_mask(tp: np.ndarray) -> tuple[np.ndarray, list[float]]:
+def score_mask(tp: np.ndarray) -> tuple[np.ndarray, list[float]]:
     """Windows (after the initial one) in the scoring range of paper times ``tp``."""
     t_end = float(tp[-1])
     lo = SCORE_FROM if t_end >= SHORT_RUN else SHORT_RUN_SKIP * t_end
@@ -174,12 +167,6 @@ def _score_mask(tp: np.ndarray) -> tuple[np.ndarray, list[float]]:
     if m.sum() < 1:
         m = np.arange(tp.size) > 0
     return m, [lo, t_end]
-
-
-def band_centre(x: np.ndarray, z: np.ndarray, W_rows: np.ndarray, H: float) -> np.ndarray:
-    """(nz, nx) mask |x| < W(z)/sqrt(2), SURFACE_MARGIN from plate and surface (the drain region)."""
-    rows = (z >= SURFACE_MARGIN) & (z <= H - SURFACE_MARGIN)
-    return rows[:, None] & (x[None, :] < np.asarray(W_rows)[:, None] / math.sqrt(2))
 
 
 def smoothed_forecast(dem, run: Path, setup, C: float) -> np.ndarray:
@@ -191,6 +178,21 @@ def smoothed_forecast(dem, run: Path, setup, C: float) -> np.ndarray:
     return ctx.model(1.0).predict(C)
 
 
+def paper_times(dem) -> np.ndarray:
+    """Paper t* of every CG window of ``dem`` (workflow.analysis.paper_comparison's scale)."""
+    from workflow.analysis.paper_comparison import paper_scales
+
+    t_s = np.asarray(dem.t_si, float) - float(dem.raw["t_shear_s"])
+    return t_s * paper_scales(dem.scales.d_p, dem.scales.V).shear_rate_1_s
+
+
+def check_until(until_star: float, t_end: float, name: str) -> None:
+    """UserError unless ``until_star`` (paper t*) is at or after the run's end ``t_end``."""
+    if not (math.isfinite(until_star) and until_star >= t_end * (1 - 1e-9)):
+        raise UserError(f"--until {until_star:g}: before the end of {name}'s DEM (t* = {t_end:.4g}); "
+                        "give a later t* (the forecast reaches the run's end anyway)")
+
+
 def forecast(target: Path, cal: WindowCalibration, *, until_star: float | None = None,
              target_name: str | None = None, fill_height_dp: float | None = None) -> Forecast:
     """The calibrated continuum forecast of ``target`` from its initial state (see the module
@@ -199,8 +201,10 @@ def forecast(target: Path, cal: WindowCalibration, *, until_star: float | None =
     from workflow.analysis.calibrate import solve_setup
     from workflow.analysis.continuum_runs import calibrated_setup
     from workflow.analysis.inputs import load
-    from workflow.analysis.paper_comparison import paper_scales
 
+    if not cal.resolved:
+        raise UserError(f"{cal.name}: {cal.note}: no C_liq to forecast with (migration into the band or "
+                        "none; try --estimator field or a longer --calibrate-until)")
     t0 = time.perf_counter()
     target = Path(target)
     tname = target_name or target.name
@@ -208,17 +212,13 @@ def forecast(target: Path, cal: WindowCalibration, *, until_star: float | None =
     rj = read_json(layout.run_json(target), "DEM run description")
     if fill_height_dp is None:
         fill_height_dp = float(rj.get("H", dem.scales.length_to_si(dem.H))) / dem.scales.d_p
-    hs = heights(fill_height_dp)
+    hs = [round(h, 2) for h in default_heights(fill_height_dp)]     # of the nominal fill: 3.6, 5.4 for H = 8
     keys = [height_key(h) for h in hs]
-    to_star = paper_scales(dem.scales.d_p, dem.scales.V).shear_rate_1_s    # paper t* per second
-    t_s = np.asarray(dem.t_si, float) - float(dem.raw["t_shear_s"])
-    tp = t_s * to_star
+    tp = paper_times(dem)
     t_end = float(tp[-1])
     extra_star = np.zeros(0)
     if until_star is not None:
-        if not (math.isfinite(until_star) and until_star >= t_end * (1 - 1e-9)):
-            raise UserError(f"--until {until_star:g}: before the end of {tname}'s DEM (t* = {t_end:.4g}); "
-                            "give a later t* (the forecast reaches the run's end anyway)")
+        check_until(until_star, t_end, tname)
         step = float(np.median(np.diff(tp))) if tp.size > 1 else 1.0
         extra_star = np.arange(t_end + step, until_star + 0.5 * step, step)
         if extra_star.size and extra_star[-1] > until_star:
@@ -228,9 +228,6 @@ def forecast(target: Path, cal: WindowCalibration, *, until_star: float | None =
     times = np.concatenate([dem.t, dem.t[-1] + (extra_star - t_end) * t_nd_per_star])
     setup = calibrated_setup(dem, cal.record)
     C = cal.C_liq
-    if not cal.resolved:
-        raise UserError(f"{cal.name}: {cal.note}: no C_liq to forecast with (migration into the band or "
-                        "none; try --estimator field or a longer --calibrate-until)")
     ts = time.perf_counter()
     res = solve_setup(setup, times, C_liq=C)
     solve_wall = time.perf_counter() - ts
@@ -240,11 +237,10 @@ def forecast(target: Path, cal: WindowCalibration, *, until_star: float | None =
 
     Qd_h = regrid(dem.Q, dem.x, dem.z, dem.x, np.asarray(hs))                   # (nt, nh, nx)
     Qc_h = regrid(Qc_all, setup.x, setup.z, dem.x, np.asarray(hs))             # (nt + ne, nh, nx)
-    mask, window = _score_mask(tp)
+    mask, window = score_mask(tp)
     bulk = dem.x <= dem.Lx - WALL_MARGIN
     out = {"x_c_error": {}, "phi_error": {}, "profile_rms_last": {}}
-    curves = {"t_star": tp, "t_star_extra": extra_star, "keys": keys, "x_c_dem": {}, "x_c_forecast": {},
-              "phi_dem": {}, "phi_forecast": {}, "x_c_extra": {}}
+    curves = {"x_c_dem": {}, "x_c_forecast": {}, "x_c_extra": {}}
     for i, k in enumerate(keys):
         q0, eps = row_baseline(dem.x, Qd_h[0, i], dem.Lx)
         xd, pd = features(dem.x, Qd_h[:, i], q0, eps)
@@ -253,21 +249,22 @@ def forecast(target: Path, cal: WindowCalibration, *, until_star: float | None =
         out["phi_error"][k] = mean_relative_error(pf[: tp.size][mask], pd[mask])
         out["profile_rms_last"][k] = float(np.sqrt(np.mean((Qc_h[tp.size - 1, i, bulk] - Qd_h[-1, i, bulk]) ** 2)) / q0)
         curves["x_c_dem"][k], curves["x_c_forecast"][k] = xd, xf[: tp.size]
-        curves["phi_dem"][k], curves["phi_forecast"][k] = pd, pf[: tp.size]
         curves["x_c_extra"][k] = xf[tp.size:]
     # band-centre liquid (the drain region of the calibrated W(z)), the forecast seen through the
     # CG kernel and windows (the region is about as narrow as the kernel: estimators.model)
-    W_dem = setup.W_at(dem.z)
-    m = band_centre(dem.x, dem.z, W_dem, dem.H)
-    D_dem = (dem.Q * m).sum(axis=(1, 2)) / max(m.sum(), 1) / dem.Q0
-    D_fc = (smoothed_forecast(dem, target, setup, C) * m).sum(axis=(1, 2)) / max(m.sum(), 1) / dem.Q0
+    from workflow.analysis.estimators.drain import centre_mask, curve
+
+    m = centre_mask(dem.x, dem.z, setup.W_at(dem.z), dem.H, SURFACE_MARGIN)
+    if m.any():
+        D_dem, D_fc = curve(dem.Q, m, dem.Q0), curve(smoothed_forecast(dem, target, setup, C), m, dem.Q0)
+    else:                        # no CG point in the band centre: no drain to score
+        D_dem = D_fc = np.zeros(dem.t.size)
     drain = {"region": f"|x| < W(z)/sqrt(2), {SURFACE_MARGIN:g} <= z <= H - {SURFACE_MARGIN:g} (d_p)",
              "forecast_seen_through": "the CG kernel and windows (workflow.analysis.estimators.model)",
              "mean_abs_error": float(np.mean(np.abs(D_fc[mask] - D_dem[mask]))) if m.any() else None,
              "D_dem_last": float(D_dem[-1]), "D_forecast_last": float(D_fc[-1]),
              "D_dem_min": float(D_dem.min()), "D_dem_min_t_star": float(tp[int(np.argmin(D_dem))]),
              "rewetting_dem": float(D_dem[-1] - D_dem.min())}
-    curves.update(D_dem=D_dem, D_forecast=D_fc)
 
     rec = {
         "T_s": cal.T_s, "calibrated_on": cal.name, "target": tname, "estimator": cal.estimator,
@@ -294,4 +291,4 @@ def forecast(target: Path, cal: WindowCalibration, *, until_star: float | None =
                       "initial_state": f"{tname}'s first CG window"},
         "wall_s": time.perf_counter() - t0 + cal.wall_s,
     }
-    return Forecast(record=rec, curves=curves)
+    return Forecast(record=rec)

@@ -27,7 +27,7 @@ from pathlib import Path
 import numpy as np
 
 from workflow.analysis.compare import mean_relative_error
-from workflow.analysis.forecast import SCORE_FROM, calibrate_until, forecast
+from workflow.analysis.forecast import calibrate_until, forecast, score_mask
 from workflow.errors import UserError
 
 SCHEMA = "wetshear-forecast-trade/1"
@@ -112,15 +112,14 @@ def trade(targets: list[tuple[Path, str, int]], T_list: list[float], estimators:
 
     # x_c(t) of every target's DEM (the same for every forecast of it) and their mean
     seeds_of = {name: seed for _, name, seed in targets}
-    base = {}
+    base = {}      # the own forecast of each whole-run calibration (reused in the loop below)
     for (run, name, seed) in targets:
         cal = cals[(name, whole[name], "field", "window")]
         base[name] = forecast(run, cal, target_name=name).record
     t_ref = np.asarray(base[targets[0][1]]["curves"]["t_star"])
     same_t = all(np.allclose(np.asarray(b["curves"]["t_star"]), t_ref, rtol=1e-6) for b in base.values())
     keys = list(base[targets[0][1]]["x_c_error"])
-    mask = (t_ref >= SCORE_FROM - 1e-9) if t_ref[-1] >= 40 else (t_ref >= 0.25 * t_ref[-1])
-    mask[0] = False
+    mask = score_mask(t_ref)[0]
     xc_mean = ({k: np.mean([b["curves"]["x_c_dem"][k] for b in base.values()], axis=0) for k in keys}
                if same_t and len(targets) > 1 else None)
     spread = seed_spread([b["curves"]["x_c_dem"] for b in base.values()], mask) if same_t and len(targets) > 1 else {}
@@ -136,7 +135,8 @@ def trade(targets: list[tuple[Path, str, int]], T_list: list[float], estimators:
             else:
                 continue                      # the whole-run band check is an own-seed measure
             try:
-                fc = forecast(run, cal, target_name=tname).record
+                fc = (base[tname] if (cname, T, est, band) == (tname, whole[tname], "field", "window")
+                      else forecast(run, cal, target_name=tname).record)
             except UserError as exc:
                 skipped.append({"run": cname, "target": tname, "T_s": T, "estimator": est, "why": str(exc)})
                 continue

@@ -76,6 +76,13 @@ def measured_band(fit: dict) -> tuple[np.ndarray, np.ndarray]:
     return W[ok], z[ok] + float(fit.get("z0") or 0.0)
 
 
+def fit_settings(fit: dict) -> dict:
+    """The fit_shear_band settings a fit.json records (z0, deconvolution, the (2.1) fit's z_min),
+    to fit the same run again on other windows (workflow.analysis.forecast, workflow.reference)."""
+    return {"z0": float(fit.get("z0") or 0.0), "deconvolve": bool(fit.get("deconvolved")),
+            "z_min": fit.get("band_fit_z_min")}
+
+
 def surface_width(W_meas: np.ndarray, z_meas: np.ndarray, H_bed: float) -> float:
     """The measured band width near the surface (at 0.9 H_bed): what stands in for W_top when
     the (2.1) fit is unusable (same length unit as the arguments)."""

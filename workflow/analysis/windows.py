@@ -78,8 +78,6 @@ def windows_until(win: Windows, T_s: float, what: str) -> int:
     return k
 
 
-
-
 def until(run: Path, dem, T_s: float, what: str) -> tuple[Windows, int, float]:
     """(windows, index of the last window of the first T s, its time in s since the first window:
     the T1 of workflow.analysis.time_window.restrict) for ``dem`` of ``run``."""

@@ -75,10 +75,6 @@ def run(args) -> int:
     if args.t_range is not None:
         from workflow.analysis.time_window import parse_range
         t_range = parse_range(args.t_range)
-    if args.calibrate_until is not None and t_range is not None:
-        raise UserError("give either --t-range or --calibrate-until, not both")
-    if args.calibrate_until is not None and not args.calibrate_until > 0:
-        raise UserError(f"--calibrate-until {args.calibrate_until:g}: must be > 0 (seconds of shear)")
     names = parse_names(args.estimators) if args.estimators is not None else list(NAMES)
     cal = calibrate(dem, nx=args.nx, nz=args.nz, convention=args.convention, initial=args.initial,
                     profile=args.profile, c_lo=lo, c_hi=hi, n_boot=args.bootstrap, smooth=not args.no_smooth,

@@ -87,14 +87,10 @@ def run(args) -> int:
         else:
             other, oname = target, tname
         if args.until is not None:          # refused before the calibration starts
-            from workflow.analysis.windows import run_windows
+            from workflow.analysis.forecast import check_until, paper_times
             from workflow.analysis.inputs import load
-            from workflow.analysis.paper_comparison import paper_scales
 
-            d = load(target)
-            end = float(run_windows(target, d).centre_s[-1]) * paper_scales(d.scales.d_p, d.scales.V).shear_rate_1_s
-            if not args.until >= end * (1 - 1e-9):
-                raise UserError(f"--until {args.until:g}: before the end of {tname}'s DEM (t* = {end:.4g})")
+            check_until(args.until, float(paper_times(load(target))[-1]), tname)
         out = layout.forecast_file(out_run, T, args.estimator, oname)
         layout.check_inside(out_run)
         acquire(out_run, "forecast")       # one forecast per run folder at a time (workflow/locks.py)

@@ -66,11 +66,11 @@ def rederive_fit(run: Path, fit_ref: dict) -> dict:
     run's cg/fit.json)."""
     from coarse_grain.fits import fit_shear_band
     from coarse_grain.hdf5 import read_fields
+    from workflow.analysis.inputs import fit_settings
     from workflow.atomic import write_json
 
     cg = read_fields(layout.cg_file(run))
-    fit = fit_shear_band(cg, z0=float(fit_ref.get("z0") or 0.0), deconvolve=bool(fit_ref.get("deconvolved")),
-                         z_min=fit_ref.get("band_fit_z_min")).to_json()
+    fit = fit_shear_band(cg, **fit_settings(fit_ref)).to_json()
     fit["source"] = str(layout.cg_file(run))
     write_json(layout.fit_file(run), fit)
     return fit

@@ -60,12 +60,17 @@ def direction(D) -> dict:
             "note": f"band-centre Q/Q0 from {D[0]:.3g} to {last:.3g} (last quarter), scatter {noise:.2g}"}
 
 
+def centre_mask(x: np.ndarray, z: np.ndarray, W: np.ndarray, H: float, margin: float) -> np.ndarray:
+    """(nz, nx) mask of the band centre |x| < W(z)/sqrt(2) on the rows margin <= z <= H - margin
+    (x >= 0 the half-cell columns, W the band width on the rows z; one length unit)."""
+    rows = (z >= margin) & (z <= H - margin)
+    return rows[:, None] & (x[None, :] < np.asarray(W, float)[:, None] / math.sqrt(2))
+
+
 def region(ctx, factor: float = 1.0) -> np.ndarray:
     """(nz, nx) mask of the band centre on the DEM grid."""
     dem = ctx.dem
-    W = np.asarray(ctx.setup.W_at(dem.z), float) * factor
-    rows = (dem.z >= ctx.margin) & (dem.z <= dem.H - ctx.margin)
-    mask = rows[:, None] & (dem.x[None, :] < W[:, None] / math.sqrt(2))
+    mask = centre_mask(dem.x, dem.z, np.asarray(ctx.setup.W_at(dem.z), float) * factor, dem.H, ctx.margin)
     if not mask.any():
         raise Unavailable(f"{dem.paths['cg']}: drain: no CG point in the band centre |x| < W/sqrt(2) "
                           f"with {ctx.margin:g} <= z <= H - {ctx.margin:g} (grid too coarse or bed too shallow)")
