@@ -55,6 +55,12 @@ def finish_window(sums: dict[str, np.ndarray], nsnap: int, dx: float, periodic_x
     vy = np.full_like(rho, np.nan)
     np.divide(out["py"], rho, out=vy, where=dense & (rho > 0))
     out["vy"] = vy
+    # saturation: liquid per solid volume, Q / solid fraction (docs/model.md 4), so that a band that
+    # compacts or dilates is not read as liquid migrating; NaN where there are no particles
+    phi = out["solid_fraction"]
+    sat = np.full_like(phi, np.nan)
+    np.divide(out["Q"], phi, out=sat, where=phi > VY_RHO_FLOOR * max(float(phi.max()), 0.0))
+    out["saturation"] = sat
     if periodic_x:
         out["shear_rate"] = (np.roll(vy, -1, axis=-1) - np.roll(vy, 1, axis=-1)) / (2 * dx)
     else:

@@ -13,6 +13,7 @@ FIELD_UNITS = {
     "solid_fraction": "1 (solid volume per volume)",
     "rho": "kg/m^3 (dump mass unit per length unit^3)",
     "py": "kg/(m^2 s) (momentum density along y)",
+    "saturation": "1 (liquid volume per solid volume, Q / solid_fraction; NaN where solid_fraction < 1e-6 max)",
     "vy": "m/s (p_y / rho; NaN where rho < 1e-6 max rho)",
     "shear_rate": "1/s (d v_y / d x)",
     "count": "particle centres per cell, summed over the window's snapshots",

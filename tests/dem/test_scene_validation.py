@@ -113,9 +113,10 @@ def test_q0_definition():
     import dataclasses
     s = load_scene("tiny")
     reader = FilmsReader()
-    assert reader.feed("    7200 6.4587839685580106e-11 0.013305914990920764 688 ") is None  # no header yet
-    assert reader.feed("    Step         wsfilm         wshbed        wsnfree ") is None
-    films = reader.feed("    7200 6.4587839685580106e-11 0.013305914990920764 688 ")
+    row = "    7200 6.4587839685580106e-11 0.013305914990920764 688 0.00083247999999999569 "
+    assert reader.feed(row) is None  # no header yet
+    assert reader.feed("    Step         wsfilm         wshbed        wsnfree        wsr2sum ") is None
+    films = reader.feed(row)
     assert films == {"film_volume_m3": 6.4587839685580106e-11, "H_bed_m": 0.013305914990920764, "n_free": 688}
     film, q0, h_bed = films_record(s, films)
     assert q0 == s.liquid_content_m3_m3 and h_bed == films["H_bed_m"]

@@ -35,6 +35,8 @@ COMMANDS: dict[str, tuple[str, str]] = {
                  "(scored against the DEM)"),
     "forecast-trade": ("workflow.cli.forecast_trade", "forecast error against the DEM length a calibration needs, "
                        "over a scene's seed runs (forecast.json and its figure)"),
+    "sweep": ("workflow.cli.sweep", "one-parameter-at-a-time sensitivity of W(z) and C_liq to the scene's "
+              "material and shear (runs/BASE-sweep/sweep.json)"),
     "study": ("workflow.cli.study", "speed-accuracy study of every tier"),
     "variants": ("workflow.cli.variants", "calibrate and score the beyond-the-paper variants of a run"),
     "report": ("workflow.cli.report", "write the validation report of a run"),

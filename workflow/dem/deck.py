@@ -149,8 +149,8 @@ def box_bounds(scene: Scene) -> dict[str, float]:
     }
 
 
-#: the thermo header of the `run 0` of films.liggghts; the row after it holds step, film, H_bed, n_free
-FILMS_HEADER = ["Step", "wsfilm", "wshbed", "wsnfree"]
+#: the thermo header of the `run 0` of films.liggghts; the row after it holds step, film, H_bed, n_free, sum r^2
+FILMS_HEADER = ["Step", "wsfilm", "wshbed", "wsnfree", "wsr2sum"]
 
 
 def films_values(scene: Scene) -> dict[str, object]:
@@ -159,14 +159,16 @@ def films_values(scene: Scene) -> dict[str, object]:
 
     Q0 := total liquid / (L L_y H_bed); for a bed of uniform density from the plate top z = 0 to
     H_bed the mean centre height is H_bed / 2.  <z_i> is the free particles' centre of mass
-    (`xcm(free,z)`: they all have one mass).  A scene gives either the liquid content (q0; then
+    (`xcm(free,z)`: the centre of their solid volume, as they have one density).  A polydisperse bed
+    shares the liquid by each particle's volume or surface (film_weight, docs/scenes.md).  A scene gives either the liquid content (q0; then
     fixed_film = 0) or the film itself (fixed_film; then q0 = 0): adding an exact zero keeps the
     value bit for bit.  Computed in LIGGGHTS, not in Python from settled.txt: that file holds 6
     significant digits, so a Python value differs from LIGGGHTS' in the 7th digit and the
     exported deck (which has no Python) could not set the same films (docs/scenes.md).
     """
     fixed = scene.film_volume_per_particle_m3
-    return {"fixed_film": float(fixed) if fixed is not None else 0.0,
+    return {"film_weight": scene.initial_film if scene.polydisperse else "uniform",
+            "fixed_film": float(fixed) if fixed is not None else 0.0,
             "q0": 0.0 if fixed is not None else float(scene.liquid_content_m3_m3),
             "L": scene.width_m, "Ly": scene.periodic_length_m}
 
@@ -254,7 +256,7 @@ def model_values(scene: Scene) -> dict[str, object]:
         "mu9": _pairs(scene.friction), "E3": _per_type(scene.youngs_modulus_Pa),
         "nu3": _per_type(scene.poisson_ratio), "e9": _pairs(scene.restitution),
         "thermo_steps": scene.thermo_steps, "dump_steps": scene.dump_steps,
-        "n_free": scene.n_free, "seed1": _prime_seed(scene.seed, 1),
+        "n_free": scene.n_free,
         "seed2": _prime_seed(scene.seed, 2), "seed3": _prime_seed(scene.seed, 3),
         "vminus": -0.5 * scene.shear_velocity_m_s, "vplus": 0.5 * scene.shear_velocity_m_s,
         "free_type": FREE_TYPE, "left_type": LEFT_TYPE, "right_type": RIGHT_TYPE,
@@ -263,9 +265,33 @@ def model_values(scene: Scene) -> dict[str, object]:
     return vals
 
 
-def _prime_seed(seed: int, k: int) -> int:
+def particle_templates(scene: Scene) -> list[dict[str, object]]:
+    """Placeholders of particle_template.liggghts, one per radius class (Scene.size_classes):
+    template k, its seed and radius.  Template 1 has the seed a monodisperse deck always had;
+    the others' seeds lie in a range of their own (TEMPLATE_SEED_BASE), not in another seed's."""
+    out = []
+    for k, (radius, _) in enumerate(scene.size_classes(), start=1):
+        seed = _prime_seed(scene.seed, 1) if k == 1 else _prime_seed(scene.seed, k, base=TEMPLATE_SEED_BASE)
+        out.append({"k": k, "seed": seed, "radius": float(radius)})
+    return out
+
+
+def distribution_values(scene: Scene) -> dict[str, object]:
+    """Placeholders of fill.liggghts' particle distribution: one template (mass-based, as a
+    monodisperse deck always had) or equal number weights (docs/scenes.md [particles])."""
+    classes = scene.size_classes()
+    weights = " ".join(f"pts{k} {w!r}" for k, (_, w) in enumerate(classes, start=1))
+    style = "particledistribution/discrete/numberbased" if scene.polydisperse else "particledistribution/discrete"
+    return {"distribution": style, "n_templates": len(classes), "template_weights": weights}
+
+
+#: the seeds of particle templates 2, 3, ...: a range no run's insertion seeds (_prime_seed) reach
+TEMPLATE_SEED_BASE = 200_000_003
+
+
+def _prime_seed(seed: int, k: int, base: int = 10007) -> int:
     """LIGGGHTS insertion seeds must be primes > 10000: the k-th prime above 10007 + 1000 seed."""
-    n = 10007 + 1000 * (seed % 100000) + 97 * k
+    n = base + 1000 * (seed % 100000) + 97 * k
     while not _is_prime(n):
         n += 1
     return n
@@ -325,7 +351,8 @@ def render_chunk(scene: Scene, chunk: Chunk, *, run: Path | None = None, restart
     text.append(render_template("model_common", vals))
     text.append(liquid_block if scene.liquid_mode != "off" else render_template("liquid_dry", vals))
     if chunk.index == 0:
-        text.append(render_template("fill", vals))
+        text += [render_template("particle_template", {**vals, **t}) for t in particle_templates(scene)]
+        text.append(render_template("fill", {**vals, **distribution_values(scene)}))
     sheared = chunk.stage in ("shear", "burst")
     if chunk.stage == "burst":  # the shear continued, dumped densely into dumps/burst/
         vals.update(dump_steps=scene.burst_dump_steps, dumps_dir=paths["burst_dir"])

@@ -27,13 +27,26 @@ from workflow.layout import check_name, scenes_dir
 
 LIQUID_MODES = ("off", "passive", "full")
 CONTACT_MODELS = ("hooke", "hertz")
+#: particle size distributions (docs/scenes.md [particles]); the number-mean diameter is d_p
+SIZE_DISTRIBUTIONS = ("mono", "uniform_radius", "lognormal")
+#: how the initial liquid is shared among particles of different sizes (docs/scenes.md [liquid])
+INITIAL_FILMS = ("volume", "surface")
+#: radius classes of a polydisperse bed: LIGGGHTS 3.8's particle templates have a constant radius
+#: only, so a distribution is SIZE_CLASSES templates of equal number weight
+#: (fix particledistribution/discrete/numberbased)
+SIZE_CLASSES = 10
+#: the widest lognormal a scene may ask for (sigma of ln r)
+MAX_SIGMA_LN = 0.5
 
 # section -> key -> default (None: no default / optional).  Lengths in the [cell] section and
 # the bridge volumes also accept the _dp / _dp3 spelling (see _ALIASES).
 DEFAULTS: dict[str, dict[str, object]] = {
     "particles": {
-        "diameter_m": 2.2e-3,
+        "diameter_m": 2.2e-3,                   # d_p: the number-mean diameter
         "density_kg_m3": 2000.0,
+        "size_distribution": "mono",
+        "radius_ratio": None,                   # r_max / r_min, uniform_radius
+        "sigma_ln": None,                       # standard deviation of ln r, lognormal
     },
     "contact": {
         "model": "hooke",
@@ -54,6 +67,7 @@ DEFAULTS: dict[str, dict[str, object]] = {
         "distribution_coefficient": 1.0,
         "liquid_content_m3_m3": 6.9e-3,         # Q0, see docs/scenes.md
         "film_volume_per_particle_m3": None,    # alternative to Q0
+        "initial_film": "volume",               # film per particle proportional to its volume or surface
     },
     "cell": {
         "width_m": None,                        # L
@@ -138,23 +152,60 @@ class Scene:
     burst_dump_interval_s: float
     seed: int
     gravity_m_s2: float
+    size_distribution: str = "mono"
+    radius_ratio: float | None = None
+    sigma_ln: float | None = None
+    initial_film: str = "volume"
 
     # ---- derived quantities -------------------------------------------------------------
     @property
     def radius_m(self) -> float:
+        """The number-mean radius d_p / 2."""
         return 0.5 * self.diameter_m
 
     @property
+    def polydisperse(self) -> bool:
+        return self.size_distribution != "mono"
+
+    def size_classes(self) -> tuple[tuple[float, float], ...]:
+        """(radius [m], number fraction) of the particle templates; their number-mean radius is
+        d_p / 2.  uniform_radius: SIZE_CLASSES bin centres of r_min..r_max, r_max = radius_ratio
+        r_min.  lognormal: the centres in probability of SIZE_CLASSES equal-probability bins of
+        ln r ~ N(mu, sigma_ln), scaled to the mean."""
+        if not self.polydisperse:
+            return ((self.radius_m, 1.0),)
+        k = [(i + 0.5) / SIZE_CLASSES for i in range(SIZE_CLASSES)]
+        if self.size_distribution == "uniform_radius":
+            r_min = 2.0 * self.radius_m / (1.0 + self.radius_ratio)
+            r = [r_min * (1.0 + (self.radius_ratio - 1.0) * f) for f in k]
+        else:
+            from statistics import NormalDist
+            r = [math.exp(self.sigma_ln * NormalDist().inv_cdf(f)) for f in k]
+        scale = self.radius_m / (sum(r) / len(r))
+        return tuple((ri * scale, 1.0 / SIZE_CLASSES) for ri in r)
+
+    @property
+    def min_radius_m(self) -> float:
+        return min(r for r, _ in self.size_classes())
+
+    @property
     def particle_volume_m3(self) -> float:
-        return math.pi / 6.0 * self.diameter_m**3
+        """Mean particle volume (number mean of 4/3 pi r^3)."""
+        if not self.polydisperse:
+            return math.pi / 6.0 * self.diameter_m**3
+        return sum(w * 4.0 / 3.0 * math.pi * r**3 for r, w in self.size_classes())
 
     @property
     def mass_kg(self) -> float:
+        """Mean particle mass."""
         return self.density_kg_m3 * self.particle_volume_m3
 
     @property
     def meff_kg(self) -> float:
-        return 0.5 * self.mass_kg
+        """m_eff of the collision that sets the time step: two particles of the smallest class."""
+        if not self.polydisperse:
+            return 0.5 * self.mass_kg
+        return 0.5 * self.density_kg_m3 * 4.0 / 3.0 * math.pi * self.min_radius_m**3
 
     @property
     def damping_ratio(self) -> float:
@@ -172,7 +223,7 @@ class Scene:
             w0 = math.sqrt(self.normal_stiffness_N_m / self.meff_kg)
             return math.pi / (w0 * math.sqrt(1.0 - self.damping_ratio**2))
         e_eff = self.youngs_modulus_Pa / (2.0 * (1.0 - self.poisson_ratio**2))
-        r_eff = 0.5 * self.radius_m
+        r_eff = 0.5 * (self.min_radius_m if self.polydisperse else self.radius_m)
         return 2.868 * (self.meff_kg**2 / (r_eff * e_eff**2 * self.impact_velocity_m_s)) ** 0.2
 
     @property
@@ -226,9 +277,16 @@ class Scene:
         return asdict(self)
 
     def digest(self) -> str:
-        """Hash of every value that changes the simulation (not the name or file path)."""
-        data = {k: v for k, v in asdict(self).items() if k not in ("name", "source")}
+        """Hash of every value that changes the simulation (not the name or file path).  The keys
+        added with polydispersity enter only when they differ from their default, so that a
+        monodisperse scene keeps the digest its runs recorded."""
+        data = {k: v for k, v in asdict(self).items() if k not in ("name", "source")
+                and not (k in _LATE_DEFAULTS and v == _LATE_DEFAULTS[k])}
         return hashlib.sha256(json.dumps(data, sort_keys=True).encode()).hexdigest()[:16]
+
+
+#: the Scene fields added after runs were shipped, at their default (Scene.digest)
+_LATE_DEFAULTS = {"size_distribution": "mono", "radius_ratio": None, "sigma_ln": None, "initial_film": "volume"}
 
 
 # ---- loading and validation ---------------------------------------------------------------
@@ -334,7 +392,30 @@ class _Values:
 
 
 def _particles(v: _Values) -> dict:
-    return {"diameter_m": v.get("particles", "diameter_m"), "density_kg_m3": v.get("particles", "density_kg_m3")}
+    """[particles]: d_p, density and the size distribution (radius_ratio or sigma_ln as it needs)."""
+    dist = v.raw("particles", "size_distribution")
+    if dist not in SIZE_DISTRIBUTIONS:
+        v.fail(f"particles.size_distribution = {dist!r} must be one of {', '.join(SIZE_DISTRIBUTIONS)}")
+    needs = {"uniform_radius": "radius_ratio", "lognormal": "sigma_ln"}.get(dist)
+    for key in ("radius_ratio", "sigma_ln"):
+        if v.in_file("particles", key) and key != needs:
+            v.fail(f"particles.{key} is given, but particles.size_distribution = {dist!r} does not use it"
+                   + (f" (it uses {needs})" if needs else ""))
+    ratio = sigma = None
+    if dist == "uniform_radius":
+        ratio = v.get("particles", "radius_ratio", required=True, positive=False)
+        if not ratio >= 1.0:
+            v.fail(f"particles.radius_ratio = {ratio!r} must be >= 1 (r_max / r_min)")
+        if ratio > 4.0:
+            v.fail(f"particles.radius_ratio = {ratio!r} is above 4: the small particles would fall through the "
+                   "pores of the large ones and the time step would be set by particles 4x smaller")
+    elif dist == "lognormal":
+        sigma = v.get("particles", "sigma_ln", required=True)
+        if sigma > MAX_SIGMA_LN:
+            v.fail(f"particles.sigma_ln = {sigma!r} is above {MAX_SIGMA_LN} (the tails of a wider lognormal "
+                   "are more than 4x the mean radius apart)")
+    return {"diameter_m": v.get("particles", "diameter_m"), "density_kg_m3": v.get("particles", "density_kg_m3"),
+            "size_distribution": dist, "radius_ratio": ratio, "sigma_ln": sigma}
 
 
 def _contact(v: _Values, d_p: float) -> dict:
@@ -380,7 +461,10 @@ def _liquid(v: _Values, d_p: float) -> dict:
     if film is not None and v.in_file("liquid", "liquid_content_m3_m3"):
         v.fail("give liquid.liquid_content_m3_m3 or liquid.film_volume_per_particle_m3, not both")
     q0 = None if film is not None else v.get("liquid", "liquid_content_m3_m3", allow_zero=True)
-    return {"liquid_mode": mode, "surface_tension_N_m": v.get("liquid", "surface_tension_N_m", allow_zero=True),
+    initial = v.raw("liquid", "initial_film")
+    if initial not in INITIAL_FILMS:
+        v.fail(f"liquid.initial_film = {initial!r} must be one of {', '.join(INITIAL_FILMS)}")
+    return {"initial_film": initial, "liquid_mode": mode, "surface_tension_N_m": v.get("liquid", "surface_tension_N_m", allow_zero=True),
             "contact_angle_deg": theta, "max_bridge_volume_m3": vmax, "min_bridge_volume_m3": vmin,
             "distribution_coefficient": chi, "liquid_content_m3_m3": q0, "film_volume_per_particle_m3": film}
 
@@ -465,6 +549,10 @@ def _scene_from_dict(raw: dict, name: str, source: str) -> Scene:
     d_p = particles["diameter_m"]
     contact = _contact(v, d_p)
     liquid = _liquid(v, d_p)
+    if particles["size_distribution"] != "mono" and liquid["film_volume_per_particle_m3"] is not None:
+        v.fail("liquid.film_volume_per_particle_m3 is one film for equal particles; a polydisperse bed "
+               "(particles.size_distribution = " f"{particles['size_distribution']!r}) takes "
+               "liquid.liquid_content_m3_m3, shared by liquid.initial_film")
     cell = _cell(v, d_p, liquid["liquid_content_m3_m3"], liquid["film_volume_per_particle_m3"])
     V = v.get("shear", "velocity_m_s", allow_zero=True)
     timing = _time(v)
