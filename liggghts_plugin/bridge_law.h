@@ -40,8 +40,9 @@ inline double willett_force(double F0, double s, double reff, double Vb)
   return F0 / (1. + WILLETT_LINEAR * sh + WILLETT_QUADRATIC * sh * sh);
 }
 
-// Lian et al. (1993): rupture distance s_c = (1 + theta/2) V_b^(1/3); the factor 1 + theta/2
-// depends on the atom types only and is tabulated per type pair (liquid_parameters.h)
+// Lian et al. (1993): rupture distance s_c = (1 + theta/2) V_b^(1/3), no radius in it (MODEL.md
+// 3.2; unequal radii enter only through r and s); the factor 1 + theta/2 depends on the atom
+// types only and is tabulated per type pair (liquid_parameters.h)
 inline double rupture_factor(double theta) { return 1. + 0.5 * theta; }
 inline double rupture_distance(double rupture_fac, double Vb) { return rupture_fac * std::cbrt(Vb); }
 

@@ -23,9 +23,10 @@ void PairBridgeLifeCycle::shareOutAndForm(const LiquidParameters &p, double **x,
   debit.assign(nlocal, 0.);
   newshare.assign(nlocal, 0.);
 
-  // (3.3) feed the surviving wet bridges of each particle that released liquid:
-  // each gets chi * released / n_wet; a bridge pushed past V_max keeps V_max and the
-  // excess goes to the films of the feeding sides, in proportion to what each side fed
+  // (3.3) a rupture released V_b/2 on each side, whatever the two radii; feed the surviving
+  // wet bridges of each particle that released liquid: each gets chi * released / n_wet; a
+  // bridge pushed past V_max keeps V_max and the excess goes to the films of the feeding
+  // sides, in proportion to what each side fed
   for (const BridgeRef &b : wet) {
     const bool own_j = b.j < nlocal;
     const double ai = x[b.i][PASS_RELEASED] > 0. ? chi * x[b.i][PASS_RELEASED] / x[b.i][PASS_NWET] : 0.;
@@ -51,7 +52,8 @@ void PairBridgeLifeCycle::shareOutAndForm(const LiquidParameters &p, double **x,
   // (3.1) formation on contact: each particle offers (V_f - V_min) / n_form to each of its
   // formation candidates of this step (dry touching pairs with V_f > V_min on either side, so
   // n_form of a particle with film counts all its dry touching contacts); the bridge takes all
-  // of it up to V_max, beyond that V_max with shares proportional to the offers
+  // of it up to V_max, beyond that V_max with shares proportional to the offers; the offers
+  // depend on the films only, not on the radii (MODEL.md 3.1)
   for (const BridgeRef &b : form) {
     const bool own_j = b.j < nlocal;
     const double ci = std::max(film[b.i] - minBridgeVolume, 0.) / x[b.i][PASS_NFORM];

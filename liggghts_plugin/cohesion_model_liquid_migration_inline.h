@@ -74,7 +74,7 @@ inline __attribute__((noinline)) void CohesionModel<COHESION_LIQUID_MIGRATION>::
   const int i = scdata.i, j = scdata.j;
   const bool own_j = j < atom->nlocal;
   const int tt = params.pairIndex(scdata.itype, scdata.jtype);
-  const double s = r - scdata.radsum;
+  const double s = r - scdata.radsum;  // radsum = R1 + R2 of this pair (MODEL.md 3.2)
   const double sc = wetshear::bridge_law::rupture_distance(params.ruptureFactor[tt], Vb);
   if (s > sc) {
     // rupture: half to each side, shared out in endPass (3.3)

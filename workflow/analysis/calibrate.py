@@ -319,7 +319,12 @@ def calibrate(dem, *, nx: int = 120, nz: int = 48, W_min: float = W_MIN, convent
     from workflow.analysis.estimators import drain as _drain
     from workflow.analysis.estimators.result import Unavailable
     try:
-        mig = _drain.direction(_drain.curve(dem.Q, _drain.region(ctx), dem.Q0))
+        centre = _drain.region(ctx)
+        mig = _drain.direction(_drain.curve(dem.Q, centre, dem.Q0))
+        mig.update(_drain.compaction(dem.phi, dem.Q, centre))
+        if "solid_fraction_change" in mig:
+            mig["note"] += (f"; solid fraction {mig['solid_fraction_first']:.3f} -> {mig['solid_fraction_last']:.3f}, "
+                            f"saturation Q/phi {mig['saturation_change_rel']:+.1%}")
     except Unavailable as exc:
         mig = {"direction": "none", "note": str(exc)}
     low = f["at_bound"] and f["C"] <= c_lo * 1.02

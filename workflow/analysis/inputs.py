@@ -52,6 +52,7 @@ class DemData:
     t_si: np.ndarray         # snapshot times in s (absolute, as in fields.h5)
     paths: dict = field(default_factory=dict)
     raw: dict = field(default_factory=dict)   # SI arrays kept for figures (x_full, vy)
+    phi: np.ndarray | None = None             # (nt, nz, nx) solid fraction as Q (None: not in fields.h5)
 
 
 def fold_half(x_full: np.ndarray, F: np.ndarray):
@@ -142,6 +143,7 @@ def load(run: Path, fit: dict | None = None, fit_source: str | None = None) -> D
             t_all = f["t"][()]
             Q_all = f["Q"][()]
             vy = f["vy"][()] if "vy" in f else None
+            phi_all = f["solid_fraction"][()] if "solid_fraction" in f else None
             t_unit = str(f.attrs.get("t_unit", "s"))
     except OSError as exc:
         raise UserError(f"{cg_path}: cannot read HDF5 ({exc})") from None
@@ -171,6 +173,9 @@ def load(run: Path, fit: dict | None = None, fit_source: str | None = None) -> D
     if inside.sum() < 4:
         raise UserError(f"{cg_path}: fewer than 4 CG columns inside the cell |x| <= L/2 = {L / 2} m")
     xh, Qh = xh[inside], Qh[..., inside]
+    phih = None
+    if phi_all is not None and phi_all.shape == Q_all.shape:
+        phih = fold_half(x_full, phi_all[keep][:, rows, :])[1][..., inside]
     x_nd = scales.length_to_nd(xh)
     z_nd = scales.length_to_nd(z_all[rows])
 
@@ -195,4 +200,5 @@ def load(run: Path, fit: dict | None = None, fit_source: str | None = None) -> D
         W_z=W_list / d_p, W_zz=Wz / d_p, t_si=t_all[keep],
         paths={"run_json": str(rj_path), "fit": str(fit_path), "cg": str(cg_path)},
         raw={"x_full_m": x_full, "z_m": z_all, "vy_m_s": vy, "t_all_s": t_all, "t_shear_s": t_shear},
+        phi=phih,
     )

@@ -42,4 +42,5 @@ def restrict(dem, t0: float, t1: float):
     raw["t_shear_s"] = float(raw.get("t_shear_s", 0.0)) + float(ts[i0])   # window subtimes re-based too
     raw["t_range_s"] = [float(t0), float(t1)]
     raw["t_window_start_s"] = float(ts[i0])
-    return replace(dem, t=dem.t[keep] - dem.t[i0], Q=dem.Q[keep], t_si=dem.t_si[keep], raw=raw)
+    return replace(dem, t=dem.t[keep] - dem.t[i0], Q=dem.Q[keep], t_si=dem.t_si[keep], raw=raw,
+                   phi=None if dem.phi is None else dem.phi[keep])

@@ -32,7 +32,9 @@ def add_arguments(p) -> None:
                    help="write the scenes and an sbatch job-array script to DIR instead of running")
     p.add_argument("--dem-only", action="store_true", help="run the DEM jobs, not the analysis")
     p.add_argument("--analyse-only", action="store_true",
-                   help="analyse the finished runs only (no DEM job is started)")
+                   help="analyse the runs (no DEM job is started); every run must have finished unless --partial")
+    p.add_argument("--partial", action="store_true",
+                   help="with --analyse-only: summarise the finished runs, listing each point's unfinished seeds")
 
 
 def parse_seeds(text: str) -> list[int]:
@@ -66,6 +68,8 @@ def run(args) -> int:
               "share cores and each runs slower", file=sys.stderr)
     if args.dem_only and args.analyse_only:
         raise UserError("--dem-only and --analyse-only exclude each other")
+    if args.partial and not args.analyse_only:
+        raise UserError("--partial goes with --analyse-only (a sweep that runs its DEM finishes every run)")
     points = pt.make_points(args.base, varies, args.shear_s)
     base_name = Path(scene_path(args.base)).stem
     out = sweep_dir(base_name)
@@ -104,5 +108,7 @@ def run(args) -> int:
         return 0
     from workflow.sweep.analyse import analyse_sweep
 
-    analyse_sweep(out, base_name, points, seeds, args.shear_s)
+    path = analyse_sweep(out, base_name, points, seeds, args.shear_s, n_jobs=n_jobs, partial=args.partial,
+                         command="wetshear sweep " + " ".join(sys.argv[2:] if len(sys.argv) > 2 else []))
+    print(f"sweep {base_name}: {path} and {path.with_name('sweep.png')}")
     return 0

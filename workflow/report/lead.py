@@ -85,6 +85,15 @@ def lead(m: dict, cmp: dict, study: dict | None, ensemble: dict | None, complete
                     if _finite(until) and _finite(m.get("C_liq_whole_run")) else "") + ".")
     if _finite(until):
         hl["C_liq_until_s"], hl["C_liq_whole_run"] = until, m.get("C_liq_whole_run")
+    mig = m.get("migration") or {}
+    if _finite(mig.get("solid_fraction_change")) and _finite(mig.get("D_first")) and _finite(mig.get("D_last")):
+        # compaction or dilation of the band changes Q without liquid moving (docs/model.md 4)
+        sign = "+" if mig["saturation_change_rel"] > 0 else ""
+        words.append(f"At the band centre the liquid went from {num(mig['D_first'])} to {num(mig['D_last'])} Q<sub>0</sub> "
+                     f"(first window to the last quarter) while the solid fraction went from "
+                     f"{num(mig['solid_fraction_first'])} to {num(mig['solid_fraction_last'])}: the liquid per solid "
+                     f"volume (saturation Q/φ) changed by {sign}{pct(mig['saturation_change_rel'])}.")
+        hl["band_solid_fraction_change"] = mig["solid_fraction_change"]
     if m.get("C_liq_resolved") is False:          # migration into the band, or none: a result
         words.append(f"<b>That C<sub>liq</sub> is not resolved</b>: {numbers_in(m.get('C_liq_note') or '')}.")
         hl["C_liq_resolved"], hl["migration"] = False, m.get("migration")

@@ -51,6 +51,7 @@ class Point:
     parameter: str | None
     value: float | str | None
     token: str | None
+    base_value: float | str | None          # the base scene's value of ``parameter``
     raw: dict = field(repr=False, compare=False)
     scene: Scene = field(repr=False, compare=False)
 
@@ -137,6 +138,19 @@ def _base_value(vary: Vary, base: Scene, base_raw: dict):
     return value
 
 
+#: the value a key "has" in a scene that does not use it: a monodisperse bed is radius_ratio 1
+#: (uniform_radius) and sigma_ln 0 (lognormal)
+UNUSED_VALUE = {("particles", "radius_ratio"): 1.0, ("particles", "sigma_ln"): 0.0}
+
+
+def base_value_of(vary: Vary, base: Scene, base_raw: dict):
+    """The base scene's value of the varied key (the sweep's series start there)."""
+    value = _base_value(vary, base, base_raw)
+    if value is None:
+        value = UNUSED_VALUE.get((vary.section, vary.key))
+    return value
+
+
 def _is_number(text: str) -> bool:
     try:
         float(text)
@@ -173,7 +187,7 @@ def make_points(base: str, varies: list[Vary], shear_s: float | None) -> list[Po
     if len(set((v.section, v.key) for v in varies)) != len(varies):
         raise UserError(f"--vary: a key is given twice ({', '.join(params)}); list all its values in one --vary")
     raw0, scene0 = base_raw(base, shear_s)
-    points = [Point(BASE_POINT, None, None, None, raw0, scene0)]
+    points = [Point(BASE_POINT, None, None, None, None, raw0, scene0)]
     by_digest = {scene0.digest(): points[0]}
     for vary in varies:
         for token in vary.tokens:
@@ -195,7 +209,8 @@ def make_points(base: str, varies: list[Vary], shear_s: float | None) -> list[Po
             same = by_digest.get(scene.digest())
             if same is not None and same.name != BASE_POINT:
                 raise UserError(f"--vary {vary.parameter}={token}: gives the same scene as point {same.name}")
-            point = Point(BASE_POINT if same else name, vary.parameter, value, token, raw, scene)
+            point = Point(BASE_POINT if same else name, vary.parameter, value, token,
+                          base_value_of(vary, scene0, raw0), raw, scene)
             by_digest.setdefault(scene.digest(), point)
             points.append(point)
     return points

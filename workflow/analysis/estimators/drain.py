@@ -60,6 +60,25 @@ def direction(D) -> dict:
             "note": f"band-centre Q/Q0 from {D[0]:.3g} to {last:.3g} (last quarter), scatter {noise:.2g}"}
 
 
+def compaction(phi, Q, mask: np.ndarray) -> dict:
+    """The band centre's solid fraction and saturation beside its liquid (docs/model.md 4): a
+    band that compacts raises Q without any liquid moving, one that dilates lowers it.  phi, Q
+    (nt, nz, nx) on the grid of ``mask``; first window against the mean of the last quarter, as
+    `direction` compares D.  Empty when the fields hold no solid fraction."""
+    if phi is None:
+        return {}
+    p = (phi * mask).sum(axis=(1, 2)) / mask.sum()
+    q = (Q * mask).sum(axis=(1, 2)) / mask.sum()
+    if p.size < 2 or not np.all(p > 0):
+        return {}
+    tail = slice(-max(1, p.size // 4), None)
+    s = q / p
+    return {"solid_fraction_first": float(p[0]), "solid_fraction_last": float(p[tail].mean()),
+            "solid_fraction_change": float(p[tail].mean() - p[0]),
+            "saturation_change_rel": float(s[tail].mean() / s[0] - 1.0),
+            "solid_fraction": p.tolist()}
+
+
 def centre_mask(x: np.ndarray, z: np.ndarray, W: np.ndarray, H: float, margin: float) -> np.ndarray:
     """(nz, nx) mask of the band centre |x| < W(z)/sqrt(2) on the rows margin <= z <= H - margin
     (x >= 0 the half-cell columns, W the band width on the rows z; one length unit)."""

@@ -1,0 +1,66 @@
+# SPDX-License-Identifier: GPL-2.0-or-later
+"""Figure of a parameter sweep (sweep.json, workflow.sweep.summary): every score (rows) against
+every parameter (columns), the mean over seeds with its seed spread as error bars, the base
+point filled black; a panel's title gives the elasticity d ln(score)/d ln(parameter) where its
+sign is resolved beyond 2 sigma.  Values are placed by rank (a sweep's values are few and span
+decades, and some are 0 or words), labelled with the value."""
+from __future__ import annotations
+
+from pathlib import Path
+
+from workflow.atomic import atomic_path
+
+
+def _series(doc: dict, parameter: str) -> list[tuple[object, dict, bool]]:
+    """(value, point, is_base) of one parameter, sorted by value (words after numbers)."""
+    base = next(p for p in doc["points"] if p["parameter"] is None)
+    pts = [(doc["base_values"].get(parameter), base, True)]
+    pts += [(p["value"], p, False) for p in doc["points"] if p["parameter"] == parameter and p["name"] != base["name"]]
+    return sorted(pts, key=lambda t: (not isinstance(t[0], (int, float)), t[0] if isinstance(t[0], (int, float))
+                                      else str(t[0])))
+
+
+def _label(v) -> str:
+    return f"{v:.3g}" if isinstance(v, float) else str(v)
+
+
+def fig_sweep(doc: dict, out: Path) -> Path:
+    """Write the PNG ``out`` (atomically) from a sweep.json document."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    params = list(dict.fromkeys(p["parameter"] for p in doc["points"] if p["parameter"] is not None))
+    keys = doc["score_keys"]
+    fig, axs = plt.subplots(len(keys), len(params), figsize=(2.1 * len(params) + 1, 1.45 * len(keys) + 1),
+                            squeeze=False, sharey="row")
+    for j, par in enumerate(params):
+        series = _series(doc, par)
+        for i, key in enumerate(keys):
+            ax = axs[i][j]
+            for k, (v, p, is_base) in enumerate(series):
+                m, s = p["scores"].get(key), p["spread"].get(key)
+                if m is None:
+                    ax.plot([k], [0.0], "x", color="tab:red", ms=5)   # unresolved at this point
+                    continue
+                ax.errorbar([k], [m], yerr=[s or 0.0], fmt="o", color="k" if is_base else "tab:blue",
+                            ms=3.5, capsize=2, lw=0.8)
+            ax.set_xticks(range(len(series)))
+            ax.set_xticklabels([_label(v) for v, _, _ in series], fontsize=6)
+            ax.tick_params(axis="y", labelsize=6)
+            el = doc["elasticities"].get(par, {}).get(key) or {}
+            if el.get("resolved"):
+                ax.set_title(f"e = {el['elasticity']:+.2f} ± {el['err']:.2f}", fontsize=6, color="tab:green")
+            if j == 0:
+                ax.set_ylabel(key, fontsize=7)
+            if i == len(keys) - 1:
+                ax.set_xlabel(par.split(".")[-1], fontsize=7)
+    fig.suptitle(f"sweep around {doc['base']} ({doc['shear_s'] or 'base'} s of shear, seeds "
+                 f"{', '.join(str(s) for s in doc['seeds'])})\nmean ± seed std; base point black; "
+                 "x = unresolved C_liq; green: elasticity resolved beyond 2 sigma", fontsize=9)
+    fig.tight_layout(rect=(0, 0, 1, 0.98))
+    out = Path(out)
+    with atomic_path(out) as tmp:
+        fig.savefig(tmp, format="png", dpi=72)
+    plt.close(fig)
+    return out

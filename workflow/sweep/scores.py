@@ -1,0 +1,107 @@
+# SPDX-License-Identifier: GPL-2.0-or-later
+"""The scores of one sweep run (docs/sensitivity.md): the DEM trade's scores of the run
+(workflow.analysis.dem_scores.score_run: the (2.1) fit, every C_liq estimator, the band-centre
+drain, bridge volume and wet contacts) and what a sensitivity needs besides:
+
+- W(z) at the paper's heights 3.6 and 5.4 d_p (measured erf widths, fit.json);
+- the field C_liq of the first quarter of the shear (workflow.analysis.forecast.calibrate_until);
+- the migration direction and the band-centre solid-fraction change (calibration.json
+  "migration", workflow.analysis.estimators.drain.direction / compaction).
+
+A C_liq that is not resolved (<= 0, at the search bound, or the liquid not leaving the band) is
+None, with the reason in ``unresolved``: an unresolved number is not averaged as if it were one.
+"""
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+
+from workflow import layout
+from workflow.analysis.records import read_json
+
+#: the heights (d_p above the plate) of the paper's W(z) comparison (docs/model.md 5)
+W_HEIGHTS_DP = (3.6, 5.4)
+#: the early window: the first quarter of the shear
+EARLY_FRACTION = 0.25
+ESTIMATORS = ("field", "drain", "micro", "xc")
+#: the numeric scores of a run, in the order of sweep.json and of the figure
+SCORES = ("W_top", "alpha", "W_z3.6", "W_z5.4", "C_liq_field", "C_liq_field_early", "C_liq_drain",
+          "C_liq_micro", "C_liq_xc", "drain_late", "band_solid_fraction_change", "saturation_change",
+          "bridge_volume_dp3", "wet_contacts_per_particle")
+#: the scores that are a number only when the run resolves them (C_liq estimators)
+C_SCORES = tuple(k for k in SCORES if k.startswith("C_liq"))
+
+
+def w_at_heights(fit: dict, d_p: float) -> dict[str, float]:
+    """W(z)/d_p of the erf fits at W_HEIGHTS_DP (linear between the fitted rows; NaN outside)."""
+    z = np.asarray(fit.get("z") or [], float)
+    W = np.asarray(fit.get("W") or [], float)
+    z0 = float(fit.get("z0") or 0.0)
+    ok = np.isfinite(z) & np.isfinite(W)
+    out = {}
+    for h in W_HEIGHTS_DP:
+        zz = z0 + h * d_p
+        inside = ok.sum() >= 2 and z[ok].min() <= zz <= z[ok].max()
+        out[f"W_z{h:g}"] = float(np.interp(zz, z[ok], W[ok]) / d_p) if inside else math.nan
+    return out
+
+
+def early_until(run: Path, rj: dict) -> float:
+    """The early window's length, s of shear: the first quarter, or the first MIN_WINDOWS CG
+    windows where a quarter holds fewer (a short run or long windows; the length used is recorded)."""
+    from workflow.analysis.inputs import load
+    from workflow.analysis.windows import MIN_WINDOWS, run_windows
+
+    quarter = EARLY_FRACTION * float(rj["dump_times_since_shear_start"][-1])
+    win = run_windows(run, load(run))
+    if win.end_s.size <= MIN_WINDOWS:
+        return quarter
+    return max(quarter, float(win.end_s[MIN_WINDOWS]))
+
+
+def _resolved(value, at_bound: bool = False) -> bool:
+    return value is not None and math.isfinite(value) and value > 0 and not at_bound
+
+
+def run_scores(run: Path) -> dict:
+    """Every score of one finished, analysed run (cg, fit, calibrate done); see the docstring."""
+    from workflow.analysis.dem_scores import score_run
+    from workflow.analysis.forecast import calibrate_until
+
+    run = Path(run)
+    base = score_run(run)
+    rj = read_json(layout.run_json(run), "DEM run description")
+    cal = read_json(layout.calibration_file(run), "calibration")
+    fit = read_json(layout.fit_file(run), "W(z) fit")
+    d_p = float(rj["d_p"])
+    mig = cal.get("migration") or {}
+    out = {"run": run.name, "seed": base["seed"], "W_top": base.get("W_top"), "alpha": base.get("alpha"),
+           **w_at_heights(fit, d_p), "drain_late": base.get("drain_late"),
+           "band_solid_fraction_change": mig.get("solid_fraction_change"),
+           "saturation_change": mig.get("saturation_change_rel"),
+           "bridge_volume_dp3": base.get("bridge_volume_dp3"),
+           "wet_contacts_per_particle": base.get("wet_contacts_per_particle"),
+           "direction": mig.get("direction"), "C_liq_resolved": cal.get("C_liq_resolved"),
+           "band_fit_ok": base.get("band_fit_ok"), "unresolved": {}}
+    ests = cal.get("estimators") or {}
+    for name in ESTIMATORS:
+        est = ests.get(name) or {}
+        c = est.get("C_liq")
+        at_bound = bool((est.get("fit") or {}).get("at_bound"))
+        key = f"C_liq_{name}"
+        if _resolved(c, at_bound) and (name != "field" or cal.get("C_liq_resolved") is not False):
+            out[key] = float(c)
+        else:
+            out[key] = None
+            out["unresolved"][key] = (f"C_liq* = {c}" + (" at the search bound" if at_bound else "")
+                                      + (f"; {cal.get('C_liq_note')}" if cal.get("C_liq_note") else ""))
+    early = calibrate_until(run, early_until(run, rj), estimator="field", n_boot=0)
+    out["C_liq_field_early"] = early.C_liq if early.resolved else None
+    out["early_until_s"] = early.T_s
+    if not early.resolved:
+        out["unresolved"]["C_liq_field_early"] = early.note
+    out["cost"] = {"wall_s": base["wall_s"], "particle_steps": base["particle_steps"],
+                   "load_avg_1_5_15": base.get("load_avg_1_5_15"), "ranks": base["setting"]["ranks"]}
+    return out

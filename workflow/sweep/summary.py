@@ -1,0 +1,93 @@
+# SPDX-License-Identifier: GPL-2.0-or-later
+"""sweep.json from the scores of every run: each point's scores as means over its seeds with
+their seed spread, and the elasticities d ln(score) / d ln(parameter) (docs/sensitivity.md).
+
+Schema (``SCHEMA``)::
+
+    {"schema", "base": SCENE, "shear_s": S, "seeds": [...],
+     "points": [{"name", "parameter", "value", "token", "seeds", "runs",
+                 "scores": {KEY: mean}, "spread": {KEY: seed std}, "n": {KEY: seeds with a value},
+                 "values": {KEY: [per seed]}, "direction": ..., "unresolved": {KEY: [why, ...]}}],
+     "base_values": {parameter: the base scene's value},
+     "elasticities": {parameter: {KEY: {"elasticity", "err", "resolved", "points"}}}}
+
+The base point (parameter null) belongs to every parameter's series at the base value.  An
+elasticity is the weighted least-squares slope of ln(mean) against ln(value) over the points of
+one parameter with a positive value and a positive mean known to a seed spread (weights
+1 / (se / mean)^2, se = seed std / sqrt(n)); it is "resolved" when |slope| > SIGMAS its error.
+"""
+from __future__ import annotations
+
+import math
+from collections import Counter
+
+import numpy as np
+
+from workflow.analysis.dem_settings import spread
+from workflow.sweep.scores import SCORES
+
+SCHEMA = "wetshear-sweep/1"
+SIGMAS = 2.0
+
+
+def point_summary(runs: list[dict]) -> dict:
+    """Mean, seed std, n and per-seed values of every score over the runs of one point."""
+    out = {"seeds": [r["seed"] for r in runs], "runs": [r["run"] for r in runs],
+           "scores": {}, "spread": {}, "n": {}, "values": {}, "unresolved": {}}
+    for key in SCORES:
+        vals = [r.get(key) for r in runs]
+        s = spread(vals)
+        out["scores"][key] = None if not math.isfinite(s["mean"]) else s["mean"]
+        out["spread"][key] = None if not math.isfinite(s["std"]) else s["std"]
+        out["n"][key] = s["n"]
+        out["values"][key] = [None if v is None or not math.isfinite(v) else v for v in s["values"]]
+        why = [r["unresolved"][key] for r in runs if key in (r.get("unresolved") or {})]
+        if why:
+            out["unresolved"][key] = why
+    ways = Counter(r.get("direction") for r in runs)
+    out["direction"] = ways.most_common(1)[0][0] if len(ways) == 1 else "mixed: " + ", ".join(
+        f"{w} x{n}" for w, n in sorted(ways.items(), key=lambda kv: str(kv[0])))
+    out["directions"] = [r.get("direction") for r in runs]
+    out["cost"] = [r.get("cost") for r in runs]
+    return out
+
+
+def elasticity(values: list[float], means: list, ses: list) -> dict:
+    """d ln(score) / d ln(parameter) by weighted least squares (see the module docstring)."""
+    xs, ys, ws = [], [], []
+    for v, m, se in zip(values, means, ses):
+        if (isinstance(v, (int, float)) and not isinstance(v, bool) and v > 0 and m is not None and m > 0
+                and se is not None and math.isfinite(se) and se > 0):
+            xs.append(math.log(v))
+            ys.append(math.log(m))
+            ws.append((m / se) ** 2)
+    if len(xs) < 2 or max(xs) - min(xs) < 1e-12:
+        return {"elasticity": None, "err": None, "resolved": False, "points": len(xs)}
+    x, y, w = np.array(xs), np.array(ys), np.array(ws)
+    A = np.column_stack([np.ones_like(x), x])
+    cov = np.linalg.inv(A.T @ (w[:, None] * A))
+    slope = float((cov @ (A.T @ (w * y)))[1])
+    err = float(math.sqrt(cov[1, 1]))
+    return {"elasticity": slope, "err": err, "resolved": bool(abs(slope) > SIGMAS * err), "points": len(xs)}
+
+
+def build(base: str, shear_s: float | None, seeds: list[int], points: list[dict], base_values: dict,
+          provenance: dict) -> dict:
+    """sweep.json: ``points`` as made by point_summary plus name/parameter/value/token."""
+    base_pt = next((p for p in points if p["parameter"] is None), None)
+    if base_pt is None:
+        raise ValueError("a sweep summary needs its base point")
+    params = list(dict.fromkeys(p["parameter"] for p in points if p["parameter"] is not None))
+    el = {}
+    for par in params:
+        series = [(base_values.get(par), base_pt)] + [(p["value"], p) for p in points if p["parameter"] == par]
+        series.sort(key=lambda vp: (not isinstance(vp[0], (int, float)), vp[0] if isinstance(vp[0], (int, float))
+                                    else str(vp[0])))
+        el[par] = {}
+        for key in SCORES:
+            means = [p["scores"].get(key) for _, p in series]
+            ses = [None if p["spread"].get(key) is None else p["spread"][key] / math.sqrt(max(p["n"][key], 1))
+                   for _, p in series]
+            el[par][key] = elasticity([v for v, _ in series], means, ses)
+    return {"schema": SCHEMA, "base": base, "shear_s": shear_s, "seeds": seeds, "score_keys": list(SCORES),
+            "points": points, "base_values": base_values, "elasticities": el, "provenance": provenance}
