@@ -71,6 +71,17 @@ def run(args) -> int:
     if args.partial and not args.analyse_only:
         raise UserError("--partial goes with --analyse-only (a sweep that runs its DEM finishes every run)")
     points = pt.make_points(args.base, varies, args.shear_s)
+    if not args.analyse_only:       # every run's preflight (workflow/dem/preflight.py) before any starts
+        import dataclasses
+
+        from workflow.dem.preflight import check
+
+        for p in {p.name: p for p in points}.values():
+            for seed in seeds:
+                try:
+                    check(dataclasses.replace(p.scene, seed=seed), 1, runs_root=layout.runs_root())
+                except UserError as exc:
+                    raise UserError(f"point {p.name} (seed {seed}): {exc}") from None
     base_name = Path(scene_path(args.base)).stem
     out = sweep_dir(base_name)
     unique = {p.name: p for p in points}

@@ -32,6 +32,14 @@ def fig_sweep(doc: dict, out: Path) -> Path:
 
     params = list(dict.fromkeys(p["parameter"] for p in doc["points"] if p["parameter"] is not None))
     keys = doc["score_keys"]
+    if not params:                     # a partial sweep holding its base point alone
+        fig, ax = plt.subplots(figsize=(6, 2))
+        ax.axis("off")
+        ax.text(0.5, 0.5, f"sweep around {doc['base']}: only the base point is finished", ha="center")
+        with atomic_path(Path(out)) as tmp:
+            fig.savefig(tmp, format="png", dpi=72)
+        plt.close(fig)
+        return Path(out)
     fig, axs = plt.subplots(len(keys), len(params), figsize=(2.1 * len(params) + 1, 1.45 * len(keys) + 1),
                             squeeze=False, sharey="row")
     for j, par in enumerate(params):
