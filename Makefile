@@ -13,7 +13,7 @@ export OMPI_ALLOW_RUN_AS_ROOT_CONFIRM := 1
 export OMPI_MCA_rmaps_base_oversubscribe := 1
 PLUGIN := liggghts_plugin/build/libliquidmigration.so
 
-.PHONY: setup apt venv viz plugin test demo validate bench bench-continuum bench-plugin bench-cg clean
+.PHONY: setup apt venv viz plugin test demo validate bench bench-continuum bench-plugin bench-cg bench-sweep clean
 
 setup: $(STAMP)/apt $(STAMP)/venv plugin
 
@@ -61,7 +61,7 @@ test: setup viz
 demo: setup viz
 	$(MAKE) validate SCENE=demo
 
-bench: bench-continuum bench-cg bench-plugin
+bench: bench-continuum bench-cg bench-plugin bench-sweep
 
 bench-continuum: setup
 	$(PY) benchmarks/bench_continuum.py
@@ -71,6 +71,9 @@ bench-cg: setup
 
 bench-plugin: setup
 	$(PY) benchmarks/bench_plugin.py
+
+bench-sweep: setup
+	$(PY) benchmarks/bench_sweep.py
 
 clean:
 	rm -rf runs liggghts_plugin/build $(STAMP)
