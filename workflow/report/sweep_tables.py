@@ -1,0 +1,79 @@
+# SPDX-License-Identifier: GPL-2.0-or-later
+"""The tables of a sweep (sweep.json) that docs/sensitivity.md quotes, generated from the data
+(tests/workflow/test_sensitivity_docs.py keeps the docs' copies equal to the shipped file):
+
+- ``points_table``: every point's scores, mean ± seed std (n seeds), with its migration
+  direction; an unresolved C_liq as "unresolved";
+- ``elasticity_table``: d ln(score) / d ln(parameter) where resolved beyond 2 sigma, per
+  parameter and score, "·" where not resolved, blank where not computable.
+
+    python -m workflow.report.sweep_tables SWEEP.json [points|elasticities]
+"""
+from __future__ import annotations
+
+import math
+
+#: the scores of the points table (a subset of sweep.json's score_keys, in this order)
+POINT_COLUMNS = ("W_top", "alpha", "W_z3.6", "W_z5.4", "C_liq_field", "C_liq_field_early", "C_liq_drain",
+                 "C_liq_micro", "C_liq_xc", "drain_late", "band_solid_fraction_change", "saturation_change",
+                 "bridge_volume_dp3", "wet_contacts_per_particle")
+
+
+def _fmt(m, s) -> str:
+    if m is None or not math.isfinite(m):
+        return "unresolved"
+    return f"{m:.3g}" + (f" ± {s:.2g}" if s is not None and math.isfinite(s) else "")
+
+
+def _value(v) -> str:
+    return "base" if v is None else (f"{v:.4g}" if isinstance(v, float) else str(v))
+
+
+def _ordered(doc: dict) -> list[dict]:
+    """Base first, then each parameter's points in value order."""
+    base = [p for p in doc["points"] if p["parameter"] is None]
+    rest = [p for p in doc["points"] if p["parameter"] is not None]
+    rest.sort(key=lambda p: (p["parameter"], not isinstance(p["value"], (int, float)),
+                             p["value"] if isinstance(p["value"], (int, float)) else str(p["value"])))
+    return base + rest
+
+
+def points_table(doc: dict) -> str:
+    cols = [c for c in POINT_COLUMNS if c in doc["score_keys"]]
+    lines = ["| parameter | value | seeds | direction | " + " | ".join(cols) + " |",
+             "|---|---|---|---|" + "---|" * len(cols)]
+    for p in _ordered(doc):
+        par = "base" if p["parameter"] is None else p["parameter"].split(".")[-1]
+        seeds = ",".join(str(s) for s in p["seeds"])
+        cells = [_fmt(p["scores"].get(c), p["spread"].get(c)) for c in cols]
+        lines.append(f"| {par} | {_value(p['value'])} | {seeds} | {p['direction']} | " + " | ".join(cells) + " |")
+    return "\n".join(lines)
+
+
+def elasticity_table(doc: dict) -> str:
+    cols = [c for c in POINT_COLUMNS if c in doc["score_keys"]]
+    lines = ["| parameter (base value) | " + " | ".join(cols) + " |", "|---|" + "---|" * len(cols)]
+    for par, by in doc["elasticities"].items():
+        cells = []
+        for c in cols:
+            e = by.get(c) or {}
+            if e.get("elasticity") is None:
+                cells.append("")
+            elif e.get("resolved"):
+                cells.append(f"{e['elasticity']:+.2f} ± {e['err']:.2f}")
+            else:
+                cells.append("·")
+        lines.append(f"| {par.split('.')[-1]} ({_value(doc['base_values'].get(par))}) | " + " | ".join(cells) + " |")
+    return "\n".join(lines)
+
+
+TABLES = {"points": points_table, "elasticities": elasticity_table}
+
+
+if __name__ == "__main__":
+    import json
+    import sys
+    from pathlib import Path
+
+    which = sys.argv[2] if len(sys.argv) > 2 else "points"
+    print(TABLES[which](json.loads(Path(sys.argv[1]).read_text())))
