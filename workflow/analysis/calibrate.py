@@ -324,7 +324,7 @@ def calibrate(dem, *, nx: int = 120, nz: int = 48, W_min: float = W_MIN, convent
         mig.update(_drain.compaction(dem.phi, dem.Q, centre))
         if "solid_fraction_change" in mig:
             mig["note"] += (f"; solid fraction {mig['solid_fraction_first']:.3f} -> {mig['solid_fraction_last']:.3f}, "
-                            f"saturation Q/phi {mig['saturation_change_rel']:+.1%}")
+                            f"saturation Q/phi {mig['saturation_change_rel']:+.1%} ({mig['saturation_direction']})")
     except Unavailable as exc:
         mig = {"direction": "none", "note": str(exc)}
     low = f["at_bound"] and f["C"] <= c_lo * 1.02

@@ -40,13 +40,13 @@ def _ordered(doc: dict) -> list[dict]:
 
 def points_table(doc: dict) -> str:
     cols = [c for c in POINT_COLUMNS if c in doc["score_keys"]]
-    lines = ["| parameter | value | seeds | direction | " + " | ".join(cols) + " |",
+    lines = ["| parameter | value | seeds | direction of Q / of Q/phi | " + " | ".join(cols) + " |",
              "|---|---|---|---|" + "---|" * len(cols)]
     for p in _ordered(doc):
         par = "base" if p["parameter"] is None else p["parameter"].split(".")[-1]
         seeds = ",".join(str(s) for s in p["seeds"])
         cells = [_fmt(p["scores"].get(c), p["spread"].get(c)) for c in cols]
-        lines.append(f"| {par} | {_value(p['value'])} | {seeds} | {p['direction']} | " + " | ".join(cells) + " |")
+        lines.append(f"| {par} | {_value(p['value'])} | {seeds} | {p['direction']} / {p.get('saturation_direction')} | " + " | ".join(cells) + " |")
     return "\n".join(lines)
 
 

@@ -83,7 +83,8 @@ def run_scores(run: Path) -> dict:
            "saturation_change": mig.get("saturation_change_rel"),
            "bridge_volume_dp3": base.get("bridge_volume_dp3"),
            "wet_contacts_per_particle": base.get("wet_contacts_per_particle"),
-           "direction": mig.get("direction"), "C_liq_resolved": cal.get("C_liq_resolved"),
+           "direction": mig.get("direction"), "saturation_direction": mig.get("saturation_direction"),
+           "C_liq_resolved": cal.get("C_liq_resolved"),
            "band_fit_ok": base.get("band_fit_ok"), "unresolved": {}}
     ests = cal.get("estimators") or {}
     for name in ESTIMATORS:

@@ -44,10 +44,11 @@ def point_summary(runs: list[dict]) -> dict:
         why = [r["unresolved"][key] for r in runs if key in (r.get("unresolved") or {})]
         if why:
             out["unresolved"][key] = why
-    ways = Counter(r.get("direction") for r in runs)
-    out["direction"] = ways.most_common(1)[0][0] if len(ways) == 1 else "mixed: " + ", ".join(
-        f"{w} x{n}" for w, n in sorted(ways.items(), key=lambda kv: str(kv[0])))
-    out["directions"] = [r.get("direction") for r in runs]
+    for key in ("direction", "saturation_direction"):
+        ways = Counter(r.get(key) for r in runs)
+        out[key] = ways.most_common(1)[0][0] if len(ways) == 1 else "mixed: " + ", ".join(
+            f"{w} x{n}" for w, n in sorted(ways.items(), key=lambda kv: str(kv[0])))
+        out[key + "s"] = [r.get(key) for r in runs]
     out["cost"] = [r.get("cost") for r in runs]
     return out
 

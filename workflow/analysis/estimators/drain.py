@@ -73,9 +73,10 @@ def compaction(phi, Q, mask: np.ndarray) -> dict:
         return {}
     tail = slice(-max(1, p.size // 4), None)
     s = q / p
+    way = direction(s / s[0])["direction"]   # the liquid per solid volume: migration without compaction
     return {"solid_fraction_first": float(p[0]), "solid_fraction_last": float(p[tail].mean()),
             "solid_fraction_change": float(p[tail].mean() - p[0]),
-            "saturation_change_rel": float(s[tail].mean() / s[0] - 1.0),
+            "saturation_change_rel": float(s[tail].mean() / s[0] - 1.0), "saturation_direction": way,
             "solid_fraction": p.tolist()}
 
 
