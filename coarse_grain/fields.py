@@ -25,6 +25,22 @@ SCALARS = ("liquid_total", "liquid_in_domain", "film_total", "share_total", "bri
 
 
 @dataclass(frozen=True)
+class RunExpectation:
+    """What every snapshot of one run must hold (the dumps checked against the run that wrote
+    them): ``n_atoms`` atoms, and a total liquid (films + bridge shares + bridges) of
+    ``liquid_total`` to ``liquid_rtol``, since a run conserves its liquid to 1e-12 and a jump
+    means the snapshot is not of this run or is damaged.  ``source`` names the run's record in
+    messages.  Either value may be None (not checked).  ``complete``: the run has finished, so
+    none of its dumps may be cut short."""
+
+    n_atoms: int | None = None
+    liquid_total: float | None = None
+    liquid_rtol: float = 1e-9
+    source: str = "the run"
+    complete: bool = False      # a finished run: a truncated last snapshot is an error, not skipped
+
+
+@dataclass(frozen=True)
 class CGConfig:
     """Coarse-graining settings.
 
@@ -51,6 +67,7 @@ class CGConfig:
     dt: float | None = None  # time per timestep (s); None -> t in timesteps
     types: tuple[int, ...] | None = None  # atom types to include (None: all)
     wall: str = "mirror"  # kernel at non-periodic domain edges: "mirror" or "renormalise"
+    expect: RunExpectation | None = None  # the run the dumps must be of (None: not checked)
 
     def __post_init__(self):
         if self.width is not None and not self.width > 0:
@@ -154,6 +171,28 @@ def check_snapshot(snap: Snapshot, setup: Setup, cfg: CGConfig, with_bridges: bo
     ints = (("id",) if with_bridges and snap.has("id") else ()) + (("type",) if cfg.types is not None else ())
     check_atom_values(snap, _value_rules(snap, cfg, setup.liquid_columns), ints)
     check_positions(snap, setup.pos_tol)
+    if snap.has("id"):
+        ids = snap.column("id")
+        uniq, counts = np.unique(ids, return_counts=True)
+        if uniq.size != ids.size:
+            raise DumpFormatError(f"{snap.where()}: atom id(s) {', '.join(str(int(i)) for i in uniq[counts > 1][:5])} "
+                                  "appear more than once (a damaged or concatenated dump)")
+    exp = cfg.expect
+    if exp is not None and exp.n_atoms is not None and snap.n != exp.n_atoms:
+        raise DumpFormatError(f"{snap.where()}: holds {snap.n} atoms, {exp.source} has {exp.n_atoms} "
+                              "(atoms missing from the snapshot, or a snapshot of another run)")
+
+
+def check_liquid_total(snap: Snapshot, total: float, cfg: CGConfig) -> None:
+    """The snapshot's total liquid against the run's (RunExpectation), when it is known."""
+    exp = cfg.expect
+    if exp is None or exp.liquid_total is None or cfg.types is not None:
+        return
+    rel = abs(total - exp.liquid_total) / abs(exp.liquid_total) if exp.liquid_total else abs(total)
+    if not rel <= exp.liquid_rtol:
+        raise DumpFormatError(f"{snap.where()}: total liquid {total:.12g} m^3, {exp.source} holds {exp.liquid_total:.12g} "
+                              f"(relative difference {rel:.2g}, more than {exp.liquid_rtol:g}; a run conserves its "
+                              "liquid): the snapshot is of another run, damaged, or its film/share columns are missing")
 
 
 def make_setup(snap: Snapshot, cfg: CGConfig) -> Setup:
@@ -285,14 +324,18 @@ def snapshot_sums(atoms: Snapshot, bridges: Snapshot | None, setup: Setup, cfg: 
             keep &= _subtract_pair_bridges(centre_bridge, atoms, bridges, br, keep, strict=cfg.types is None)
             scal["wall_bridge_total"] = float(centre_bridge.sum())
             if centre_bridge.min(initial=0.0) < -1e-6 * max(np.abs(share).max(), 1e-300):
-                warnings.warn(f"{bridges.where()}: liquid-bridge share smaller than half its pair "
-                              "bridges for some atoms (inconsistent dumps?)", stacklevel=2)
+                what = (f"{bridges.where()}: liquid-bridge share smaller than half its pair bridges for "
+                        f"{int((centre_bridge < 0).sum())} atoms: the bridges do not belong to these atoms")
+                if cfg.expect is not None:           # the dumps of one run: a contradiction is proof
+                    raise DumpFormatError(what)
+                warnings.warn(what + " (inconsistent dumps?)", stacklevel=2)
         scal["n_bridges"] = float(np.count_nonzero(keep))
         scal["bridge_total"] = float(br.volume[keep].sum())
         bpts, bvol = gauss_legendre_points(Bridges(br.pos_i[keep], br.pos_j[keep], br.id_i[keep],
                                                    br.id_j[keep], br.volume[keep]), cfg.n_gl)
     liquid = film + centre_bridge
     scal["liquid_total"] = float(liquid.sum() + bvol.sum())
+    check_liquid_total(atoms, scal["liquid_total"], cfg)
 
     bx, bz = bpts[:, 0], bpts[:, 2]
     if cfg.half:  # the same fold as the centres' (_in_grid)

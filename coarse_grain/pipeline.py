@@ -21,7 +21,7 @@ import numpy as np
 from coarse_grain.blas import single_thread
 from coarse_grain.bridges import read_bridges
 from coarse_grain.checks import conservation_error
-from coarse_grain.dump_reader import DumpFormatError, Snapshot, iter_snapshots
+from coarse_grain.dump_reader import DumpFormatError, Snapshot, TruncatedSnapshotWarning, iter_snapshots
 from coarse_grain.fields import COUNT_FIELD, SCALARS, SUM_FIELDS, CGConfig, Setup, make_setup, snapshot_sums
 from coarse_grain.progress import Progress
 from coarse_grain.result import FIELD_UNITS, CGFields
@@ -142,37 +142,16 @@ def coarse_grain(atoms_paths: Sequence[str], bridges_paths: Sequence[str] | None
                 sink(k, *mine[k])
                 state["delivered"] += 1
 
+    strict = cfg.expect is not None and cfg.expect.complete
     try:
-        for index, (snap, partner) in enumerate(_paired(atoms_paths, bridges_paths)):
-            files_done.add(snap.path)
-            bar.update(len(files_done) - 1, f"timestep {snap.step}")
-            k = index // cfg.window
-            if k // size != state["round"]:
-                flush()
-                state["round"] = k // size
-            if k % size != rank or state["error"] is not None:
-                continue
-            try:
-                with single_thread():  # bitwise identical for any number of ranks/threads
-                    fields, scal = snapshot_sums(snap, partner, setup, cfg)
-            except Exception as exc:  # noqa: BLE001  (every MPI rank must learn of it, or they hang)
-                if comm is None:
-                    raise
-                known = isinstance(exc, (DumpFormatError, ValueError, OSError))
-                state["error"] = (f"{exc.args[0] if exc.args else exc}" if known
-                                  else f"rank {rank}: {type(exc).__name__}: {exc}")
-                continue
-            acc = state["acc"]
-            if acc is None:
-                acc = state["acc"] = [k, {name: np.zeros((grid.nz, grid.nx)) for name in SUM_FIELDS + (COUNT_FIELD,)},
-                                      dict.fromkeys(SCALARS, 0.0), [], snap.path]
-            for name, arr in fields.items():
-                acc[1][name] += arr
-            for name, val in scal.items():
-                acc[2][name] += val
-            acc[3].append(snap.step)
+        with warnings.catch_warnings():
+            if strict:               # the dumps of a finished run: a cut-short one is damage
+                warnings.simplefilter("error", TruncatedSnapshotWarning)
+            _loop(atoms_paths, bridges_paths, cfg, setup, grid, comm, rank, size, state, bar, files_done, flush)
         flush()
         bar.update(len(atoms_paths))
+    except TruncatedSnapshotWarning as exc:
+        raise DumpFormatError(f"{exc.args[0]}; {cfg.expect.source} is finished, so its dumps must be whole") from None
     finally:
         bar.close()
     if rank != 0:
@@ -183,6 +162,38 @@ def coarse_grain(atoms_paths: Sequence[str], bridges_paths: Sequence[str] | None
     if not collect:
         return attrs
     return _assemble(sink.windows, setup, cfg, attrs)
+
+
+def _loop(atoms_paths, bridges_paths, cfg, setup, grid, comm, rank, size, state, bar, files_done, flush):
+    """The snapshots of every window of this rank, summed into state["acc"] (coarse_grain)."""
+    for index, (snap, partner) in enumerate(_paired(atoms_paths, bridges_paths)):
+        files_done.add(snap.path)
+        bar.update(len(files_done) - 1, f"timestep {snap.step}")
+        k = index // cfg.window
+        if k // size != state["round"]:
+            flush()
+            state["round"] = k // size
+        if k % size != rank or state["error"] is not None:
+            continue
+        try:
+            with single_thread():  # bitwise identical for any number of ranks/threads
+                fields, scal = snapshot_sums(snap, partner, setup, cfg)
+        except Exception as exc:  # noqa: BLE001  (every MPI rank must learn of it, or they hang)
+            if comm is None:
+                raise
+            known = isinstance(exc, (DumpFormatError, ValueError, OSError))
+            state["error"] = (f"{exc.args[0] if exc.args else exc}" if known
+                              else f"rank {rank}: {type(exc).__name__}: {exc}")
+            continue
+        acc = state["acc"]
+        if acc is None:
+            acc = state["acc"] = [k, {name: np.zeros((grid.nz, grid.nx)) for name in SUM_FIELDS + (COUNT_FIELD,)},
+                                  dict.fromkeys(SCALARS, 0.0), [], snap.path]
+        for name, arr in fields.items():
+            acc[1][name] += arr
+        for name, val in scal.items():
+            acc[2][name] += val
+        acc[3].append(snap.step)
 
 
 def window_time(steps, cfg: CGConfig) -> tuple[float, float]:

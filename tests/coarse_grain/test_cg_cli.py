@@ -238,7 +238,9 @@ def test_run_dir_shortcuts_use_the_run_layout(dumps, tmp_path):
     names = ["xi", "yi", "zi", "xj", "yj", "zj", "id_i", "id_j", "periodic", "bridge_volume"]
     (run / "dem" / "run.json").write_text(json.dumps({"dt": 2e-5, "d_p": 0.9e-3, "H": 0.008, "H_bed": 0.0085,
                                                       "V": 0.01, "L": 0.03, "shear_start_time": 0.01,
-                                                      "bridges_columns": names}))
+                                                      "bridges_columns": names,
+                                                      "dump_steps": sorted(int(f.name.split(".")[1]) for f in
+                                                                           dumps.glob("atoms.*.txt"))}))
     p = cli("cg", run, "--grid", "60,20", "--window", "3", "--json")
     assert p.returncode == 0, p.stderr
     cg = read_fields(run / "cg" / "fields.h5")
@@ -260,7 +262,8 @@ def test_run_dir_shortcuts_use_the_run_layout(dumps, tmp_path):
     p = cli("fit", tmp_path / "runs" / "nothing")
     assert p.returncode == 2
     # a run without a liquid model (bridges_columns null): the bridge dumps are not liquid
-    (run / "dem" / "run.json").write_text(json.dumps({"dt": 2e-5, "bridges_columns": None}))
+    steps = sorted(int(f.name.split(".")[1]) for f in dumps.glob("atoms.*.txt"))
+    (run / "dem" / "run.json").write_text(json.dumps({"dt": 2e-5, "bridges_columns": None, "dump_steps": steps}))
     p = cli("cg", run, "--grid", "60,20", "--out", tmp_path / "dry.h5")
     assert p.returncode == 0, p.stderr
     dry = read_fields(tmp_path / "dry.h5")

@@ -94,7 +94,33 @@ def _run_defaults(args):
     heights = [float(rj[k]) for k in ("H_bed", "H") if isinstance(rj.get(k), (int, float))]
     d_p = rj.get("d_p")
     ztop = max(heights) + 3.0 * float(d_p) if heights and isinstance(d_p, (int, float)) else None
+    args.run_record = (run, rj)
     return atoms, bridges, out, dt, ztop
+
+
+def _check_against_run(args, atoms: list[str], bridges: list[str] | None, cfg, setup):
+    """RUN_DIR with its own dumps: the dump steps, and what every snapshot must hold
+    (workflow/dem/dump_check.py); returns cfg with the expectation."""
+    from dataclasses import replace
+
+    from workflow import layout
+    from workflow.dem.dump_check import check_run_dumps, expectation
+
+    run, rj = args.run_record
+    complete = None
+    if layout.dem_complete(run).exists():
+        try:
+            complete = json.loads(layout.dem_complete(run).read_text())
+        except (OSError, json.JSONDecodeError) as exc:
+            raise UserError(f"{layout.dem_complete(run)}: unreadable ({exc})") from None
+    check_run_dumps(rj, complete, atoms, bridges, str(layout.dumps_dir(run)))
+    mode = (rj.get("liquid") or {}).get("mode", "off")
+    if mode != "off":
+        absent = [c for c in (cfg.film_column, cfg.share_column) if c not in setup.liquid_columns]
+        if absent:
+            raise UserError(f"{atoms[0]}: no column {', '.join(absent)} in the dumps of a run with liquid (mode "
+                            f"{mode}); the fields would lack that liquid (check --film-column / --share-column)")
+    return replace(cfg, expect=expectation(rj, complete, f"the run {run.name} (run.json, complete.json)"))
 
 
 def _lock_run(arg: str, comm, rank: int) -> None:
@@ -154,6 +180,7 @@ def _run(args, comm, rank) -> int:
     dt = args.dt
     if args.run and (args.atoms or args.bridges):
         raise UserError(f"give RUN_DIR ({args.run}) or --atoms/--bridges, not both: the run names its own dumps")
+    own_dumps = bool(args.run)       # RUN_DIR: the run's own dumps, checked against the run
     if args.run:
         atoms_glob, bridges_glob, out, dt, ztop = _run_defaults(args)
         _lock_run(args.run, comm, rank)  # one cg per run folder (workflow/locks.py)
@@ -178,7 +205,10 @@ def _run(args, comm, rank) -> int:
             from dataclasses import replace
             first = first_snapshot(atoms)
             cfg = replace(cfg, zlim=(float(first.box[2, 0]), min(float(first.box[2, 1]), ztop)))
-        grid = preflight(atoms, bridges, cfg).grid  # + the values of the first snapshots, a non-empty grid
+        setup = preflight(atoms, bridges, cfg)    # + the values of the first snapshots, a non-empty grid
+        grid = setup.grid
+        if own_dumps:
+            cfg = _check_against_run(args, atoms, bridges, cfg, setup)
     writer = None
     if rank == 0:  # windows are written as they come: memory independent of the run length
         writer = FieldWriter(out, grid.nz, grid.nx, grid.cell_volume,
