@@ -120,15 +120,29 @@ def _open_text(path: str):
     return open(path, "r", encoding="ascii", errors="replace")
 
 
-class _Lines:
-    """Line iterator that counts line numbers (1-based) and reports end of file as None."""
+#: the longest line a dump may have (a row of a few dozen numbers is < 1 kB): a file without line
+#: breaks (binary, a file of NULs) is refused after reading this much, not read whole into memory
+MAX_LINE_CHARS = 1 << 16
 
-    def __init__(self, fh):
+
+class _Lines:
+    """Line iterator that counts line numbers (1-based) and reports end of file as None; a line
+    longer than MAX_LINE_CHARS is a DumpFormatError (``path`` names the file)."""
+
+    def __init__(self, fh, path: str = "<dump>"):
         self._fh = fh
+        self._path = path
         self.lineno = 0
 
+    def _read(self) -> str:
+        line = self._fh.readline(MAX_LINE_CHARS + 1)
+        if len(line) > MAX_LINE_CHARS:
+            raise DumpFormatError(f"{self._path}: line {self.lineno + 1} is longer than {MAX_LINE_CHARS} characters "
+                                  "(a binary file, or not a LIGGGHTS text dump)")
+        return line
+
     def next(self) -> str | None:
-        line = self._fh.readline()
+        line = self._read()
         if not line:
             return None
         self.lineno += 1
@@ -137,7 +151,7 @@ class _Lines:
     def take(self, n: int) -> list[str]:
         out = []
         for _ in range(n):
-            line = self._fh.readline()
+            line = self._read()
             if not line:
                 break
             self.lineno += 1
@@ -246,7 +260,7 @@ def iter_file(path: str, last: bool = True) -> Iterator[Snapshot]:
     with a warning when ``last`` (the newest file of a dump still being written), else it
     is an error (later files follow: the dump was damaged, not unfinished)."""
     with _open_text(path) as fh:
-        lines = _Lines(fh)
+        lines = _Lines(fh, path)
         while True:
             try:
                 snap = _read_snapshot(lines, path)

@@ -117,6 +117,11 @@ def band_width_model(z, W_top, H, alpha):
     return band_width(z, W_top, H, alpha, W_min=0.0)
 
 
+#: a fitted filling height H above this many times the highest fitted height is not a band that
+#: narrows towards the bottom (docs/model.md 2.1) but a constant width the fit cannot pin
+H_MAX_FACTOR = 10.0
+
+
 @dataclass
 class BandFit:
     """(W_top, H, alpha) of (2.1) with 1-sigma errors; z measured from z0."""
@@ -164,8 +169,16 @@ def fit_band_width(z: np.ndarray, W: np.ndarray, W_err: np.ndarray, H_guess: flo
     except np.linalg.LinAlgError:
         err = np.full(3, np.nan)
     good = bool(res.success and np.all(np.isfinite(err)))
-    return BandFit(good, *map(float, res.x), *map(float, err), chi2_red=chi2,
-                   reason="" if good else (res.message or "singular"))
+    reason = "" if good else (res.message or "singular")
+    if good:   # converged is not determined: a parameter must be known better than itself
+        W_top, H, alpha = map(float, res.x)
+        if not (err[0] < W_top and err[1] < H and err[2] < max(alpha, 0.1)):
+            good, reason = False, (f"the parameters are not determined (W_top = {W_top:.3g} +- {err[0]:.2g}, "
+                                   f"H = {H:.3g} +- {err[1]:.2g}, alpha = {alpha:.3g} +- {err[2]:.2g})")
+        elif H > H_MAX_FACTOR * float(z.max()):
+            good, reason = False, (f"H = {H:.3g} is more than {H_MAX_FACTOR:g} x the highest fitted height "
+                                   f"{float(z.max()):.3g}: the band does not narrow towards the bottom")
+    return BandFit(good, *map(float, res.x), *map(float, err), chi2_red=chi2, reason=reason)
 
 
 @dataclass
@@ -189,7 +202,8 @@ class ShearBandFit:
         out = {"W": self.W, "z": self.z, "W_err": self.W_err, "U": self.U, "xc": self.xc,
                "W_top": band["W_top"], "H": band["H"], "alpha": band["alpha"],
                "W_top_err": band["W_top_err"], "H_err": band["H_err"], "alpha_err": band["alpha_err"],
-               "band_fit_ok": band["ok"], "chi2_red": band["chi2_red"], "z0": self.z0,
+               "band_fit_ok": band["ok"], "band_fit_note": band["reason"] or "ok", "chi2_red": band["chi2_red"],
+               "z0": self.z0,
                "kernel_width": self.kernel_width, "deconvolved": self.deconvolved,
                "length_unit": "m (the dump's length unit)"}
         out.update(self.extra)

@@ -61,6 +61,18 @@ def test_band_width_fit_recovers_parameters():
     assert band_width_model(5.4, 4, 8, 0.88) == pytest.approx(3.6, abs=0.1)
 
 
+def test_a_band_that_does_not_narrow_is_not_a_fit():
+    """A W(z) that grows linearly, slowly, has no filling height: the fit converges to a huge H
+    with a huge error (H = 37 m +- 1.4e5 here, 36 m +- 1.5e5 on a real run), which must not be ok."""
+    rng = np.random.default_rng(3)
+    z = np.linspace(0.3, 8.0, 40) * 2.2e-3
+    W = (2.5 + 0.02 * z / 2.2e-3) * 2.2e-3
+    err = 0.02 * W
+    b = fit_band_width(z, W + rng.normal(0, err), err)
+    assert not b.ok
+    assert "not determined" in b.reason or "does not narrow" in b.reason
+
+
 def _erf_dumps(tmp_path, W, U, noise, w, n_snap=4, seed=0):
     rng = np.random.default_rng(seed)
     box = [(-0.03, 0.03), (0.0, 0.01), (0.0, 0.016)]

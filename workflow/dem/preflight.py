@@ -26,6 +26,7 @@ run is the one the scene asks for, and that it fits the machine.
 from __future__ import annotations
 
 import math
+import os
 import shutil
 from dataclasses import dataclass
 from pathlib import Path
@@ -116,6 +117,11 @@ def check(scene: Scene, ranks: int = 1, *, runs_root: Path | None = None) -> tup
     n = n_free + n_glued
     mem = n * BYTES_PER_PARTICLE + ranks * BYTES_PER_RANK + BYTES_MPIRUN_AND_RUNNER
     avail = available_memory()
+    rank_mem = ranks * BYTES_PER_RANK
+    if math.isfinite(n) and avail is not None and mem > avail and rank_mem > n * BYTES_PER_PARTICLE:
+        raise UserError(f"--np {ranks}: {ranks} MPI ranks need ~{gb(rank_mem)} of memory ({gb(BYTES_PER_RANK)} each) "
+                        f"for ~{n:.3g} particles, more than the {gb(avail)} available; give fewer ranks "
+                        f"(this machine has {os.cpu_count()} cores)")
     if not math.isfinite(n) or (avail is not None and mem > avail):
         raise UserError(f"{src}: the cell holds ~{n:.3g} particles ({n_free:.3g} free, {n_glued:.3g} glued), "
                         f"needing ~{gb(mem)} of memory, more than the {gb(avail or 0)} available; "

@@ -35,6 +35,10 @@ INITIAL_FILMS = ("volume", "surface")
 #: only, so a distribution is SIZE_CLASSES templates of equal number weight
 #: (fix particledistribution/discrete/numberbased)
 SIZE_CLASSES = 10
+#: the largest scene file read (a scene is a page of keys)
+MAX_SCENE_BYTES = 1 << 20
+#: the particle diameters a scene may have, m (powders to gravel; outside it a unit is wrong)
+DIAMETER_RANGE_M = (1e-6, 1.0)
 #: the widest lognormal a scene may ask for (sigma of ln r)
 MAX_SIGMA_LN = 0.5
 
@@ -307,6 +311,12 @@ def load_scene(scene: str) -> Scene:
     """Read, complete with defaults and validate a scene; UserError names file/key/value."""
     path = scene_path(scene)
     try:
+        size = path.stat().st_size
+    except OSError as exc:
+        raise UserError(f"{path}: cannot read ({exc.strerror})") from None
+    if size > MAX_SCENE_BYTES:   # a scene is a page of keys: refuse a huge file before reading it
+        raise UserError(f"{path}: {size} bytes, more than a scene file's {MAX_SCENE_BYTES} (not a scene file?)")
+    try:
         raw = tomllib.loads(path.read_text(encoding="utf-8"))
     except tomllib.TOMLDecodeError as exc:
         raise UserError(f"{path}: not valid TOML: {exc}") from None
@@ -414,7 +424,11 @@ def _particles(v: _Values) -> dict:
         if sigma > MAX_SIGMA_LN:
             v.fail(f"particles.sigma_ln = {sigma!r} is above {MAX_SIGMA_LN} (the tails of a wider lognormal "
                    "are more than 4x the mean radius apart)")
-    return {"diameter_m": v.get("particles", "diameter_m"), "density_kg_m3": v.get("particles", "density_kg_m3"),
+    d_p = v.get("particles", "diameter_m")
+    if not DIAMETER_RANGE_M[0] <= d_p <= DIAMETER_RANGE_M[1]:
+        v.fail(f"particles.diameter_m = {d_p!r} lies outside {DIAMETER_RANGE_M[0]:g} .. {DIAMETER_RANGE_M[1]:g} m "
+               "(a grain of a granular bed; the key is in metres)")
+    return {"diameter_m": d_p, "density_kg_m3": v.get("particles", "density_kg_m3"),
             "size_distribution": dist, "radius_ratio": ratio, "sigma_ln": sigma}
 
 
@@ -555,6 +569,9 @@ def _scene_from_dict(raw: dict, name: str, source: str) -> Scene:
                "liquid.liquid_content_m3_m3, shared by liquid.initial_film")
     cell = _cell(v, d_p, liquid["liquid_content_m3_m3"], liquid["film_volume_per_particle_m3"])
     V = v.get("shear", "velocity_m_s", allow_zero=True)
+    if V == 0.0:
+        v.fail("shear.velocity_m_s = 0: the halves do not move, so there is no shear band and no migration to "
+               "measure; give the wall speed V > 0")
     timing = _time(v)
     given = "name" in raw
     scene_name = raw.get("name", name)
@@ -565,4 +582,8 @@ def _scene_from_dict(raw: dict, name: str, source: str) -> Scene:
     scene = Scene(name=scene_name, source=source, **particles, **contact, **liquid, **cell,
                   shear_velocity_m_s=V, **timing, seed=_seed(v))
     _check_steps(v, scene)
+    if scene.n_free < 1:
+        v.fail(f"the cell holds {scene.n_free} free particles (cell.packing_fraction = {scene.packing_fraction!r} of "
+               f"L L_y H = {scene.width_m * scene.periodic_length_m * scene.fill_height_m:.3g} m^3); raise the packing "
+               "fraction or the cell")
     return scene
