@@ -47,8 +47,10 @@ def run(args) -> int:
     signal.signal(signal.SIGTERM, lambda *_: sys.exit(143))
     scene = load_scene(args.scene)
     if args.seed is not None:
-        if args.seed <= 0:
-            raise UserError(f"--seed {args.seed}: must be a positive integer")
+        from workflow.dem.scene import MAX_SEED
+        if not 0 < args.seed <= MAX_SEED:
+            raise UserError(f"--seed {args.seed}: must be an integer in 1 .. {MAX_SEED} (larger seeds would share "
+                            "a smaller one's insertion random streams)")
         scene = dataclasses.replace(scene, seed=args.seed, name=layout.seed_run_name(scene.name, args.seed))
     if args.ranks == "auto":      # the cores free of load (workflow/dem/ranks.py)
         from workflow.dem.ranks import auto_ranks

@@ -27,15 +27,24 @@ def run(args) -> int:
         raise UserError(f"--seeds {args.seeds!r}: give comma-separated integers, e.g. 1,2,3") from None
     if not seeds:
         raise UserError("--seeds: no seed given")
+    if any(s <= 0 for s in seeds):
+        raise UserError(f"--seeds {args.seeds!r}: seeds are positive integers")
+    layout.check_name(args.scene)
     names = [layout.seed_run_name(args.scene, s) for s in seeds] + [r.strip() for r in args.extra.split(",") if r.strip()]
+    seen = {}
+    for name in names:       # one run counted once, however it is named (a seed twice, --extra a seed run)
+        real = layout.run_dir(name).resolve()
+        if real in seen:
+            raise UserError(f"run {name} is {seen[real]} again ({real}): an ensemble counts each run once")
+        seen[real] = name
     cals = {}
     for name in names:
-        path = layout.calibration_file(layout.runs_root() / name)
+        path = layout.calibration_file(layout.run_dir(name))
         if not path.is_file():
             raise UserError(f"{path}: missing; run `wetshear calibrate {name}` first")
         cals[name] = read_json(path, f"calibration; run `wetshear calibrate {name}`")
     ens = aggregate(cals)
-    out = layout.runs_root() / f"{args.scene}-ensemble" / "ensemble.json"
+    out = layout.run_dir(f"{args.scene}-ensemble") / "ensemble.json"
     out.parent.mkdir(parents=True, exist_ok=True)
     write_json(out, ens)
     for n in NAMES:

@@ -42,8 +42,9 @@ def parse_seeds(text: str) -> list[int]:
         seeds = [int(s) for s in text.split(",") if s.strip()]
     except ValueError:
         raise UserError(f"--seeds {text!r}: give comma-separated positive integers, e.g. 1,2") from None
-    if not seeds or any(s <= 0 for s in seeds) or len(set(seeds)) != len(seeds):
-        raise UserError(f"--seeds {text!r}: give distinct positive integers, e.g. 1,2")
+    from workflow.dem.scene import MAX_SEED
+    if not seeds or any(not 0 < s <= MAX_SEED for s in seeds) or len(set(seeds)) != len(seeds):
+        raise UserError(f"--seeds {text!r}: give distinct integers in 1 .. {MAX_SEED}, e.g. 1,2")
     return seeds
 
 

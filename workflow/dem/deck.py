@@ -290,8 +290,13 @@ TEMPLATE_SEED_BASE = 200_000_003
 
 
 def _prime_seed(seed: int, k: int, base: int = 10007) -> int:
-    """LIGGGHTS insertion seeds must be primes > 10000: the k-th prime above 10007 + 1000 seed."""
+    """LIGGGHTS insertion seeds must be primes > 10000: the first prime from base + 1000 seed + 97 k
+    that lies above seed k-1's (so the k streams of one run differ: a prime gap of more than 97
+    made two of them equal for 228 of the seeds below 100000).  Seeds are at most MAX_SEED
+    (scene.py), so no two runs' seeds share a stream."""
     n = base + 1000 * (seed % 100000) + 97 * k
+    if k > 1:
+        n = max(n, _prime_seed(seed, k - 1, base) + 1)
     while not _is_prime(n):
         n += 1
     return n

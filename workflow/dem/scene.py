@@ -35,6 +35,9 @@ INITIAL_FILMS = ("volume", "surface")
 #: only, so a distribution is SIZE_CLASSES templates of equal number weight
 #: (fix particledistribution/discrete/numberbased)
 SIZE_CLASSES = 10
+#: the largest seed: the insertion seeds are primes 10007 + 1000 seed + ... (workflow/dem/deck.py),
+#: so a larger seed would share another seed's random streams
+MAX_SEED = 99_999
 #: the largest scene file read (a scene is a page of keys)
 MAX_SCENE_BYTES = 1 << 20
 #: the particle diameters a scene may have, m (powders to gravel; outside it a unit is wrong)
@@ -530,8 +533,8 @@ def _time(v: _Values) -> dict:
 
 def _seed(v: _Values) -> int:
     seed = v.raw("run", "seed")
-    if isinstance(seed, bool) or not isinstance(seed, int) or seed <= 0:
-        v.fail(f"run.seed = {seed!r} must be a positive integer")
+    if isinstance(seed, bool) or not isinstance(seed, int) or not 0 < seed <= MAX_SEED:
+        v.fail(f"run.seed = {seed!r} must be an integer in 1 .. {MAX_SEED}")
     return seed
 
 
