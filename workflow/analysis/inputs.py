@@ -154,6 +154,10 @@ def load(run: Path, fit: dict | None = None, fit_source: str | None = None) -> D
                         f"{(t_all.size, z_all.size, x_full.size)}")
     if not np.all(np.isfinite(Q_all)):
         raise UserError(f"{cg_path}: dataset Q holds non-finite values")
+    if not (np.all(np.isfinite(t_all)) and np.all(np.diff(t_all) > 0)):
+        bad = int(np.argmax(~(np.diff(t_all) > 0))) if t_all.size > 1 else 0
+        raise UserError(f"{cg_path}: dataset t is not increasing (window {bad + 1}: {t_all[bad + 1] if t_all.size > 1 else t_all[0]!r} "
+                        f"after {t_all[bad]!r}); the windows are out of order or damaged: coarse-grain the run again")
 
     # initial state = last snapshot at or before the start of shearing (else the first one)
     before = np.nonzero(t_all <= t_shear + 1e-12)[0]

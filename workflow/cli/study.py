@@ -3,6 +3,8 @@
 (continuum/study.json; needs calibrate/calibration.json)."""
 from __future__ import annotations
 
+from pathlib import Path
+
 from workflow import layout
 from workflow.atomic import write_json
 from workflow.errors import UserError
@@ -35,6 +37,12 @@ def run(args) -> int:
     acquire(run_dir, "study")  # one study per run folder (workflow/locks.py)
     others = [resolve_run(r, what="a complete DEM run; run `wetshear cg` and `wetshear fit` on it too")
               for r in args.dem_runs.split(",") if r.strip()]
+    seen = {Path(run_dir).resolve(): "RUN"}
+    for o in others:    # a DEM tier scored against itself, or twice, is no comparison
+        real = Path(o).resolve()
+        if real in seen:
+            raise UserError(f"--dem-runs: {o} is {seen[real]} again ({real}); give other runs of the scene")
+        seen[real] = str(o)
     for o in others:
         for need in (layout.cg_file(o), layout.fit_file(o)):
             if not need.exists():
