@@ -24,6 +24,10 @@ SCALARS = ("liquid_total", "liquid_in_domain", "film_total", "share_total", "bri
            "wall_bridge_total", "mass_total", "n_atoms", "n_bridges")
 
 
+#: the most Gauss-Legendre points per bridge line integral (docs/coarse_graining.md)
+MAX_GL_POINTS = 64
+
+
 @dataclass(frozen=True)
 class RunExpectation:
     """What every snapshot of one run must hold (the dumps checked against the run that wrote
@@ -74,8 +78,10 @@ class CGConfig:
             raise ValueError(f"--width must be > 0, got {self.width}")
         if self.window < 1:
             raise ValueError(f"--window must be >= 1, got {self.window}")
-        if self.n_gl < 1:
-            raise ValueError(f"Gauss-Legendre points per bridge must be >= 1, got {self.n_gl}")
+        if not 1 <= self.n_gl <= MAX_GL_POINTS:
+            raise ValueError(f"--n-gl {self.n_gl}: Gauss-Legendre points per bridge must lie in 1 .. {MAX_GL_POINTS} "
+                             "(a bridge is shorter than the kernel width: 3 are exact to its 5th moment; numpy's "
+                             "nodes for n points take an n x n matrix)")
         if self.wall not in ("mirror", "renormalise"):
             raise ValueError(f"--wall must be mirror or renormalise, got {self.wall!r}")
         if self.nx < 2 or self.nz < 2:
