@@ -109,6 +109,30 @@ def test_adopt_refuses_an_edited_or_unfinished_deck(tmp_path):
     assert not (runs / "t").exists()
 
 
+def test_adopt_refuses_a_deck_edited_with_its_hash_recomputed(tmp_path):
+    """The friction changed in the deck and deck.json's SHA-256 recomputed: the deck is not its
+    scene any more, and adopting it would record the scene's friction for the deck's run."""
+    import hashlib
+    runs = tmp_path / "runs"
+    out = tmp_path / "deck"
+    ws(["dem", "export", "tiny", "--out", out], runs)
+    deck = out / DECK_NAME
+    text = deck.read_text()
+    mu = " ".join(["0.5"] * 9)
+    assert f"coefficientFriction peratomtypepair 3 {mu}" in text
+    text = text.replace(f"coefficientFriction peratomtypepair 3 {mu}",
+                        "coefficientFriction peratomtypepair 3 " + " ".join(["0.01"] * 9))
+    deck.write_text(text)
+    rec = json.loads((out / "deck.json").read_text())
+    rec["deck_sha256"] = hashlib.sha256(text.encode()).hexdigest()
+    (out / "deck.json").write_text(json.dumps(rec))
+    (out / "log.liggghts").write_text("Step Atoms KinEng\n0 888 0 0 0 0 0 0 0\n")
+    r = ws(["dem", "adopt", out, "t"], runs, check=False)
+    assert r.returncode == 2 and len(r.stderr.splitlines()) == 1, r.stderr
+    assert "its physics differ from the scene" in r.stderr and "0.01" in r.stderr
+    assert not (runs / "t").exists()
+
+
 @pytest.mark.dem
 @pytest.mark.slow
 def test_exported_tiny_deck_reproduces_the_runner_and_is_adopted(tiny_run, tmp_path, plugin_lib):

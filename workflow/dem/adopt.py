@@ -73,7 +73,23 @@ def _inside(folder: Path, path: Path) -> Path:
     return path
 
 
-def _check_unedited(folder: Path, rec: dict) -> None:
+#: the deck commands that carry the scene's physics (contact and liquid coefficients, time step,
+#: particles, insertion, wall motion): an adopted deck must hold the ones its scene renders
+_PHYSICS = re.compile(r"^(fix\s+\S+\s+\S+\s+(property/global|particletemplate/sphere|particledistribution\S*|"
+                      r"insert/pack|move\S*)\b|timestep\b|pair_style\b|set\b)")
+
+
+def physics_lines(text: str) -> list[str]:
+    """The physics commands of a LIGGGHTS input (whitespace normalised, in order)."""
+    return [" ".join(ln.split()) for ln in text.splitlines() if _PHYSICS.match(ln.strip())]
+
+
+def _check_unedited(folder: Path, rec: dict, scene: Scene) -> None:
+    """The deck and the glued file are the export's (SHA-256), and the deck's physics commands are
+    the ones its scene renders: a deck edited with its hash recomputed cannot pass as its scene."""
+    from workflow.dem.deck import glued_file_text
+    from workflow.dem.export import deck_text
+
     for name, key in ((rec.get("deck", DECK_NAME), "deck_sha256"), (rec.get("glued_file"), "glued_sha256")):
         path = _inside(folder, folder / str(name))
         if not path.is_file():
@@ -81,6 +97,17 @@ def _check_unedited(folder: Path, rec: dict) -> None:
         if _sha256(path.read_text()) != rec.get(key):
             raise UserError(f"{path}: differs from the exported file (SHA-256): an edited deck is not the "
                             "scene of deck.json; export the edited scene instead")
+    deck = _inside(folder, folder / str(rec.get("deck", DECK_NAME)))
+    have, want = physics_lines(deck.read_text()), physics_lines(deck_text(scene))
+    if have != want:
+        k = next((i for i, (a, b) in enumerate(zip(have, want)) if a != b), min(len(have), len(want)))
+        got = have[k] if k < len(have) else "(nothing)"
+        exp = want[k] if k < len(want) else "(nothing)"
+        raise UserError(f"{deck}: its physics differ from the scene of deck.json ({scene.name}): the deck has "
+                        f"'{got}' where the scene gives '{exp}'; export the scene you ran instead")
+    glued = _inside(folder, folder / str(rec.get("glued_file")))
+    if glued.read_text() != glued_file_text(scene):
+        raise UserError(f"{glued}: the glued wall particles differ from the scene of deck.json ({scene.name})")
 
 
 def read_logs(logs: list[Path]) -> dict:
@@ -148,7 +175,7 @@ def adopt(folder: Path, name: str, *, logs: list[Path] | None = None, force: boo
     if not folder.is_dir():
         raise UserError(f"{folder}: not a folder")
     rec, scene = read_record(folder)
-    _check_unedited(folder, rec)
+    _check_unedited(folder, rec, scene)
     scene = replace(scene, name=rp.check_name(name, "run name"))
     chunks = plan_chunks(scene)
     bounds = stage_bounds(chunks)
