@@ -7,7 +7,9 @@
 - ``elasticity_table``: d ln(score) / d ln(parameter) where resolved beyond 2 sigma, per
   parameter and score, "·" where not resolved, blank where not computable.
 
-    python -m workflow.report.sweep_tables SWEEP.json [points|elasticities]
+- ``cost_table``: every run's DEM wall time and the load it ran under.
+
+    python -m workflow.report.sweep_tables SWEEP.json [points|elasticities|cost]
 """
 from __future__ import annotations
 
@@ -67,7 +69,20 @@ def elasticity_table(doc: dict) -> str:
     return "\n".join(lines)
 
 
-TABLES = {"points": points_table, "elasticities": elasticity_table}
+def cost_table(doc: dict) -> str:
+    """Each point's DEM runs: seed, wall time (1 rank) and the machine's load when it finished."""
+    lines = ["| point | seed | DEM wall time (s, 1 rank) | particle-steps | load (1, 5, 15 min) at the end |",
+             "|---|---|---|---|---|"]
+    for p in _ordered(doc):
+        for seed, c in zip(p["seeds"], p.get("cost") or []):
+            if not c:
+                continue
+            load = ", ".join(f"{v:.1f}" for v in (c.get("load_avg_1_5_15") or []))
+            lines.append(f"| {p['name']} | {seed} | {c['wall_s']:.0f} | {c['particle_steps']:.3g} | {load} |")
+    return "\n".join(lines)
+
+
+TABLES = {"points": points_table, "elasticities": elasticity_table, "cost": cost_table}
 
 
 if __name__ == "__main__":
