@@ -31,6 +31,7 @@ from workflow.analysis.cell_problem import CellProblem
 from workflow.analysis.compare import SURFACE_MARGIN
 from workflow.analysis.records import CalibrationRecord, FitResult, SetupRecord
 from workflow.analysis.estimators.result import C_RANGE_DEFAULT
+from workflow.analysis.estimators import NAMES as ESTIMATOR_NAMES
 from workflow.errors import UserError
 
 
@@ -252,7 +253,7 @@ def fit_unit_solver(dem, setup: ContinuumSetup, unit_solve, *, c_lo: float, c_hi
 def calibrate(dem, *, nx: int = 120, nz: int = 48, W_min: float = W_MIN, convention: str = "paper",
               initial: str = "dem", profile: str = "auto", c_lo: float = C_RANGE_DEFAULT[0], c_hi: float = C_RANGE_DEFAULT[1], n_s: int = 320,
               n_boot: int = 200, margin: float = SURFACE_MARGIN, smooth: bool = True,
-              estimators=("field", "drain", "xc", "micro"), required=(), run_dir=None,
+              estimators=ESTIMATOR_NAMES, required=(), run_dir=None,
               t_range=None, until_s=None) -> CalibrationRecord:
     """Calibrate C_liq of ``dem`` (workflow.analysis.inputs.DemData); returns the calibration
     record (``.to_json()``: the calibration.json content).

@@ -10,9 +10,9 @@ from __future__ import annotations
 
 import numpy as np
 
+from workflow.analysis.estimators import NAMES       # the registry: one list of names
 from workflow.errors import UserError
 
-NAMES = ("field", "drain", "xc", "micro")
 
 
 def aggregate(cals: dict) -> dict:

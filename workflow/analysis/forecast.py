@@ -41,11 +41,12 @@ from workflow.analysis.compare import (SURFACE_MARGIN, WALL_MARGIN, default_heig
 from workflow.analysis.paper_comparison import key as height_key     # 'z=3.6', as the paper comparison
 from workflow.analysis.records import CalibrationRecord, read_json
 from workflow.analysis.windows import until
+from workflow.analysis.estimators import WINDOW_NAMES
 from workflow.errors import UserError
 
-#: the C_liq estimators a forecast can calibrate with (micro needs burst dumps after the shear:
-#: not a short-run measure)
-ESTIMATORS = ("field", "drain", "xc")
+#: the C_liq estimators a forecast can calibrate with (those of the registry that need no burst
+#: dumps after the shear: micro is not a short-run measure)
+ESTIMATORS = WINDOW_NAMES
 #: paper t* from which x_c(t) and phi(t) are scored (the peak has left its initial place,
 #: docs/model.md section 5, by then)
 SCORE_FROM = 10.0

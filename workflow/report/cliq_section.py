@@ -15,12 +15,12 @@ from pathlib import Path
 import numpy as np
 
 from continuum import profiles as pr
+from workflow.analysis.estimators import NAMES       # the registry: one list of names
 from workflow.report.figures import save_figure
 from workflow.report.numbers import num, numbers_in
 from workflow.report.paper_section import Section
 
 PAPER_C = pr.C_LIQ       # 3.099: Roy et al. 2021, paper convention
-NAMES = ("field", "drain", "xc", "micro")
 
 WHY = ("Why the paper's 3.099 may differ (measured on the shipped paper-width run, L_y = 8 d_p, 200 s of "
        "shear; docs/workflow.md \"Is C_liq constant?\" and \"Does the x_c fit's ill-conditioning explain "

@@ -19,13 +19,14 @@ from pathlib import Path
 import numpy as np
 
 from workflow import layout
+from workflow.analysis.estimators import NAMES
 from workflow.analysis.records import read_json
 
 #: the heights (d_p above the plate) of the paper's W(z) comparison (docs/model.md 5)
 W_HEIGHTS_DP = (3.6, 5.4)
 #: the early window: the first quarter of the shear
 EARLY_FRACTION = 0.25
-ESTIMATORS = ("field", "drain", "micro", "xc")
+ESTIMATORS = NAMES            # the registry's estimators (workflow.analysis.estimators)
 #: the numeric scores of a run, in the order of sweep.json and of the figure
 SCORES = ("W_top", "alpha", "W_z3.6", "W_z5.4", "C_liq_field", "C_liq_field_early", "C_liq_drain",
           "C_liq_micro", "C_liq_xc", "drain_late", "band_solid_fraction_change", "saturation_change",

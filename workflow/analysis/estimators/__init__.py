@@ -12,11 +12,43 @@ estimators.model.Context (the continuum is solved once per scale of W(z)).
 """
 from __future__ import annotations
 
+import importlib
 import time
+from dataclasses import dataclass
 
 from workflow.errors import UserError
 
-NAMES = ("field", "drain", "xc", "micro")
+
+@dataclass(frozen=True)
+class Estimator:
+    """One C_liq estimator: the module that implements it and what it needs.
+
+    The contract of ``module.estimate(ctx) -> EstimatorResult`` (as scipy's ``_ivp`` documents
+    its solvers): ``ctx`` is an estimators.model.Context (the DEM data in model units, the
+    continuum set-up, the search bounds ctx.c_lo / ctx.c_hi, ctx.n_boot bootstrap samples and
+    ctx.model(factor) for the kernel-consistent prediction with W(z) scaled by ``factor``).  It
+    returns C_liq* in the paper's convention (docs/model.md eq. 2.2) with its 1-sigma error, the
+    relative change of C under each conditioning perturbation, and its extras (JSON-able); it
+    raises estimators.result.Unavailable, with a reason, when the run lacks what it needs; it
+    writes no file and keeps no state between calls."""
+
+    name: str
+    module: str
+    summary: str
+    needs_burst: bool = False       # dense burst dumps after the shear (no forecast from a short run)
+
+
+#: every estimator, in the order of every table and list (docs/workflow.md, "C_liq estimators")
+REGISTRY: dict[str, Estimator] = {e.name: e for e in (
+    Estimator("field", "workflow.analysis.estimators.field", "the kernel-consistent fit of the whole field"),
+    Estimator("drain", "workflow.analysis.estimators.drain", "the band-centre liquid D(t)"),
+    Estimator("xc", "workflow.analysis.estimators.xc", "the paper's x_c(t) at 0.45 H and 0.675 H"),
+    Estimator("micro", "workflow.analysis.estimators.micro", "rupture hops + self-diffusion from the burst dumps",
+              needs_burst=True),
+)}
+NAMES = tuple(REGISTRY)
+#: the estimators that calibrate on CG windows alone (a forecast's first T s)
+WINDOW_NAMES = tuple(n for n, e in REGISTRY.items() if not e.needs_burst)
 
 
 def parse_names(text: str) -> list[str]:
@@ -35,15 +67,13 @@ def run(ctx, names, *, required=()) -> tuple[dict, dict]:
     """({name: EstimatorResult}, {name: reason}) for ``names``; an estimator that cannot run
     (estimators.result.Unavailable: micro without burst dumps, ...) is listed with its reason
     unless it is in ``required``."""
-    from workflow.analysis.estimators import drain, field, micro, xc
     from workflow.analysis.estimators.result import Unavailable
 
-    mods = {"field": field, "drain": drain, "xc": xc, "micro": micro}
     done, missing = {}, {}
     for name in names:
         t0 = time.perf_counter()
         try:
-            res = mods[name].estimate(ctx)
+            res = importlib.import_module(REGISTRY[name].module).estimate(ctx)
         except Unavailable as exc:
             if name in required:
                 raise UserError(str(exc)) from None
