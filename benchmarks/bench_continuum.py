@@ -23,7 +23,7 @@ from continuum.features import peak_location
 from continuum.solvers import solve_full, solve_simplified
 
 Q0 = pr.Q0_PAPER
-ZS = tuple(f * pr.H_FILL for f in pr.COMPARISON_HEIGHT_FRACTIONS)   # the paper's z = 3.6, 5.4 (MODEL.md 5)
+ZS = tuple(f * pr.H_FILL for f in pr.COMPARISON_HEIGHT_FRACTIONS)   # the paper's z = 3.6, 5.4 (docs/model.md §5)
 
 
 def xc_full(res, it=-1):

@@ -102,7 +102,7 @@ def unwrap(pos_i: np.ndarray, pos_j: np.ndarray, box: np.ndarray, periodic) -> n
 
 def gauss_legendre_points(b: Bridges, n_points: int) -> tuple[np.ndarray, np.ndarray]:
     """Points (n * n_points, 3) and volumes along each branch vector for the line integral
-    psi_ij = int_0^1 Phi(r - r_i - s (r_j - r_i)) ds of MODEL.md section 4."""
+    psi_ij = int_0^1 Phi(r - r_i - s (r_j - r_i)) ds of docs/model.md §4."""
     nodes, weights = np.polynomial.legendre.leggauss(n_points)
     s = 0.5 * (nodes + 1.0)  # on [0, 1]
     wts = 0.5 * weights      # sums to 1

@@ -114,7 +114,7 @@ def position_tolerance(radius: np.ndarray) -> float:
 def check_atom_values(snap: Snapshot, columns: dict[str, str], integer_columns: tuple[str, ...] = ()) -> None:
     """Check the per-atom values used, positions aside (see :func:`check_positions`).
 
-    columns: column name -> rule, "finite" or "nonneg" (the columns present that the fields
+    columns: column name -> rule, "finite", "nonneg" or "positive" (the columns present that the fields
     use: vy, radius or diameter, mass or density, film, share); integer_columns: id / type
     when used.  A snapshot with 0 atoms is an error.
     """
@@ -130,8 +130,11 @@ def check_atom_values(snap: Snapshot, columns: dict[str, str], integer_columns: 
     for name, rule in columns.items():
         v = data[:, index[name]]
         scale = liquid_scale if _is_liquid(name) else None
-        bad.append((name, _nonneg(v, scale), "must be finite and >= 0") if rule == "nonneg"
-                   else (name, _not_finite(v), "must be finite"))
+        if rule == "positive":        # a particle's size and mass: a zero one is no particle
+            bad.append((name, ~(np.isfinite(v) & (v > 0)), "must be finite and > 0"))
+        else:
+            bad.append((name, _nonneg(v, scale), "must be finite and >= 0") if rule == "nonneg"
+                       else (name, _not_finite(v), "must be finite"))
     for name in integer_columns:
         bad.append((name, _not_integer(data[:, index[name]]), "must be an integer"))
     _raise_first(snap, bad)

@@ -1,6 +1,6 @@
 # SPDX-License-Identifier: GPL-2.0-or-later
 """Continuum fields of one snapshot: liquid Q (film + bridge), solid fraction, density,
-momentum, particle counts (MODEL.md section 4).  Lengths and fields in the dump's units
+momentum, particle counts (docs/model.md §4).  Lengths and fields in the dump's units
 (SI for wetshear): Q and solid fraction are volume per volume, rho in kg/m^3, p_y in
 kg/(m^2 s), v_y = p_y / rho in m/s, shear rate dv_y/dx in 1/s.
 """
@@ -157,9 +157,9 @@ def check_atoms(snap: Snapshot) -> None:
 
 def _value_rules(snap: Snapshot, cfg: CGConfig, liquid_columns) -> dict[str, str]:
     """The per-atom columns the fields use -> "finite" / "nonneg" (coarse_grain.checks)."""
-    rules = {"vy": "finite"}
-    rules["radius" if snap.has("radius") or not snap.has("diameter") else "diameter"] = "nonneg"
-    rules["mass" if snap.has("mass") or not snap.has("density") else "density"] = "nonneg"
+    rules = {v: "finite" for v in ("vx", "vy", "vz") if v == "vy" or snap.has(v)}
+    rules["radius" if snap.has("radius") or not snap.has("diameter") else "diameter"] = "positive"
+    rules["mass" if snap.has("mass") or not snap.has("density") else "density"] = "positive"
     for name in (cfg.film_column, cfg.share_column):
         if snap.has(name) != (name in liquid_columns):
             state = "has" if snap.has(name) else "lacks"

@@ -1,11 +1,11 @@
 # SPDX-License-Identifier: GPL-2.0-or-later
 """Shear-band fits: v_y(x) at each height by an error function -> W(z), then
-W(z) = W_top [1 - (1 - z/H)^2]^alpha (MODEL.md eq. 2.1), both with uncertainties, and the
+W(z) = W_top [1 - (1 - z/H)^2]^alpha (docs/model.md eq. (2.1)), both with uncertainties, and the
 fitted shear rate gdot(x, z) on the grid for the continuum solver.
 
 Profile at one height:  v_y(x) = v0 + (U/2) erf((x - x_c)/W),
 so dv_y/dx = U / (sqrt(pi) W) exp(-((x - x_c)/W)^2)   (the "erf-consistent" gdot of
-MODEL.md eq. 2.2; the "paper" convention has prefactor sqrt(2/pi) instead of 1/sqrt(pi)).
+docs/model.md eq. (2.2); the "paper" convention has prefactor sqrt(2/pi) instead of 1/sqrt(pi)).
 
 Robust least squares: a soft-L1 fit (scale: the MAD of the residuals of a first plain fit)
 flags outliers (|r| > 4 robust sigma); the final plain least-squares fit on the inliers
@@ -112,7 +112,7 @@ def fit_erf_profile(x: np.ndarray, v: np.ndarray, corr_length: float = 0.0, W_gu
 
 
 def band_width_model(z, W_top, H, alpha):
-    """MODEL.md (2.1) as fitted: continuum.profiles.band_width without a floor (0 where the
+    """docs/model.md eq. (2.1) as fitted: continuum.profiles.band_width without a floor (0 where the
     bracket is <= 0)."""
     return band_width(z, W_top, H, alpha, W_min=0.0)
 
@@ -289,9 +289,9 @@ def fitted_shear_rate(x: np.ndarray, z: np.ndarray, fit: ShearBandFit, V: float 
     """gdot(x, z) on the grid (len(z), len(x)) from a ShearBandFit, in 1/(time unit of v).
 
     z measured from fit.z0.  use_model: W(z) from the (2.1) fit (else interpolated per-height
-    fits); W_floor: lower bound of W (MODEL.md: the paper implies W >= 1.5 d_p); V: velocity
+    fits); W_floor: lower bound of W (docs/model.md eq. (2.1): the paper implies W >= 1.5 d_p); V: velocity
     difference of the two halves (default: mean fitted U); convention "erf" (dv/dx of the erf
-    profile) or "paper" (sqrt(2/pi) V/W exp(-(x/W)^2), MODEL.md eq. 2.2); x_c from the mean
+    profile) or "paper" (sqrt(2/pi) V/W exp(-(x/W)^2), docs/model.md eq. (2.2)); x_c from the mean
     fitted centre.
     """
     x = np.asarray(x, dtype=float)

@@ -1,7 +1,7 @@
 # SPDX-License-Identifier: GPL-2.0-or-later
 """Liquid hops and particle self-diffusion from a dense series of dumps (no continuum model).
 
-The liquid-migration contact model (MODEL.md 3.3) moves liquid only when a bridge ruptures:
+The liquid-migration contact model (docs/model.md §3.3) moves liquid only when a bridge ruptures:
 half of its volume goes to each particle p of the pair and is shared equally by p's other wet
 bridges (to p's film when it has none).  Seen in snapshots a short interval apart:
 

@@ -3,7 +3,7 @@
 
 Each point i (a particle centre or a Gauss-Legendre point of a liquid bridge) carries
 quantities m_i (liquid volume, mass, momentum, ...).  Its kernel is the product of two 1D
-Gaussians of standard deviation w, averaged over the periodic y length (MODEL.md section 4):
+Gaussians of standard deviation w, averaged over the periodic y length (docs/model.md §4):
 
     F(x, z) = sum_i m_i gx_i(x) gz_i(z) / L_y,
 

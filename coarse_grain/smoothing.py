@@ -1,7 +1,7 @@
 # SPDX-License-Identifier: GPL-2.0-or-later
 """The coarse-graining kernel applied to a continuum field (like-with-like comparisons).
 
-A coarse-grained DEM field is a kernel sum (coarse_grain.kernel.deposit, MODEL.md 4), so a
+A coarse-grained DEM field is a kernel sum (coarse_grain.kernel.deposit, docs/model.md §4), so a
 continuum field Q(x, z) is comparable with it only after the very same operation: each
 continuum cell is a point carrying its liquid Q dA (per unit y), deposited on the CG grid with
 the CG's Gaussian of standard deviation w cut at ``cut`` w, weights sampled at the CG cell

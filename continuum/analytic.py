@@ -1,5 +1,5 @@
 # SPDX-License-Identifier: GPL-2.0-or-later
-"""Analytical drift and diffusion solutions of the simplified model (MODEL.md 'Drift + diffusion').
+"""Analytical drift and diffusion solutions of the simplified model (docs/model.md §2 'Drift + diffusion').
 
 Profile gdot = k (V/W) exp(-(x/W)^2) (2.2), k = sqrt(2/pi) ("paper") or 1/sqrt(pi) ("erf").
 s(x) = sqrt(C_liq gdot) = a exp(-x^2/(2W^2)), a = sqrt(C_liq k V/W).

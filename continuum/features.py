@@ -1,5 +1,5 @@
 # SPDX-License-Identifier: GPL-2.0-or-later
-"""Features of liquid profiles Q(x) (MODEL.md section 4): x_c (4.1), phi (4.2), v_c, eta.
+"""Features of liquid profiles Q(x) (docs/model.md §2): x_c (4.1), phi (4.2), v_c, eta.
 
 All functions act over the last axis of Q (cell centres x, uniform spacing), so a (nt, nz, nx)
 stack gives (nt, nz) features.

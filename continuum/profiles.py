@@ -1,5 +1,5 @@
 # SPDX-License-Identifier: GPL-2.0-or-later
-"""Shear-band profiles of the split-bottom cell (non-dimensional, MODEL.md section 2).
+"""Shear-band profiles of the split-bottom cell (non-dimensional, docs/model.md §2).
 
 Lengths in particle diameters d_p, time in 1/gdot_c^s, velocities in d_p gdot_c^s.
 """
@@ -7,7 +7,7 @@ from __future__ import annotations
 
 import numpy as np
 
-# Paper defaults (MODEL.md section 2).
+# Paper defaults (docs/model.md §2).
 V_PAPER = 22.73
 W_TOP = 4.0
 H_FILL = 8.0
@@ -16,12 +16,12 @@ W_MIN = 1.5
 HALF_WIDTH = 30.0
 C_LIQ = 3.099
 Q0_PAPER = 6.9e-3
-#: the paper's comparison heights z = 3.6 and 5.4 (MODEL.md 5) as fractions of its fill height H_FILL
+#: the paper's comparison heights z = 3.6 and 5.4 (docs/model.md §5) as fractions of its fill height H_FILL
 COMPARISON_HEIGHT_FRACTIONS = (0.45, 0.675)
 
 #: prefactor k of gdot = k (V/W) exp(-(x/W)^2) for each convention (2.2)
 PREFACTORS = {
-    "paper": np.sqrt(2.0 / np.pi),  # reproduces 0.36 1/s and gdot_max = 12.089 (MODEL.md 6)
+    "paper": np.sqrt(2.0 / np.pi),  # reproduces 0.36 1/s and gdot_max = 12.089 (docs/model.md §6)
     "erf": 1.0 / np.sqrt(np.pi),    # d/dx [(V/2) erf(x/W)]
 }
 
@@ -66,7 +66,7 @@ def gdot_max(W_min: float = W_MIN, V: float = V_PAPER, convention: str = "paper"
 
 
 def reference_shear_rate(V_si: float, W_top_si: float) -> float:
-    """Time scale gdot_c^s = sqrt(2/pi) (V/W_top) exp(-3/2) in 1/s (SI inputs, MODEL.md 2;
+    """Time scale gdot_c^s = sqrt(2/pi) (V/W_top) exp(-3/2) in 1/s (SI inputs, docs/model.md §2;
     0.360 1/s for V = 0.018 m/s, W_top = 8.9 mm).
 
     This is the shear rate at x_c^0 = sqrt(1.5) W_top (the initial peak near the surface).
@@ -75,7 +75,7 @@ def reference_shear_rate(V_si: float, W_top_si: float) -> float:
 
 
 def initial_peak_location(W) -> np.ndarray:
-    """x_c^0 = sqrt(1.5) W: argmax of d2 gdot/dx2, where the first peak forms (MODEL.md 4)."""
+    """x_c^0 = sqrt(1.5) W: argmax of d2 gdot/dx2, where the first peak forms (docs/model.md §2)."""
     return np.sqrt(1.5) * np.asarray(W, dtype=float)
 
 

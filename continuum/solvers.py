@@ -1,7 +1,7 @@
 # SPDX-License-Identifier: GPL-2.0-or-later
 """Finite-volume solvers of the full model (3.1) and the simplified model (5.1).
 
-Non-dimensional units (MODEL.md section 2): lengths in d_p, time in 1/gdot_c^s.
+Non-dimensional units (docs/model.md §2): lengths in d_p, time in 1/gdot_c^s.
 Half cell x in [0, Lx] (no flux at x = 0 by symmetry and at the wall), z in [0, H]; cell
 centres x_i = (i + 1/2) dx, z_k = (k + 1/2) dz.  Q arrays are (nz, nx) (full) or (nx,).
 """

@@ -1,5 +1,5 @@
 # SPDX-License-Identifier: GPL-2.0-or-later
-"""Additivity of the drift + diffusion split (MODEL.md 'Drift + diffusion', docs/model.md 2).
+"""Additivity of the drift + diffusion split (docs/model.md §2 'Drift + diffusion').
 
 From one state Q(x) of the simplified model, advance Delta t with (a) the simplified model
 (fast FV scheme), (b) the analytical drift and (c) the analytical diffusion, and compare

@@ -1,6 +1,6 @@
 // SPDX-License-Identifier: GPL-2.0-or-later
 /* wetshear: adds a bridge's attractive force (bridge_law.h) to LIGGGHTS' per-contact force
- * accumulators.  The force acts along the centre line only (MODEL.md 3.2): no torque, no
+ * accumulators.  The force acts along the centre line only (docs/model.md §3.2): no torque, no
  * viscous term, and it is not added to the normal force used by the friction limit. */
 #ifndef WETSHEAR_BRIDGE_FORCE_H
 #define WETSHEAR_BRIDGE_FORCE_H

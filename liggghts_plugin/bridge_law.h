@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: GPL-2.0-or-later
-/* wetshear: the bridge law of the liquid/migration model (MODEL.md 3.2): Willett's capillary
+/* wetshear: the bridge law of the liquid/migration model (docs/model.md §3.2): Willett's capillary
  * force and Lian's rupture distance as pure inline functions of the geometry (r, s), the bridge
  * volume V_b and the liquid (gamma, theta).  No LIGGGHTS types and no state: the same law for
  * particle-particle and particle-wall bridges.  Units SI (m, m^3, N, N/m, radians). */
@@ -11,7 +11,7 @@
 namespace wetshear {
 namespace bridge_law {
 
-// Willett et al. (2000), simplified (MODEL.md 3.2): the coefficients of s^ and s^^2 in the
+// Willett et al. (2000), simplified (docs/model.md §3.2): the coefficients of s^ and s^^2 in the
 // denominator of F(s) = F0 / (1 + 1.05 s^ + 2.5 s^^2)
 constexpr double WILLETT_LINEAR = 1.05;
 constexpr double WILLETT_QUADRATIC = 2.5;
@@ -40,9 +40,9 @@ inline double willett_force(double F0, double s, double reff, double Vb)
   return F0 / (1. + WILLETT_LINEAR * sh + WILLETT_QUADRATIC * sh * sh);
 }
 
-// Lian et al. (1993): rupture distance s_c = (1 + theta/2) V_b^(1/3), no radius in it (MODEL.md
-// 3.2; unequal radii enter only through r and s); the factor 1 + theta/2 depends on the atom
-// types only and is tabulated per type pair (liquid_parameters.h)
+// Lian et al. (1993): rupture distance s_c = (1 + theta/2) V_b^(1/3), no radius in it
+// (docs/model.md §3.2; unequal radii enter only through r and s); the factor 1 + theta/2
+// depends on the atom types only and is tabulated per type pair (liquid_parameters.h)
 inline double rupture_factor(double theta) { return 1. + 0.5 * theta; }
 inline double rupture_distance(double rupture_fac, double Vb) { return rupture_fac * std::cbrt(Vb); }
 

@@ -1,6 +1,6 @@
 // SPDX-License-Identifier: GPL-2.0-or-later
 /* wetshear: pass 2 of the particle-particle bridge life cycle (see the header): rupture
- * redistribution (MODEL.md 3.3) and formation on contact (3.1).  Equation numbers: MODEL.md 3. */
+ * redistribution (docs/model.md §3.3) and formation on contact (§3.1).  Equation numbers: docs/model.md §3. */
 #include "bridge_life_cycle.h"
 
 #include <algorithm>
@@ -53,7 +53,7 @@ void PairBridgeLifeCycle::shareOutAndForm(const LiquidParameters &p, double **x,
   // formation candidates of this step (dry touching pairs with V_f > V_min on either side, so
   // n_form of a particle with film counts all its dry touching contacts); the bridge takes all
   // of it up to V_max, beyond that V_max with shares proportional to the offers; the offers
-  // depend on the films only, not on the radii (MODEL.md 3.1)
+  // depend on the films only, not on the radii (docs/model.md §3.1)
   for (const BridgeRef &b : form) {
     const bool own_j = b.j < nlocal;
     const double ci = std::max(film[b.i] - minBridgeVolume, 0.) / x[b.i][PASS_NFORM];

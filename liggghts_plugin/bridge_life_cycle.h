@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: GPL-2.0-or-later
-/* wetshear: the life cycle of particle-particle bridges (MODEL.md 3.1, 3.3): formation on
+/* wetshear: the life cycle of particle-particle bridges (docs/model.md §3.1, §3.3): formation on
  * contact from the two films and rupture with redistribution to the neighbouring bridges, in the
  * deterministic two-pass form of docs/plugin.md ("The parallel two-pass rule").
  *

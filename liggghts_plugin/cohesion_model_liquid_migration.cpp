@@ -1,6 +1,6 @@
 // SPDX-License-Identifier: GPL-2.0-or-later
 /* wetshear: the liquid/migration cohesion model's LIGGGHTS hooks (see the header for the units
- * they wire together, docs/plugin.md for the rules).  Equation numbers: MODEL.md section 3.
+ * they wire together, docs/plugin.md for the rules).  Equation numbers: docs/model.md §3.
  *
  * Conservation under domain decomposition (LIGGGHTS newton_pair off): an owned/ghost pair is
  * evaluated on both ranks, each with its own copy of V_b, a periodic pair twice on one rank;

@@ -1,7 +1,7 @@
 // SPDX-License-Identifier: GPL-2.0-or-later
 /* wetshear: cohesion model "liquid/migration" for LIGGGHTS 3.8 (built out of tree).
  *
- * Physics: MODEL.md section 3 (docs/plugin.md is the user reference and lists which file
+ * Physics: docs/model.md §3 (docs/plugin.md is the user reference and lists which file
  * holds which rule).  This class only wires the units into LIGGGHTS' contact-model hooks:
  *   liquid_parameters.h    the fix property/global parameters, per-type-pair tables, type check
  *   bridge_law.h           Willett's force and Lian's rupture distance (3.2), pure functions

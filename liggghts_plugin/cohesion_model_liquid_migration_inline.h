@@ -2,7 +2,7 @@
 /* wetshear: inline hot-path members of the liquid/migration cohesion model (pair loop),
  * included by cohesion_model_liquid_migration.h so LIGGGHTS' compute_force inlines them.
  * They only route each contact to the bridge law (bridge_law.h), the pair life cycle
- * (bridge_life_cycle.h) or the wall bridges (wall_bridges.h).  Equation numbers: MODEL.md 3. */
+ * (bridge_life_cycle.h) or the wall bridges (wall_bridges.h).  Equation numbers: docs/model.md §3. */
 #ifndef WETSHEAR_COHESION_MODEL_LIQUID_MIGRATION_INLINE_H
 #define WETSHEAR_COHESION_MODEL_LIQUID_MIGRATION_INLINE_H
 
@@ -74,7 +74,7 @@ inline __attribute__((noinline)) void CohesionModel<COHESION_LIQUID_MIGRATION>::
   const int i = scdata.i, j = scdata.j;
   const bool own_j = j < atom->nlocal;
   const int tt = params.pairIndex(scdata.itype, scdata.jtype);
-  const double s = r - scdata.radsum;  // radsum = R1 + R2 of this pair (MODEL.md 3.2)
+  const double s = r - scdata.radsum;  // radsum = R1 + R2 of this pair (docs/model.md §3.2)
   const double sc = wetshear::bridge_law::rupture_distance(params.ruptureFactor[tt], Vb);
   if (s > sc) {
     // rupture: half to each side, shared out in endPass (3.3)

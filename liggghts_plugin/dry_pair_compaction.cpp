@@ -1,7 +1,7 @@
 // SPDX-License-Identifier: GPL-2.0-or-later
 /* wetshear: in-place trimming of the granular pair list (docs/plugin.md, "Cost").
  *
- * The rupture distance of V_max (MODEL.md 3.2) forces the contact_distance_factor f > 1, and
+ * The rupture distance of V_max (docs/model.md §3.2) forces the contact_distance_factor f > 1, and
  * LIGGGHTS then lists every pair closer than f (r_i + r_j) + skin.  A pair that is dry
  * (V_b = 0) and farther apart than r_i + r_j + skin at the build cannot touch before the next
  * build (LIGGGHTS rebuilds before any particle has moved skin/2), so it can neither form a

@@ -29,7 +29,7 @@ double LiquidParameters::maxContactAngle() const
 
 namespace {
 
-// theta_ab = (theta_a + theta_b)/2; rupture factor 1 + theta/2; 2 pi gamma cos(theta) (MODEL.md 3.2)
+// theta_ab = (theta_a + theta_b)/2; rupture factor 1 + theta/2; 2 pi gamma cos(theta) (docs/model.md §3.2)
 void tabulate_type_pairs(LiquidParameters &p)
 {
   const int n = (int)p.contactAngle.size();

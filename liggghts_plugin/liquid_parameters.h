@@ -18,7 +18,7 @@ struct LiquidParameters {
   double surfaceTension = 0.;   // gamma, N/m
   double maxBridgeVolume = 0.;  // V_max, m^3
   double minBridgeVolume = 0.;  // V_min, m^3
-  double chi = 1.;              // distribution coefficient of ruptured liquid (MODEL.md 3.3)
+  double chi = 1.;              // distribution coefficient of ruptured liquid (docs/model.md §3.3)
   bool stopOnLost = false;      // stop the run at the first lost liquid
   bool trimDryPairs = true;     // drop dry far pairs from the pair list at each build (dry_pair_compaction.h)
   std::vector<double> contactAngle;  // theta per atom type (radians), index 1..ntypes

@@ -29,7 +29,7 @@ void register_rupture_range(LAMMPS *lmp, ::PropertyRegistry &registry, const Liq
   Modify *modify = lmp->modify;
   Neighbor *neighbor = lmp->neighbor;
 
-  // cut-off: s_c(V_max) (MODEL.md 3.2, no radius in it) must stay inside the range of surfacesClose,
+  // cut-off: s_c(V_max) (docs/model.md §3.2, no radius in it) must stay inside the range of surfacesClose,
   // pairs s < (cdf-1)(r_i+r_j), walls gap < (cdf-1) r_i: bounded below at r_min for unequal radii
   double rmin_local = std::numeric_limits<double>::max();
   for (int i = 0; i < atom->nlocal; i++) rmin_local = std::min(rmin_local, atom->radius[i]);

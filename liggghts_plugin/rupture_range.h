@@ -1,8 +1,8 @@
 // SPDX-License-Identifier: GPL-2.0-or-later
 /* wetshear: the cut-off of the liquid/migration model (docs/plugin.md "Cut-off"): LIGGGHTS must
  * evaluate every wet pair up to its rupture distance, so the model registers a
- * contact_distance_factor covering the largest rupture distance s_c(V_max, theta_max) (MODEL.md
- * 3.2) at the smallest radius, and refuses a primitive wall whose neighbour skin is too short. */
+ * contact_distance_factor covering the largest rupture distance s_c(V_max, theta_max) (docs/model.md §3.2)
+ * at the smallest radius, and refuses a primitive wall whose neighbour skin is too short. */
 #ifndef WETSHEAR_RUPTURE_RANGE_H
 #define WETSHEAR_RUPTURE_RANGE_H
 

@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: GPL-2.0-or-later
-/* wetshear: particle-wall bridges of the liquid/migration model (MODEL.md 3.1, 3.2; docs/plugin.md
+/* wetshear: particle-wall bridges of the liquid/migration model (docs/model.md §3.1, §3.2; docs/plugin.md
  * "Wall bridges").  A bridge forms on contact from the particle's film (up to V_max), pulls with
  * Willett's force with r = 2R, ruptures at s_c and returns all its liquid to the particle's
  * film: the wall holds no liquid.  Only the owned particle is involved, so a wall contact needs

@@ -3,8 +3,8 @@
 
 Particles sit still on a cubic lattice (spacing d_p, periodic in y); each lattice bond is a
 contact or not.  Every step: (1) each non-contact bond becomes a contact with probability
-p_form and takes both particles' films (MODEL.md 3.1); (2) each contact of the start of the
-step breaks with probability p_rupture; a wet one ruptures by the rule of MODEL.md 3.3 (half
+p_form and takes both particles' films (docs/model.md §3.1); (2) each contact of the start of the
+step breaks with probability p_rupture; a wet one ruptures by the rule of docs/model.md §3.3 (half
 per side, shared equally by that side's contacts after the step, or to its film).  Tagged
 parcels of liquid follow the same events (a parcel in a ruptured bridge picks a side with
 probability 1/2 and a receiver uniformly), so their mean squared x displacement per unit

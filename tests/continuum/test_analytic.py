@@ -1,5 +1,5 @@
 # SPDX-License-Identifier: GPL-2.0-or-later
-"""Analytical drift/diffusion split (MODEL.md 'Drift + diffusion') against numerics of each split equation."""
+"""Analytical drift/diffusion split (docs/model.md §2 'Drift + diffusion') against numerics of each split equation."""
 import numpy as np
 import pytest
 from scipy import special

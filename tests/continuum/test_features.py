@@ -72,7 +72,7 @@ def test_full_model_with_z_independent_band_equals_simplified():
 def test_full_vs_simplified_x_c():
     """Full vs simplified x_c at z = 3.6 and 5.4 (t = 18, 72; 200 x 50 grid).
 
-    MODEL.md quotes < 5 %.  This reconstruction gives 4.8-5.5 % at z = 5.4 and 5.7-6.0 % at
+    docs/model.md §2 quotes < 5 %.  This reconstruction gives 4.8-5.5 % at z = 5.4 and 5.7-6.0 % at
     z = 3.6 (also on the paper grid 400 x 100, both prefactor conventions; see docs/continuum.md),
     so the bounds below are the measured ones: the full model's peak is always further out.
     """

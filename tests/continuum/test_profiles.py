@@ -1,5 +1,5 @@
 # SPDX-License-Identifier: GPL-2.0-or-later
-"""Profiles (2.1), (2.2) and the MODEL.md section 6 numbers."""
+"""Profiles (2.1), (2.2) and the docs/model.md §6 numbers."""
 import numpy as np
 import pytest
 

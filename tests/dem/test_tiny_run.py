@@ -93,7 +93,7 @@ def test_dumps_hold_all_the_liquid(tiny_run):
 
 def test_liquid_leaves_the_band_centre(tiny_run):
     """After shearing, liquid per particle is below its start value in the band centre and
-    above it at the band edges (shear-driven migration, MODEL.md 2-3)."""
+    above it at the band edges (shear-driven migration, docs/model.md §2-§3)."""
     info = run_info(tiny_run)
     d = info["d_p"]
     x, v, _ = shear_profile(tiny_run)

@@ -19,7 +19,7 @@ ROOT = Path(__file__).resolve().parents[2]
 PLUGIN = Path(os.environ.get("WETSHEAR_PLUGIN", ROOT / "liggghts_plugin" / "build" / "libliquidmigration.so"))
 
 # Material block shared by the tests (SI units).  Hertz with a soft Young's modulus keeps
-# the time step large; the liquid parameters are MODEL.md-like (2 mm glass beads, water).
+# the time step large; the liquid parameters are like docs/model.md §1 (2 mm glass beads, water).
 MATERIALS = """\
 fix m1 all property/global youngsModulus peratomtype {E}
 fix m2 all property/global poissonsRatio peratomtype 0.45
@@ -202,12 +202,12 @@ def read_dump_custom(path: Path) -> list[tuple[int, list[str], np.ndarray]]:
 
 
 def willett(s, vb, reff, gamma, theta_rad):
-    """Willett et al. (2000) simplified capillary force magnitude (MODEL.md 3.2), N."""
+    """Willett et al. (2000) simplified capillary force magnitude (docs/model.md §3.2), N."""
     f0 = 2 * np.pi * reff * gamma * np.cos(theta_rad)
     sh = np.where(s > 0, s, 0.0) * np.sqrt(reff / vb)
     return f0 / (1 + 1.05 * sh + 2.5 * sh**2)
 
 
 def rupture_distance(vb, theta_rad):
-    """s_c = (1 + theta/2) V_b^(1/3) (MODEL.md 3.2), m."""
+    """s_c = (1 + theta/2) V_b^(1/3) (docs/model.md §3.2), m."""
     return (1 + theta_rad / 2) * np.cbrt(vb)

@@ -1,5 +1,5 @@
 # SPDX-License-Identifier: GPL-2.0-or-later
-"""Liquid conservation in a wet, stirred, fully periodic assembly (MODEL.md 3.4).
+"""Liquid conservation in a wet, stirred, fully periodic assembly (docs/model.md §3.4).
 
 343 particles (2 mm, phi ~ 0.3) with 2e-11 m^3 of film each are kicked every 1000 steps
 with a deterministic, position-dependent velocity field (so the input is independent of

@@ -1,5 +1,5 @@
 # SPDX-License-Identifier: GPL-2.0-or-later
-"""Rupture redistribution to neighbour bridges (MODEL.md 3.3) with 3 and 4 particles.
+"""Rupture redistribution to neighbour bridges (docs/model.md §3.3) with 3 and 4 particles.
 
 B sits at the origin touching A (-x), C (+x) and, with four particles, D (+y); all are held
 by `fix move linear 0 0 0` while the bridges form, then A is pulled away until the A-B

@@ -1,5 +1,5 @@
 # SPDX-License-Identifier: GPL-2.0-or-later
-"""Restart (MODEL.md 3.4): 2N steps in one go vs N steps + write_restart + read_restart + N.
+"""Restart (docs/model.md §3.4): 2N steps in one go vs N steps + write_restart + read_restart + N.
 
 A wet stirred periodic assembly; the wet state (films, bridge volumes in the contact
 history, bridge shares, event counters) must survive the restart: same liquid state

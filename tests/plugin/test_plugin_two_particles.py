@@ -1,5 +1,5 @@
 # SPDX-License-Identifier: GPL-2.0-or-later
-"""Two particles brought together and pulled apart (MODEL.md 3.1-3.3), real LIGGGHTS.
+"""Two particles brought together and pulled apart (docs/model.md §3.1-§3.3), real LIGGGHTS.
 
 Positions are prescribed with `fix move linear`, so the pair separation is known at every
 step; the pair force and the bridge volume come from `compute pair/gran/local` each step.

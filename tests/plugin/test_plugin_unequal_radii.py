@@ -1,9 +1,9 @@
 # SPDX-License-Identifier: GPL-2.0-or-later
 """Unequal radii (polydisperse particles), real LIGGGHTS with the liquid/migration plugin.
 
-MODEL.md 3.2: the force uses the pair's effective radius r = 2 R1 R2/(R1 + R2) (in F0 and in
+docs/model.md §3.2: the force uses the pair's effective radius r = 2 R1 R2/(R1 + R2) (in F0 and in
 s^ = s sqrt(r/V_b)), the separation is s = |x1 - x2| - (R1 + R2), and the rupture distance
-s_c = (1 + theta/2) V_b^(1/3) does not depend on the radii.  MODEL.md 3.1 and 3.3: the
+s_c = (1 + theta/2) V_b^(1/3) does not depend on the radii.  docs/model.md §3.1 and §3.3: the
 exchange does not depend on them either: at formation each film gives its offer (all of it,
 or a share proportional to its volume beyond V_max), at rupture each side gets V_b/2.  This is
 also what MercuryDPM's LiquidMigrationWilletInteraction does (2 getEffectiveRadius(), the same
@@ -32,7 +32,7 @@ import plugin_harness as H
 pytestmark = pytest.mark.dem
 
 R_BIG, R_SMALL = 1e-3, 0.5e-3                    # radius ratio 2
-REFF = 2 * R_BIG * R_SMALL / (R_BIG + R_SMALL)    # MODEL.md 3.2: 2/3 mm
+REFF = 2 * R_BIG * R_SMALL / (R_BIG + R_SMALL)    # docs/model.md §3.2: 2/3 mm
 V = 0.25            # speed of each particle, m/s (separation changes 0.5 um per step)
 DT = 1e-6
 GAMMA, THETA_DEG = 0.072, 20.0
@@ -96,7 +96,7 @@ def run_pair(tmp_path, radii, films, vmax, np_, far_big=False):
 
 
 def separation(p1, p2, radii):
-    """Surface gap of the pair, s = |x1 - x2| - (R1 + R2) (MODEL.md 3.2)."""
+    """Surface gap of the pair, s = |x1 - x2| - (R1 + R2) (docs/model.md §3.2)."""
     return np.linalg.norm(p2[1:4] - p1[1:4]) - (radii[0] + radii[1])
 
 

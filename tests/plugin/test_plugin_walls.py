@@ -1,5 +1,5 @@
 # SPDX-License-Identifier: GPL-2.0-or-later
-"""Particle-wall bridges (MODEL.md 3.1-3.2) with a primitive plane and a small STL mesh.
+"""Particle-wall bridges (docs/model.md §3.1-§3.2) with a primitive plane and a small STL mesh.
 
 One particle is pushed onto the plane z = 0 and pulled back (`fix move linear`): the wall
 bridge takes the film up to V_max on contact, the force on the particle follows Willett's

@@ -1,5 +1,5 @@
 # SPDX-License-Identifier: GPL-2.0-or-later
-"""With no liquid the model must not change the dynamics at all (MODEL.md 3.2: no force
+"""With no liquid the model must not change the dynamics at all (docs/model.md §3.2: no force
 when dry): ~200 particles poured under gravity into a box with primitive walls give
 bit-identical positions and velocities with and without `cohesion liquid/migration`
 (same neighbour settings: contact_distance_factor set explicitly in both runs)."""

@@ -4,6 +4,7 @@
 The CG file is made by `wetshear cg` from synthetic dumps of an erf velocity profile (no DEM)."""
 from __future__ import annotations
 
+import json
 import sys
 from pathlib import Path
 
@@ -13,6 +14,7 @@ import pytest
 from scipy.special import erf
 
 from bad_input import refused
+from workflow.cli.main import main
 
 ROOT = Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(ROOT / "tests" / "coarse_grain"))
@@ -84,8 +86,14 @@ def test_fit_refuses_sources(cg_file, capsys, monkeypatch, case):
     refused(capsys, ["fit", path, "--out", str(d / "f.json")], words, d)
 
 
-def test_gdot_of_a_failed_band_fit_writes_nothing(cg_file, capsys):
-    """Heights above --z-min too few for W(z): --gdot is refused and --out is not written either."""
+def test_gdot_of_a_failed_band_fit_uses_the_measured_widths(cg_file, capsys):
+    """Heights above --z-min too few for the (2.1) fit: --gdot takes the measured W(z) of each
+    height instead, and says so in the file (W_source); the fit record says why (2.1) failed."""
     d = cg_file.parent
-    refused(capsys, ["fit", cg_file, "--z-min", "0.014", "--out", d / "f.json", "--gdot", d / "g.h5"],
-            ["--gdot", "fit failed"], d)
+    assert main(["fit", str(cg_file), "--z-min", "0.014", "--out", str(d / "f.json"), "--gdot", str(d / "g.h5")]) == 0
+    assert "band fit failed" in capsys.readouterr().out
+    rec = json.loads((d / "f.json").read_text())
+    assert rec["band_fit_ok"] is False and rec["band_fit_note"] != "ok"
+    with h5py.File(d / "g.h5") as h5:
+        assert h5.attrs["W_source"].startswith("measured W(z)")
+        assert np.isfinite(h5["gdot"][()]).all() and h5["gdot"][()].max() > 0

@@ -73,7 +73,7 @@ def test_report_snapshots_left_out_with_the_reason(tmp_path, monkeypatch):
 
 @pytest.mark.dem
 def test_bridge_bonds_join_touching_particles_across_the_periodic_boundary(tiny_run):
-    """Every wet bridge joins two particles within the rupture distance of contact (MODEL.md 1),
+    """Every wet bridge joins two particles within the rupture distance of contact (docs/model.md §3.2),
     also the ones across the periodic y boundary: the bond's periodic image is the short way."""
     from coarse_grain.dump_reader import iter_file
     from workflow.report.render_dem import bridge_bonds, bridge_width, main_dumps

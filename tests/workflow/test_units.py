@@ -1,5 +1,5 @@
 # SPDX-License-Identifier: GPL-2.0-or-later
-"""Units of MODEL.md 2 and their round trips."""
+"""Units of docs/model.md §2 and their round trips."""
 import math
 
 import numpy as np
@@ -11,7 +11,7 @@ from workflow.errors import UserError
 
 
 def test_paper_scales():
-    # MODEL.md 6: gdot_c^s = 0.360 1/s for V = 0.018 m/s, W_top = 8.9 mm; V* = 22.73 at d_p = 2.2 mm
+    # docs/model.md §6: gdot_c^s = 0.360 1/s for V = 0.018 m/s, W_top = 8.9 mm; V* = 22.73 at d_p = 2.2 mm
     assert reference_shear_rate(0.018, 8.9e-3) == pytest.approx(0.360, abs=5e-4)
     s = Scales(d_p=2.2e-3, V=0.018, W_top=8.9e-3)
     assert s.V_nd == pytest.approx(22.73, abs=0.01)

@@ -1,12 +1,12 @@
 # SPDX-License-Identifier: GPL-2.0-or-later
-"""Calibrate C_liq of the continuum model (MODEL.md 3.1) against a DEM run.
+"""Calibrate C_liq of the continuum model (docs/model.md eq. (3.1)) against a DEM run.
 
 What is fitted, and why: C_liq is found by least squares of the continuum field Q(x, z, t)
 against the coarse-grained DEM field at every snapshot after the start of shearing, at every
 CG point of the bulk (1 d_p away from the bottom plate and the free surface), both divided by
 Q0.  The whole field is used rather than x_c(t) at a few heights because (i) it uses every
 height and every snapshot, (ii) Q is linear in the data, while x_c needs a noise threshold
-(eps of MODEL.md 4.1) that makes it discontinuous in C_liq, and (iii) x_c(t) at the chosen
+(eps of docs/model.md eq. (4.1)) that makes it discontinuous in C_liq, and (iii) x_c(t) at the chosen
 heights then stays an independent check of the calibrated model (compare.py).
 
 The continuum model is solved once, with C_liq = 1: for a time-independent gdot the
@@ -43,7 +43,7 @@ class ContinuumSetup(CellProblem):
 
     x: np.ndarray          # (nx,) cell centres in [0, Lx]
     z: np.ndarray          # (nz,) cell centres in [0, H]
-    gdot: np.ndarray       # (nz, nx) shear rate (MODEL.md 2.2 with W(z) of 2.1)
+    gdot: np.ndarray       # (nz, nx) shear rate (docs/model.md eq. (2.2) with W(z) of (2.1))
     Q_init: np.ndarray     # (nz, nx) initial liquid content
     initial: str
     profile: str = "fit21"
@@ -92,9 +92,9 @@ def build_setup(dem, *, nx: int = 120, nz: int = 48, W_min: float = W_MIN, conve
     """Continuum problem for ``dem`` (a workflow.analysis.inputs.DemData).
 
     gdot(x, z): (2.2) with W(z) of the fitted (2.1) (W_top, H_fit, alpha), floored at W_min
-    (default continuum.profiles.W_MIN, MODEL.md 2.1).
+    (default continuum.profiles.W_MIN, docs/model.md eq. (2.1)).
     convention "erf" (default) is the derivative of the erf profile the CG fit uses for v_y,
-    so gdot is the DEM's own shear rate; "paper" is the paper's prefactor (MODEL.md 2.2).
+    so gdot is the DEM's own shear rate; "paper" is the paper's prefactor (docs/model.md eq. (2.2)).
     initial "dem": Q_init is the DEM initial state regridded (its wall and surface structure
     is then carried by both models alike); "uniform": Q0 everywhere (the paper's choice).
     """

@@ -1,5 +1,5 @@
 # SPDX-License-Identifier: GPL-2.0-or-later
-"""The non-dimensional cell and shear-band parameters of a calibrated DEM run (MODEL.md 2).
+"""The non-dimensional cell and shear-band parameters of a calibrated DEM run (docs/model.md §2).
 
 Shared by the calibration's continuum set-up (calibrate.ContinuumSetup) and the
 speed-accuracy study's problem (study.Problem): lengths in d_p, velocities in d_p gdot_c^s.
@@ -20,5 +20,5 @@ class CellProblem:
     W_top: float       # (2.1) fit: W at the surface
     H_fit: float       # (2.1) fit: height where the band would close
     alpha: float       # (2.1) fit: exponent
-    W_min: float       # floor of W (MODEL.md 2.1: the paper's numbers imply 1.5)
+    W_min: float       # floor of W (docs/model.md eq. (2.1): the paper's numbers imply 1.5)
     convention: str    # (2.2) prefactor: "paper" or "erf"

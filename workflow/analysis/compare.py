@@ -1,12 +1,12 @@
 # SPDX-License-Identifier: GPL-2.0-or-later
-"""DEM vs continuum comparison metrics (MODEL.md 4.1, 4.2 and 5), non-dimensional units.
+"""DEM vs continuum comparison metrics (docs/model.md eqs. (4.1), (4.2) and §5), non-dimensional units.
 
 Definitions (the keys of metrics.json, docs/workflow.md):
 - heights: by default 0.45 H and 0.675 H of the bed (the paper's z = 3.6 and 5.4 for H = 8),
   each snapped to the nearest CG row;
 - x_c(t), phi(t) at a height: (4.1), (4.2) with the threshold Q0_z (1 + eps_z), where Q0_z is
   the mean initial liquid content of that row and eps_z its relative standard deviation over
-  x <= L/2 - 3 d_p (away from the side wall; MODEL.md 4.1); the same threshold for the DEM
+  x <= L/2 - 3 d_p (away from the side wall; docs/model.md eq. (4.1)); the same threshold for the DEM
   and the calibrated continuum run, which starts from the DEM initial state;
 - x_c_rel_error: mean over the snapshots t > 0 of |x_c^cont - x_c^DEM| / x_c^DEM;
 - phi_rel_error: the same for phi;

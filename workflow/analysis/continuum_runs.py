@@ -2,7 +2,7 @@
 """The calibrated continuum runs of one DEM run (pipeline stage continuum/calibrated.h5).
 
 Full model (3.1) with the calibrated C_liq at the DEM snapshot times and on a fine time
-series; simplified model (5.1) and the analytical drift / diffusion solutions (MODEL.md 2,
+series; simplified model (5.1) and the analytical drift / diffusion solutions (docs/model.md §2,
 drift + diffusion split) at the comparison heights.  Everything non-dimensional; the file
 records the scales (workflow.analysis.units) as attributes.
 """
@@ -91,7 +91,7 @@ def run_calibrated(run: Path) -> Path:
                 g.attrs["z"], g.attrs["W"], g.attrs["Q0"] = h, simp[h][1], simp[h][2]
                 g["Q_simplified"], g["Q_drift"], g["Q_diffusion"] = simp[h][0], drift[h], diff[h]
             f.attrs["C_liq"] = C
-            f.attrs["units"] = "non-dimensional (MODEL.md 2): x, z / d_p; t * gdot_c^s; Q volume fraction"
+            f.attrs["units"] = "non-dimensional (docs/model.md §2): x, z / d_p; t * gdot_c^s; Q volume fraction"
             f.attrs["scales"] = dumps(dem.scales.as_attrs())
             for k, v in dem.scales.as_attrs().items():
                 f.attrs[f"scale_{k}"] = v

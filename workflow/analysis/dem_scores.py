@@ -7,7 +7,7 @@ A run is scored on what its earlier pipeline stages wrote (no DEM is run here):
 - the calibrated C_liq* of calibrate/calibration.json (every estimator it holds, with its
   shear-rate convention);
 - the band-centre drain curve from cg/fields.h5: the mean Q/Q0 over |x| < W(z)/sqrt(2), W(z) of
-  the (2.1) fit (floored at 1.5 d_p, MODEL.md 2), at the comparison heights 0.45 H and 0.675 H
+  the (2.1) fit (floored at 1.5 d_p, docs/model.md §2), at the comparison heights 0.45 H and 0.675 H
   and averaged over the bulk 1 d_p <= z <= H_bed - 1 d_p, against t* (docs/model.md 2 units);
 - from the bridge dumps of the shear stage: the mean volume of a wet bridge (d_p^3) and the
   wet-contact number per free particle (wet bridge ends on free particles / free particles);
@@ -31,8 +31,8 @@ from workflow.analysis.records import read_json
 from workflow.dem.deck import FREE_TYPE
 from workflow.errors import UserError
 
-W_FLOOR_DP = pr.W_MIN       # MODEL.md 2: W >= 1.5 d_p
-COMPARISON_FRACTIONS = pr.COMPARISON_HEIGHT_FRACTIONS   # the paper's z = 3.6 and 5.4 of H = 8 (MODEL.md 5)
+W_FLOOR_DP = pr.W_MIN       # docs/model.md §2: W >= 1.5 d_p
+COMPARISON_FRACTIONS = pr.COMPARISON_HEIGHT_FRACTIONS   # the paper's z = 3.6 and 5.4 of H = 8 (docs/model.md §5)
 LATE_FRACTION = 0.75        # "late" = CG windows centred in the last quarter of the shear
 BULK_MARGIN_DP = 1.0        # bulk rows: 1 d_p from the plate and from the surface
 

@@ -3,8 +3,8 @@
 
 Inputs (SI, see workflow/layout.py): dem/run.json (scene values), cg/fields.h5 (coarse-grained
 fields over the cell), cg/fit.json (erf fits of v_y -> W(z) and the (2.1) parameters).
-Output: a ``DemData`` in the units of MODEL.md 2 (``workflow.analysis.units.Scales``), with Q folded onto
-the half cell x >= 0 (the cell is mirror symmetric about the slit, MODEL.md 2) and time counted
+Output: a ``DemData`` in the units of docs/model.md §2 (``workflow.analysis.units.Scales``), with Q folded onto
+the half cell x >= 0 (the cell is mirror symmetric about the slit, docs/model.md §2) and time counted
 from the start of shearing.
 """
 from __future__ import annotations
@@ -103,7 +103,7 @@ def band_fit_sane(W_top, H_fit, alpha, H_bed, W_meas, z_meas) -> tuple[bool, str
 
 
 def load(run: Path, fit: dict | None = None, fit_source: str | None = None) -> DemData:
-    """Read run.json, cg/fields.h5 and cg/fit.json of ``run`` and convert them (MODEL.md 2).
+    """Read run.json, cg/fields.h5 and cg/fit.json of ``run`` and convert them (docs/model.md §2).
 
     ``fit``: a fit.json content to use instead of the run's own (a W(z) fitted on other windows
     or another run: workflow.analysis.forecast), named ``fit_source`` in errors and paths."""
@@ -129,7 +129,7 @@ def load(run: Path, fit: dict | None = None, fit_source: str | None = None) -> D
     sane, why = band_fit_sane(W_top, float(fit["H"]), float(fit["alpha"]), H - z0, W_list, Wz)
     if not sane and W_list.size < 3:
         raise UserError(f"{fit_path}: the (2.1) fit is unusable ({why}) and fewer than 3 measured W(z) values")
-    # the time scale uses W_top (MODEL.md 2): the (2.1) value, or the measured W near the surface
+    # the time scale uses W_top (docs/model.md §2): the (2.1) value, or the measured W near the surface
     W_scale = W_top if sane else surface_width(W_list, Wz, H)
     scales = Scales(d_p=d_p, V=V, W_top=W_scale)
 

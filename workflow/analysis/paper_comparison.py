@@ -1,5 +1,5 @@
 # SPDX-License-Identifier: GPL-2.0-or-later
-"""A paper-width DEM run against the paper's own numbers (Roy et al. 2021; MODEL.md 5, 6).
+"""A paper-width DEM run against the paper's own numbers (Roy et al. 2021; docs/model.md §5, §6).
 
 What is compared (metrics.json ``paper_comparison``, docs/workflow.md):
 - W(z): the run's (2.1) fit beside the paper's (W_top = 4, H = 8, alpha = 0.88);
@@ -7,7 +7,7 @@ What is compared (metrics.json ``paper_comparison``, docs/workflow.md):
   centroid (4.1) of Q interpolated to the height, threshold Q0_z (1 + eps_z) of the first CG
   window, as in workflow.analysis.compare); the full continuum model (3.1) with the paper's own
   parameters (C* = 3.099 in the paper's gdot convention sqrt(2/pi) V/W, its (2.1) fit, uniform
-  Q0, its 400 x 100 grid; x_c(72) = 8.86 and 10.50 at its grid rows z = 3.56 and 5.40, MODEL.md 5);
+  Q0, its 400 x 100 grid; x_c(72) = 8.86 and 10.50 at its grid rows z = 3.56 and 5.40, docs/model.md §5);
   and the full model with this run's calibration (its W(z), its initial state, its C*);
 - Q(x) at the last time at both heights, and the peak locus x_c(z) at the last time;
 - the paper's reported DEM behaviour, each as a number with a criterion (``criteria``);
@@ -15,10 +15,10 @@ What is compared (metrics.json ``paper_comparison``, docs/workflow.md):
   30 min.
 
 Time: t* here is on the paper's scale gdot_c^s = sqrt(2/pi) (V / W_top) exp(-3/2) with the
-paper's W_top = 8.9 mm (0.360 1/s for V = 0.018 m/s, MODEL.md 6), so t* = 72 is 200 s of shear
+paper's W_top = 8.9 mm (0.360 1/s for V = 0.018 m/s, docs/model.md §6), so t* = 72 is 200 s of shear
 for every run and the three curves are compared at the same physical instants (the run's own
 report uses the scale of its own W_top).  Lengths in d_p.  C* = C_liq / d_p^2 does not depend
-on the time scale; C_paper = C_erf / sqrt(2) (the two gdot prefactors of MODEL.md 2.2 differ by
+on the time scale; C_paper = C_erf / sqrt(2) (the two gdot prefactors of docs/model.md eq. (2.2) differ by
 sqrt(2) and only C gdot enters (3.1)).
 """
 from __future__ import annotations
@@ -34,23 +34,23 @@ from workflow.analysis.compare import SURFACE_MARGIN, WALL_MARGIN, features, mea
 from workflow.analysis.records import CalibrationRecord
 from workflow.analysis.units import Scales
 
-# ---- the paper's numbers (MODEL.md 1, 2, 5, 6) -------------------------------------------
+# ---- the paper's numbers (docs/model.md §1, §2, §5, §6) ----------------------------------
 WIDTH_DP = 60                    # cell width L / d_p
-W_TOP_SI = 8.9e-3                # m: the W_top behind gdot_c^s = 0.360 1/s (MODEL.md 6)
+W_TOP_SI = 8.9e-3                # m: the W_top behind gdot_c^s = 0.360 1/s (docs/model.md §6)
 PAPER_FIT = {"W_top": pr.W_TOP, "H": pr.H_FILL, "alpha": pr.ALPHA}
 PAPER_C = pr.C_LIQ               # 3.099, paper convention
-PAPER_HEIGHTS = tuple(f * pr.H_FILL for f in pr.COMPARISON_HEIGHT_FRACTIONS)   # d_p: 3.6, 5.4 (MODEL.md 5)
+PAPER_HEIGHTS = tuple(f * pr.H_FILL for f in pr.COMPARISON_HEIGHT_FRACTIONS)   # d_p: 3.6, 5.4 (docs/model.md §5)
 PAPER_T_MAX = 72.0
-PAPER_XC72 = {"z=3.6": 8.86, "z=5.4": 10.50}   # MODEL.md 5, full model at its grid rows 3.56 / 5.40
-PAPER_W = {"z=3.6": 3.0, "z=5.4": 3.5}         # MODEL.md 2.1: "W(3.6) ~ 3, W(5.4) ~ 3.5"
-PAPER_GRID = (400, 100)          # nx over L/2 = 30, nz over H = 8 (MODEL.md 2, paper numerics)
+PAPER_XC72 = {"z=3.6": 8.86, "z=5.4": 10.50}   # docs/model.md §5, full model at its grid rows 3.56 / 5.40
+PAPER_W = {"z=3.6": 3.0, "z=5.4": 3.5}         # docs/model.md eq. (2.1): "W(3.6) ~ 3, W(5.4) ~ 3.5"
+PAPER_GRID = (400, 100)          # nx over L/2 = 30, nz over H = 8 (docs/model.md §2, paper numerics)
 PAPER_DEM_S = (6 * 86400.0, 7 * 86400.0)
 PAPER_CONTINUUM_S = 30 * 60.0
 PAPER_DT = 1e-4                  # the paper's time step (theta scheme)
 
 # ---- the criteria (stated, so that each verdict is a number against a threshold) ---------
 W_TOL = 0.10          # W(z) agrees with the paper's when within 10 % (a 10 % error in W moves an
-                      # x_c-fitted C by 2.5-3.6x, MODEL.md 5)
+                      # x_c-fitted C by 2.5-3.6x, docs/model.md §5)
 XC_TOL = 0.10         # x_c(t) curves agree when their mean relative difference is <= 10 %
 LINEAR_TOL = 0.10     # locus "nearly linear": largest deviation from a straight line <= 10 % of its range
 LAST_WINDOWS = 3      # the spread over the last windows is the noise yardstick of a DEM peak number
@@ -96,7 +96,7 @@ def peak_width(x, Q, q0, eps=0.0) -> np.ndarray:
 
 def kernel_matrix(x, w: float = 1.0, cut: float = 3.0, Lx: float | None = None) -> np.ndarray:
     """(nx, nx) smoothing of a profile on the cell centres x (uniform, in [0, Lx]) by the CG
-    kernel along x: a Gaussian of std w (d_p) cut at cut w (MODEL.md 4), mirrored at the slit
+    kernel along x: a Gaussian of std w (d_p) cut at cut w (docs/model.md §4), mirrored at the slit
     x = 0 (symmetry) and at the wall x = Lx (the CG's mirror wall treatment), rows normalised so
     that a uniform profile stays uniform.  Applied to the continuum before its peak width and
     height are set against the DEM's, whose Q carries that kernel."""
@@ -323,7 +323,8 @@ def compare_with_paper(dem, cal, complete: dict | None = None, *, heights=PAPER_
     metrics = {
         "t_max": float(tp[-1]), "t_max_run_scale": float(dem.t[last]), "t_max_s": float(t_s[last]),
         "time_scale": {"shear_rate_1_s": to_paper, "W_top_m": W_TOP_SI,
-                       "note": "t* = t gdot_c^s with the paper's W_top (MODEL.md 6), t in s since the shear start"},
+                       "note": "t* = t gdot_c^s with the paper's W_top (docs/model.md §6), t in s since the "
+                               "shear start"},
         "width_dp": float(round(2 * dem.Lx, 3)),
         "W_top": dem.W_top, "H": dem.H_fit, "alpha": dem.alpha, "fit": fit,
         "C": {"calibrated_paper": C["paper"], "calibrated_erf": C["erf"], "calibration_convention": C["convention"],
@@ -353,7 +354,7 @@ def _verdict(value, ok: bool | None, rule: str, **extra) -> dict:
 
 
 def criteria(m: dict) -> dict:
-    """The paper's reported DEM behaviour (MODEL.md 5) and the run's W fit, each a measured number
+    """The paper's reported DEM behaviour (docs/model.md §5) and the run's W fit, each a measured number
     against a stated threshold; ``holds`` is None where the number could not be measured."""
     out = {}
     ph = m["per_height"]

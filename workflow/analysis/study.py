@@ -12,7 +12,7 @@ each the maximum over the heights, against (a) the finest continuum reference (f
 fast scheme, finest grid) and (b) the DEM.  Cost = wall seconds measured here, on a shared
 2-core machine.  The DEM tier costs its complete.json wall time.
 
-Tiers: drift, diffusion (closed forms, MODEL.md 2 split) and drift+diffusion (their additive
+Tiers: drift, diffusion (closed forms, docs/model.md §2 split) and drift+diffusion (their additive
 combination Q_drift + Q_diff - Q0, valid for short times), simplified 1D (5.1) at two grids,
 full 2D (3.1) with the fast scheme at several grids and the paper's theta scheme at coarse
 grids and two time steps (skipped, saying why, when it would exceed ``max_paper_steps``).
@@ -119,7 +119,7 @@ def tier_analytic(p: Problem, kind: str, nx: int = 400) -> TierOutput:
                    else (drift_solution, diffusion_solution)):
             parts.append(np.asarray(fn(x, np.asarray(p.t, float), W=W, C_liq=p.C, V=p.V, Q0=p.Q0,
                                        convention=p.convention), float))     # (nt, nx), all times at once
-        Q = parts[0] if len(parts) == 1 else parts[0] + parts[1] - p.Q0   # additive split (MODEL.md 2)
+        Q = parts[0] if len(parts) == 1 else parts[0] + parts[1] - p.Q0   # additive split (docs/model.md §2)
         wall += time.perf_counter() - t0
         prof[h] = (x, Q)
     return TierOutput(f"analytic {kind}", "analytic", {"kind": kind, "nx": nx}, wall, prof)
@@ -131,7 +131,7 @@ def errors_against(tier_prof: dict, ref_prof: dict, heights, ref_baseline: dict,
     """Max over heights of the x_c, phi and profile errors of a tier vs a reference.
 
     *_baseline: height -> (Q0_z, eps_z) of the features (4.1, 4.2) of each side (eps > 0 for
-    DEM data, MODEL.md 4.1); the profile error is divided by the reference's Q0_z."""
+    DEM data, docs/model.md eq. (4.1)); the profile error is divided by the reference's Q0_z."""
     errs = {q: [] for q in QUANTITIES}
     for h in heights:
         (xt, Qt), (xr, Qr) = tier_prof[h], ref_prof[h]

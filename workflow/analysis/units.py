@@ -1,5 +1,5 @@
 # SPDX-License-Identifier: GPL-2.0-or-later
-"""SI <-> non-dimensional units of the continuum model (MODEL.md section 2).
+"""SI <-> non-dimensional units of the continuum model (docs/model.md §2).
 
 Lengths are scaled by the particle diameter d_p, time by the shear rate at the initial
 peak near the surface, gdot_c^s = sqrt(2/pi) (V / W_top) exp(-3/2), velocities by
@@ -99,7 +99,7 @@ class Scales:
             "velocity_scale_m_s": self.velocity_m_s,
             "c_liq_scale_m2": self.c_liq_m2,
             "V_nd": self.V_nd,
-            "definition": "MODEL.md 2: length/d_p, time*gdot_c^s, gdot_c^s=sqrt(2/pi)(V/W_top)exp(-3/2), "
+            "definition": "docs/model.md §2: length/d_p, time*gdot_c^s, gdot_c^s=sqrt(2/pi)(V/W_top)exp(-3/2), "
                           "C_liq/d_p^2",
         }
 

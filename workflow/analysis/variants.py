@@ -5,7 +5,7 @@
    per particle, each bridge counted at both particles' heights) that the cg stage measured in
    the DEM dumps after the start of shearing (workflow.analysis.contacts, cg/fields.h5),
    normalised to mean 1 over the continuum rows.
-   Model: dQ/dt = div( C(z) grad(gdot Q) ) (MODEL.md 3.1 with a depth-dependent coefficient).
+   Model: dQ/dt = div( C(z) grad(gdot Q) ) (docs/model.md eq. (3.1) with a depth-dependent coefficient).
 2. Gravity flux: dQ/dt = C lap(gdot Q) + d(u_g Q)/dz, a downward drift of the liquid with
    speed u_g = kappa C (first-order upwind, no flux through the plate and the surface).
 

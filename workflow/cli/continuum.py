@@ -9,7 +9,7 @@
 
 Standalone: non-dimensional units (lengths in d_p, time in 1/gdot_c^s); prints features
 (x_c, phi per requested time and height), as JSON with --json; --out FILE.h5 stores Q at the
-requested times.  Defaults are the paper's values (continuum.profiles, MODEL.md 2).
+requested times.  Defaults are the paper's values (continuum.profiles, docs/model.md §2).
 """
 from __future__ import annotations
 
@@ -26,7 +26,7 @@ from workflow.cli.args import (ALPHA_RANGE, BAND_WIDTH_RANGE, add_convention, fi
                                in_range, output_file, output_times, require_positive)
 from workflow.errors import UserError
 
-#: the paper's comparison heights z = 3.6, 5.4 and final time (MODEL.md 5: x_c(t) up to t = 72)
+#: the paper's comparison heights z = 3.6, 5.4 and final time (docs/model.md §5: x_c(t) up to t = 72)
 DEFAULT_Z = tuple(f * pr.H_FILL for f in pr.COMPARISON_HEIGHT_FRACTIONS)
 T_END = 72.0
 
@@ -202,7 +202,7 @@ def _write_h5(path, model, results, a, times):
         with h5py.File(tmp, "w") as h:
             h.attrs["model"] = model
             h.attrs["scheme"] = a.scheme
-            h.attrs["units"] = ("non-dimensional (MODEL.md 2): lengths in d_p, time in 1/gdot_c^s, "
+            h.attrs["units"] = ("non-dimensional (docs/model.md §2): lengths in d_p, time in 1/gdot_c^s, "
                                 "Q = liquid volume per unit volume")
             for key in ("C_liq", "Q0", "V", "W_top", "H", "alpha", "W_min", "Lx", "convention", "theta"):
                 h.attrs[key] = getattr(a, key)

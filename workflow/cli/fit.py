@@ -64,8 +64,9 @@ def run(args) -> int:
                              bed_fraction=args.bed_fraction, deconvolve=args.deconvolve, z_min=args.z_min)
     data = fit.to_json()
     data["source"] = str(src)
-    if gdot is not None and not fit.band.ok:  # refused before any output is written
-        raise UserError(f"--gdot: the W(z) fit failed ({fit.band.reason}); no shear rate to write")
+    if gdot is not None and not fit.band.ok and len(fit.z) < 2:  # refused before any output is written
+        raise UserError(f"--gdot: the W(z) fit failed ({fit.band.reason}) and fewer than 2 heights were "
+                        "measured; no shear rate to write")
     if out is not None:
         from workflow.atomic import write_json
 
@@ -84,22 +85,23 @@ def run(args) -> int:
 
 
 def _write_gdot(path: Path, cg, fit, convention: str) -> None:
-    """gdot(x, z) of the (2.1) fit on the CG grid rows z - z0 >= 0 (1/s), atomically."""
+    """gdot(x, z) of the W(z) fit on the CG grid rows z - z0 >= 0 (1/s), atomically (the attribute
+    W_source says whether W is the (2.1) fit's or the measured one)."""
     import h5py
     import numpy as np
 
     from coarse_grain.fits import fitted_shear_rate
     from workflow.atomic import atomic_path
 
-    if not fit.band.ok:
-        raise UserError(f"--gdot: the W(z) fit failed ({fit.band.reason}); no shear rate to write")
     z = cg.z - fit.z0
     rows = z >= 0
-    gdot = fitted_shear_rate(cg.x, z[rows], fit, convention=convention)
+    # the (2.1) fit's W(z), or the measured per-height W where (2.1) is not determined
+    source = "(2.1) fit" if fit.band.ok else f"measured W(z) (the (2.1) fit is not determined: {fit.band.reason})"
+    gdot = fitted_shear_rate(cg.x, z[rows], fit, convention=convention, use_model=fit.band.ok)
     with atomic_path(path) as tmp:
         with h5py.File(tmp, "w") as h5:
             h5.create_dataset("x", data=cg.x).attrs["units"] = "m"
             h5.create_dataset("z", data=z[rows]).attrs["units"] = "m (above z0)"
             h5.create_dataset("gdot", data=gdot).attrs["units"] = "1/s"
-            h5.attrs.update({"convention": convention, "W_top": fit.band.W_top, "H": fit.band.H, "alpha": fit.band.alpha,
+            h5.attrs.update({"convention": convention, "W_source": source, "W_top": fit.band.W_top, "H": fit.band.H, "alpha": fit.band.alpha,
                              "z0": fit.z0, "U": float(np.mean(np.abs(fit.U))), "xc": float(np.mean(fit.xc))})

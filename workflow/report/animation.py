@@ -1,12 +1,12 @@
 # SPDX-License-Identifier: GPL-2.0-or-later
 """The fields in motion: an animation of Q/Q0(x, z, t), DEM (cg/fields.h5) beside the calibrated
 continuum (continuum/calibrated.h5, regridded onto the DEM's CG grid), one frame per CG window,
-with the peak positions x_c (MODEL.md 4) of both at the comparison heights, so the migration of
+with the peak positions x_c (docs/model.md eq. (4.1)) of both at the comparison heights, so the migration of
 the liquid peak away from the band can be watched.
 
 Written as a GIF (Pillow, workflow/report/movie.py; embedded in the report) and, when an ffmpeg is at
 hand (on PATH or imageio-ffmpeg's, `make viz`), also as an MP4 beside it.  Non-dimensional units
-(MODEL.md 2): x, z in d_p, t in 1/gdot_c.
+(docs/model.md §2): x, z in d_p, t in 1/gdot_c.
 """
 from __future__ import annotations
 

@@ -5,7 +5,7 @@ Orchestration only: load the stage outputs, compare the calibrated continuum run
 then figures (report/figures.py), stage wall times (report/timings.py), metrics
 (report/metrics.py) and the page (report/html.py).  Self-contained: figures are PNG files next
 to index.html and also embedded (base64) in it, no scripts, styles inline, so the page renders
-offline.  Everything is non-dimensional (MODEL.md 2) unless a unit is given; the scales are
+offline.  Everything is non-dimensional (docs/model.md §2) unless a unit is given; the scales are
 listed in the page and in metrics.json.
 """
 from __future__ import annotations

@@ -85,7 +85,7 @@ def fig_estimates(cal: dict, ens: dict | None, out: Path) -> Path:
 def xc_vs_C_t72(dem, t_shear_s: float = 200.0, Cs=None) -> dict:
     """x_c (d_p) at t* = 72 (200 s of shear on the paper's time scale, workflow.analysis.
     paper_comparison) against C* (paper convention) at 0.45 H and 0.675 H: the full model (3.1),
-    fast scheme, 60 x 24 cells, this run's W(z), uniform Q0, threshold Q0 (MODEL.md 4.1).  One
+    fast scheme, 60 x 24 cells, this run's W(z), uniform Q0, threshold Q0 (docs/model.md eq. (4.1)).  One
     solve at C = 1 on the scaled times C t (Q(t; C) = Q(C t; 1), only C gdot enters)."""
     from workflow.analysis.calibrate import build_setup, solve_setup
     from workflow.analysis.compare import default_heights, features, height_key, nearest_rows

@@ -2,7 +2,7 @@
 """The report's figures (PNG, written atomically and readable; docs/workflow.md lists them).
 
 Every figure function takes the loaded stage outputs and the output path and returns the
-path.  Axes are non-dimensional (MODEL.md 2): lengths / d_p, time x gdot_c^s.
+path.  Axes are non-dimensional (docs/model.md §2): lengths / d_p, time x gdot_c^s.
 """
 from __future__ import annotations
 

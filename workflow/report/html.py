@@ -34,8 +34,9 @@ _MODEL = re.compile(r"\bMODEL\.md (\d+)(?![.\d])")
 
 def local(text: str, run: Path) -> str:
     """``text`` with the run folder's absolute path shortened to its name (no machine paths) and
-    "MODEL.md N" (the design notes, not part of the project) cited as "docs/model.md, section N",
-    which restates them with the same numbering."""
+    the design notes' section citations that older records hold (pattern _MODEL; the notes are
+    not part of the project) cited as "docs/model.md, section N", which restates them with the
+    same numbering."""
     run = Path(run)
     for p in {str(run.resolve()), str(run)}:
         if p not in (".", "/"):

@@ -1,7 +1,7 @@
 # SPDX-License-Identifier: GPL-2.0-or-later
 """metrics.json of one run: the report's numbers (keys: docs/workflow.md, "metrics.json").
 
-Everything non-dimensional (MODEL.md 2) unless the key ends in _m2 or _s; NaN and inf are
+Everything non-dimensional (docs/model.md §2) unless the key ends in _m2 or _s; NaN and inf are
 written as null (``json_safe``).
 """
 from __future__ import annotations
@@ -28,7 +28,7 @@ def liquid_drift(run: Path) -> float | None:
 
 
 def peclet_at_peaks(cont: dict) -> dict:
-    """height key -> {x_c, Pe}: the local Peclet number Pe = D' xi (MODEL.md 2) at the simplified
+    """height key -> {x_c, Pe}: the local Peclet number Pe = D' xi (docs/model.md §2) at the simplified
     model's peak x_c at the last time, per comparison height of the calibrated runs."""
     from continuum.analytic import peclet
     from continuum.features import peak_location
@@ -97,6 +97,6 @@ def build_metrics(run: Path, dem, cal: dict, cmp: dict, cont: dict, times: Stage
         "study": study_rows(study),
         "variants": variants["variants"] if variants else None,
         "scales": dem.scales.as_attrs(),
-        "units": "non-dimensional (MODEL.md 2) unless the key ends in _m2/_s",
+        "units": "non-dimensional (docs/model.md §2) unless the key ends in _m2/_s",
     })
     return json_safe(metrics)

@@ -1,5 +1,5 @@
 # SPDX-License-Identifier: GPL-2.0-or-later
-"""The report's "against the paper" section (workflow.analysis.paper_comparison; MODEL.md 5).
+"""The report's "against the paper" section (workflow.analysis.paper_comparison; docs/model.md §5).
 
 Shown for paper-width runs (L = 60 d_p) or when asked (``wetshear report RUN --paper``): three
 figures (W(z) and the peak locus; x_c(t) at z = 3.6 and 5.4; Q(x) at the last time), the tables
@@ -148,7 +148,8 @@ def section_html(m: dict) -> str:
                ["height (d_p)", "x_c(t_max) DEM (d_p)", "paper model, computed (d_p)", "paper, reported at t*=72 (d_p)",
                 "calibrated model (d_p)", "mean |DEM - paper model| / paper model (-)",
                 "mean |DEM - calibrated| / calibrated (-)"]),
-        "<p>The paper's reported DEM behaviour (MODEL.md 5), each as a measured number against a stated rule:</p>",
+        "<p>The paper's reported DEM behaviour (docs/model.md §5), each as a measured number against a "
+        "stated rule:</p>",
         _table([[esc(k), v["value"], v["holds"], v.get("raw_ratio"), esc(v["rule"])]
                 for k, v in m["criteria"].items()],
                ["claim", "measured (-)", "holds", "unsmoothed model (-)", "rule"]),

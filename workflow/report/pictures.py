@@ -50,7 +50,7 @@ def snapshots_html(run: Path, rdir: Path) -> str:
             "slit); wet liquid bridges drawn between the particle centres, as wide as the sphere of their "
             "volume and coloured by it; glued wall particles grey. Look for the band widening from the "
             "slit to the surface and for the large (yellow) bridges gathering beside it as the shear "
-            "goes on: the liquid peak of MODEL.md 4. `wetshear render RUN --movie` shows the whole "
+            "goes on: the liquid peak of docs/model.md §2. `wetshear render RUN --movie` shows the whole "
             "shear.</p>")
 
 

@@ -2,7 +2,7 @@
 """drain: the liquid left in the band centre as a function of time.
 
 D(t) = mean of Q/Q0 over the CG points with |x| < W(z)/sqrt(2) (inside the maximum of the
-drift E(x) = (C/2) x exp(-x^2/W^2), MODEL.md 2: the part of the band the drift empties) and
+drift E(x) = (C/2) x exp(-x^2/W^2), docs/model.md §2: the part of the band the drift empties) and
 margin <= z <= H - margin (1 d_p from plate and surface), for the DEM and for the
 kernel-consistent continuum (estimators.model); C by least squares of D over the windows after
 the initial one.  One number per window, so the noise of the field averages out and the
@@ -21,7 +21,7 @@ from workflow.analysis.estimators.result import EstimatorResult, Unavailable, re
 SCALES = (1.1, 0.9)
 #: the drain rate is resolved only when the fitted continuum's D(t) has done at most this
 #: fraction of its whole drop by the first fitted window; beyond it the continuum sits at its
-#: steady band-centre level (Q ~ 1/gdot, C-independent: MODEL.md 2) from the first window on,
+#: steady band-centre level (Q ~ 1/gdot, C-independent: docs/model.md §2) from the first window on,
 #: and the fit matches that plateau's height instead of a rate (any larger C fits as well).
 FIRST_WINDOW_FRACTION_MAX = 0.8
 

@@ -12,7 +12,7 @@ from workflow.atomic import json_safe
 #: workflow.cli.args.C_RANGE_LIMITS
 C_RANGE_DEFAULT = (1e-4, 1e2)
 
-#: prefactor k of gdot = k (V/W) exp(-(x/W)^2) (MODEL.md 2.2): only C_liq gdot enters the model,
+#: prefactor k of gdot = k (V/W) exp(-(x/W)^2) (docs/model.md eq. (2.2)): only C_liq gdot enters the model,
 #: so C in one convention is C' k'/k in another, and C_erf = sqrt(2) C_paper.
 PAPER_OVER_ERF = math.sqrt(2.0)
 

@@ -1,5 +1,5 @@
 # SPDX-License-Identifier: GPL-2.0-or-later
-"""xc: the paper's procedure - C fitted to the peak trajectories x_c(t) (MODEL.md 4.1, 5).
+"""xc: the paper's procedure - C fitted to the peak trajectories x_c(t) (docs/model.md eq. (4.1), §5).
 
 x_c(t) = int x Qt dx / int Qt dx over the half cell, Qt = max(Q - (1 + eps) Q0_z, 0), at the
 CG rows nearest 0.45 H and 0.675 H (the paper's z = 3.6 and 5.4 of H = 8), with Q0_z and eps_z
@@ -9,7 +9,7 @@ kernel-consistent continuum (estimators.model).  C minimises sum (x_c^cont - x_c
 windows after the initial one and both heights; a window where the continuum has no liquid above
 the threshold counts as a miss of L/2.  x_c is a thresholded centroid, so the objective is
 piecewise smooth: C from a scan of 801 log-spaced values (parabola-refined), the error from the
-bootstrap over windows on the same scan.  x_c depends on C only through about ln C (MODEL.md 5),
+bootstrap over windows on the same scan.  x_c depends on C only through about ln C (docs/model.md §5),
 so the estimate is ill-conditioned; the conditioning entries show how much: W(z) scaled by
 1.1 / 0.9, and the DEM's x_c shifted by +-0.3 d_p.
 """
