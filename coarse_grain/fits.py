@@ -118,7 +118,7 @@ def band_width_model(z, W_top, H, alpha):
 
 
 #: a fitted filling height H above this many times the highest fitted height is not a band that
-#: narrows towards the bottom (docs/model.md 2.1) but a constant width the fit cannot pin
+#: narrows towards the bottom (docs/model.md eq. (2.1)) but a constant width the fit cannot pin
 H_MAX_FACTOR = 10.0
 
 

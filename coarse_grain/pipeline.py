@@ -55,7 +55,7 @@ def finish_window(sums: dict[str, np.ndarray], nsnap: int, dx: float, periodic_x
     vy = np.full_like(rho, np.nan)
     np.divide(out["py"], rho, out=vy, where=dense & (rho > 0))
     out["vy"] = vy
-    # saturation: liquid per solid volume, Q / solid fraction (docs/model.md 4), so that a band that
+    # saturation: liquid per solid volume, Q / solid fraction (docs/model.md §4), so that a band that
     # compacts or dilates is not read as liquid migrating; NaN where there are no particles
     phi = out["solid_fraction"]
     sat = np.full_like(phi, np.nan)

@@ -8,7 +8,7 @@ continuum.grid (Q.ravel() row-major, z the slow index), and their time integrati
 
 Both have no flux through any boundary (plate, surface, slit, side wall): every column sums to
 zero, so sum(M Q) = 0 and the total liquid is conserved to round-off.  Units as the package
-(docs/model.md section 2): lengths in d_p, time in 1/gdot_c^s, u in d_p gdot_c^s.
+(docs/model.md §2): lengths in d_p, time in 1/gdot_c^s, u in d_p gdot_c^s.
 """
 from __future__ import annotations
 

@@ -55,7 +55,7 @@ def test_saturation_is_liquid_per_solid_volume():
 
 def test_compaction_changes_q_but_not_saturation():
     """The same particles and films in a denser lattice: Q rises with the solid fraction,
-    the saturation does not (what the drain reports beside Q, docs/model.md 4)."""
+    the saturation does not (what the drain reports beside Q, docs/model.md §4)."""
     cfg = CGConfig(width=A, nx=80, nz=32, cut=6.0, wall="mirror")
     out, counts = [], []
     for spacing in (A, 0.9 * A):

@@ -8,7 +8,7 @@ A run is scored on what its earlier pipeline stages wrote (no DEM is run here):
   shear-rate convention);
 - the band-centre drain curve from cg/fields.h5: the mean Q/Q0 over |x| < W(z)/sqrt(2), W(z) of
   the (2.1) fit (floored at 1.5 d_p, docs/model.md §2), at the comparison heights 0.45 H and 0.675 H
-  and averaged over the bulk 1 d_p <= z <= H_bed - 1 d_p, against t* (docs/model.md 2 units);
+  and averaged over the bulk 1 d_p <= z <= H_bed - 1 d_p, against t* (docs/model.md §2 units);
 - from the bridge dumps of the shear stage: the mean volume of a wet bridge (d_p^3) and the
   wet-contact number per free particle (wet bridge ends on free particles / free particles);
 - dem/complete.json: the total liquid drift and the cost (wall s, particle-steps, rate, ranks,

@@ -3,7 +3,7 @@
 
 A calibration takes the coarse-grained windows of the first T seconds of shear of one run (the
 calibration run): the band W(z) is fitted to their v_y alone (coarse_grain.fits, the settings of
-the run's own fit.json), and C_liq (docs/model.md eq. 3.1) is fitted with one estimator
+the run's own fit.json), and C_liq (docs/model.md eq. (3.1)) is fitted with one estimator
 (field, drain or xc: workflow.analysis.estimators) to the same windows.  Nothing measured after
 T enters.  "The first T seconds" is the DEM a user must have run: a window counts when its *last*
 snapshot lies at or before T s of shear.
@@ -12,7 +12,7 @@ The forecast then takes only the initial state (the first CG window) and the cel
 run, solves the full model (3.1) with the calibrated C_liq and W(z) (fast scheme) to the target's
 last window, or to a later t* (``until_star``; everything past the DEM is extrapolation), and
 scores it against the target's DEM at the comparison heights (0.45 and 0.675 of the fill height,
-the paper's z = 3.6 and 5.4 d_p, docs/model.md section 5):
+the paper's z = 3.6 and 5.4 d_p, docs/model.md §5):
 
 - x_c(t) and phi(t) (docs/model.md eqs. 4.1, 4.2; threshold Q0_z (1 + eps_z) of the target's
   first window, workflow.analysis.compare): mean relative error over the windows with
@@ -23,7 +23,7 @@ the paper's z = 3.6 and 5.4 d_p, docs/model.md section 5):
   (the drain estimator's region): mean absolute difference over the same windows, and the last
   value of each.
 
-t* is on the paper's scale (gdot_c^s with W_top = 8.9 mm, docs/model.md section 6: t* = 72 at
+t* is on the paper's scale (gdot_c^s with W_top = 8.9 mm, docs/model.md §6: t* = 72 at
 200 s of shear for every run), as in workflow.analysis.paper_comparison.
 """
 from __future__ import annotations
@@ -48,7 +48,7 @@ from workflow.errors import UserError
 #: dumps after the shear: micro is not a short-run measure)
 ESTIMATORS = WINDOW_NAMES
 #: paper t* from which x_c(t) and phi(t) are scored (the peak has left its initial place,
-#: docs/model.md section 5, by then)
+#: docs/model.md §5, by then)
 SCORE_FROM = 10.0
 #: runs ending before this paper t* are scored over their last three quarters instead
 SHORT_RUN = 40.0
@@ -94,7 +94,7 @@ class WindowCalibration:
     name: str
     T_s: float
     estimator: str
-    C_liq: float               # paper convention (docs/model.md eq. 2.2)
+    C_liq: float               # paper convention (docs/model.md eq. (2.2))
     C_liq_err: float
     resolved: bool             # C_liq > 0, finite and not at the search bound
     note: str

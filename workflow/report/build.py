@@ -41,11 +41,11 @@ def _figures(rdir: Path, dem, cal, cmp, Qc_dem, cont, study, variants) -> list[t
              "Profiles Q(x) at the two comparison heights, last window",
              "Compare the height and position of the peak and the dry trough at the band centre x = 0."),
             (F.fig_trajectories(dem, cmp, cont, rdir / "trajectories.png"),
-             "Peak position x_c(t), accumulated liquid phi(t) and peak speed v_c(x_c) (docs/model.md, eq. 4.1, 4.2)",
+             "Peak position x_c(t), accumulated liquid phi(t) and peak speed v_c(x_c) (docs/model.md eqs. (4.1), (4.2))",
              "The DEM points should lie on the full-model lines; the peak slows down as it moves out, so "
              "v_c falls with x_c."),
             (F.fig_split(cont, rdir / "split.png"),
-             "Drift against diffusion (simplified model, docs/model.md, section 2) and the local Peclet number",
+             "Drift against diffusion (simplified model, docs/model.md §2) and the local Peclet number",
              "Where the drift-only and diffusion-only curves part from the simplified one tells which "
              "mechanism moves the peak; Pe near or above 1 at x_c means drift matters as much as diffusion."),
             (F.fig_locus(cmp, rdir / "peak_locus.png"),

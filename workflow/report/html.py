@@ -6,7 +6,7 @@ It opens with a lead paragraph saying what the run shows (report/lead.py), then 
 sections of the other report modules and the figures, each with a caption saying what to look
 for.  Every number goes through report/numbers.py (three significant digits and its unit); every
 table names its units in the header (or in a unit column).  It cites the project's own docs as
-text (e.g. "docs/model.md, section 2"); it links only to files in its own folder.
+text (e.g. "docs/model.md §2"); it links only to files in its own folder.
 """
 from __future__ import annotations
 
@@ -99,7 +99,7 @@ def errors_html(m: dict) -> str:
             for k in m["x_c_rel_error"]]
     return ("<h2>DEM against the calibrated continuum model</h2>"
             "<p>At each comparison height: the mean relative difference over the windows of the peak "
-            "position x<sub>c</sub> (docs/model.md, section 2, eq. 4.1) and of the accumulated liquid φ "
+            "position x<sub>c</sub> (docs/model.md §2, eq. (4.1)) and of the accumulated liquid φ "
             "(eq. 4.2), and the RMS difference of the profile Q(x) at the last window.</p>"
             + table(rows, [f"height z ({DP})", "x<sub>c</sub> difference (%)", "φ difference (%)",
                            f"profile RMS, last window (% of {Q0})"])
@@ -181,7 +181,7 @@ def peclet_html(m: dict) -> str:
     items = "; ".join(f"z = {_height(k, m)} {DP}: x<sub>c</sub> = {num(v['x_c'], DP)}, Pe = {num(v['Pe'])}"
                       for k, v in m["peclet"].items())
     return (f"<p>Local Péclet number at the simplified model's peak at the last window: {items} "
-            "(docs/model.md, section 2, \"Drift + diffusion split\": the paper quotes 0.5, 1 and 1.3 at "
+            "(docs/model.md §2, \"Drift + diffusion split\": the paper quotes 0.5, 1 and 1.3 at "
             "x<sub>c</sub> = 4.5, 6 and 8 for W = 3; the formula gives 1.13, 1.28 and 1.23).</p>")
 
 
@@ -195,7 +195,7 @@ SCALES = {"length_scale_m": ("length, d<sub>p</sub>", "m"), "time_scale_s": ("ti
 def scales_html(m: dict) -> str:
     sc = m.get("scales") or {}
     rows = [[label, num(sc[k]), unit] for k, (label, unit) in SCALES.items() if k in sc]
-    return ("<h2>Scales</h2><p>The continuum model is non-dimensional (docs/model.md, section 2): lengths in "
+    return ("<h2>Scales</h2><p>The continuum model is non-dimensional (docs/model.md §2): lengths in "
             f"{DP}, times t* = t γ̇<sub>c</sub><sup>s</sup> with γ̇<sub>c</sub><sup>s</sup> = √(2/π) (V/W<sub>top</sub>) "
             "e<sup>−3/2</sup>, C<sub>liq</sub>* = C<sub>liq</sub> / d<sub>p</sub>².</p>"
             + table(rows, ["scale", "value", "unit"]))
@@ -211,7 +211,7 @@ def render_html(run: Path, m: dict, cal: dict, study: dict | None, variants: dic
     esc = html.escape
     parts = [f"<h1>Liquid migration in a sheared wet granular bed: {esc(run.name)}</h1>",
              "<p class='sub'>wetshear validation report: the DEM (LIGGGHTS with the liquid-migration contact "
-             "model, docs/model.md, section 3) against the continuum drift-diffusion model (section 2), "
+             "model, docs/model.md §3) against the continuum drift-diffusion model (section 2), "
              "coarse-grained as in section 4. Wall times measured on this machine.</p>",
              lead,
              parameters_html(m, cal), errors_html(m), peclet_html(m), walls_html(m, run)]

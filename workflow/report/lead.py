@@ -78,7 +78,7 @@ def lead(m: dict, cmp: dict, study: dict | None, ensemble: dict | None, complete
              "forecasts this run, section \"How much DEM is enough\")" if _finite(until)
              else "on the whole coarse-grained field")
     words.append(f"Calibrated {where}, the continuum model dQ/dt = C<sub>liq</sub> "
-                 "∇²(γ̇Q) (docs/model.md, section 2, eq. 3.1) needs "
+                 "∇²(γ̇Q) (docs/model.md §2, eq. (3.1)) needs "
                  f"<b>C<sub>liq</sub>* = {pm(m.get('C_liq'), m.get('C_liq_err'))}</b> "
                  f"(C<sub>liq</sub> = {num(m.get('C_liq_m2'), 'm²')}; paper convention of eq. 2.2){spread}"
                  + (f"; fitted to the whole run it would be {pm(m.get('C_liq_whole_run'), m.get('C_liq_whole_run_err'))}"
@@ -87,7 +87,7 @@ def lead(m: dict, cmp: dict, study: dict | None, ensemble: dict | None, complete
         hl["C_liq_until_s"], hl["C_liq_whole_run"] = until, m.get("C_liq_whole_run")
     mig = m.get("migration") or {}
     if _finite(mig.get("solid_fraction_change")) and _finite(mig.get("D_first")) and _finite(mig.get("D_last")):
-        # compaction or dilation of the band changes Q without liquid moving (docs/model.md 4)
+        # compaction or dilation of the band changes Q without liquid moving (docs/model.md §4)
         sign = "+" if mig["saturation_change_rel"] > 0 else ""
         words.append(f"At the band centre the liquid went from {num(mig['D_first'])} to {num(mig['D_last'])} Q<sub>0</sub> "
                      f"(first window to the last quarter) while the solid fraction went from "

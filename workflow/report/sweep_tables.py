@@ -21,9 +21,11 @@ POINT_COLUMNS = ("W_top", "alpha", "W_z3.6", "W_z5.4", "C_liq_field", "C_liq_fie
                  "bridge_volume_dp3", "wet_contacts_per_particle")
 
 
-def _fmt(m, s) -> str:
+def _fmt(m, s, key: str = "") -> str:
+    """mean ± seed std; a C_liq no seed resolves is "unresolved", another missing score "–"
+    (e.g. a (2.1) fit that is not determined)."""
     if m is None or not math.isfinite(m):
-        return "unresolved"
+        return "unresolved" if key.startswith("C_liq") else "–"
     return f"{m:.3g}" + (f" ± {s:.2g}" if s is not None and math.isfinite(s) else "")
 
 
@@ -47,7 +49,7 @@ def points_table(doc: dict) -> str:
     for p in _ordered(doc):
         par = "base" if p["parameter"] is None else p["parameter"].split(".")[-1]
         seeds = ",".join(str(s) for s in p["seeds"])
-        cells = [_fmt(p["scores"].get(c), p["spread"].get(c)) for c in cols]
+        cells = [_fmt(p["scores"].get(c), p["spread"].get(c), c) for c in cols]
         lines.append(f"| {par} | {_value(p['value'])} | {seeds} | {p['direction']} / {p.get('saturation_direction')} | " + " | ".join(cells) + " |")
     return "\n".join(lines)
 

@@ -22,7 +22,7 @@ from workflow import layout
 from workflow.analysis.estimators import NAMES
 from workflow.analysis.records import read_json
 
-#: the heights (d_p above the plate) of the paper's W(z) comparison (docs/model.md 5)
+#: the heights (d_p above the plate) of the paper's W(z) comparison (docs/model.md §5)
 W_HEIGHTS_DP = (3.6, 5.4)
 #: the early window: the first quarter of the shear
 EARLY_FRACTION = 0.25

@@ -27,7 +27,7 @@ class Estimator:
     its solvers): ``ctx`` is an estimators.model.Context (the DEM data in model units, the
     continuum set-up, the search bounds ctx.c_lo / ctx.c_hi, ctx.n_boot bootstrap samples and
     ctx.model(factor) for the kernel-consistent prediction with W(z) scaled by ``factor``).  It
-    returns C_liq* in the paper's convention (docs/model.md eq. 2.2) with its 1-sigma error, the
+    returns C_liq* in the paper's convention (docs/model.md eq. (2.2)) with its 1-sigma error, the
     relative change of C under each conditioning perturbation, and its extras (JSON-able); it
     raises estimators.result.Unavailable, with a reason, when the run lacks what it needs; it
     writes no file and keeps no state between calls."""

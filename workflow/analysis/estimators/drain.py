@@ -43,7 +43,7 @@ DIRECTION_SIGMAS = 3.0
 def direction(D) -> dict:
     """Which way the DEM's liquid migrates, from its band-centre liquid D(t) (Q/Q0 of each CG
     window, the first one the initial state): "outward" (the band drains, as the model's drift
-    does, docs/model.md section 2), "inward" (it wets: the model has no C_liq for that) or "none"
+    does, docs/model.md §2), "inward" (it wets: the model has no C_liq for that) or "none"
     (no change beyond DIRECTION_SIGMAS times the scatter).  The change is the mean of the last
     quarter of the windows minus the first; the scatter the standard deviation of the
     window-to-window differences over sqrt(2)."""
@@ -61,7 +61,7 @@ def direction(D) -> dict:
 
 
 def compaction(phi, Q, mask: np.ndarray) -> dict:
-    """The band centre's solid fraction and saturation beside its liquid (docs/model.md 4): a
+    """The band centre's solid fraction and saturation beside its liquid (docs/model.md §4): a
     band that compacts raises Q without any liquid moving, one that dilates lowers it.  phi, Q
     (nt, nz, nx) on the grid of ``mask``; first window against the mean of the last quarter, as
     `direction` compares D.  Empty when the fields hold no solid fraction."""
