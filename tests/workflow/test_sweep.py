@@ -148,7 +148,7 @@ def test_a_real_sweep_runs_analyses_and_resumes(tmp_path, monkeypatch, capsys, l
     assert [p["name"] for p in doc["points"]] == ["base", "friction-0.2"]
     base, low = doc["points"]
     for p in doc["points"]:
-        assert set(doc["score_keys"]) == set(p["scores"])
+        assert set(p["scores"]) == set(doc["score_keys"]) | {"direction"}
         assert p["scores"]["wet_contacts_per_particle"] > 1.0 and 0.5 < p["scores"]["W_z3.6"] < 10
         assert p["direction"] in ("outward", "inward", "none")
         assert p["scores"]["band_solid_fraction_change"] is not None

@@ -6,7 +6,7 @@ Schema (``SCHEMA``)::
 
     {"schema", "base": SCENE, "shear_s": S, "seeds": [...],
      "points": [{"name", "parameter", "value", "token", "seeds", "runs",
-                 "scores": {KEY: mean}, "spread": {KEY: seed std}, "n": {KEY: seeds with a value},
+                 "scores": {KEY: mean, "direction": ...}, "spread": {KEY: seed std}, "n": {KEY: seeds with a value},
                  "values": {KEY: [per seed]}, "direction": ..., "unresolved": {KEY: [why, ...]}}],
      "base_values": {parameter: the base scene's value},
      "elasticities": {parameter: {KEY: {"elasticity", "err", "resolved", "points"}}}}
@@ -49,6 +49,7 @@ def point_summary(runs: list[dict]) -> dict:
         out[key] = ways.most_common(1)[0][0] if len(ways) == 1 else "mixed: " + ", ".join(
             f"{w} x{n}" for w, n in sorted(ways.items(), key=lambda kv: str(kv[0])))
         out[key + "s"] = [r.get(key) for r in runs]
+    out["scores"]["direction"] = out["direction"]     # the schema lists it among the scores
     out["cost"] = [r.get("cost") for r in runs]
     return out
 
