@@ -32,6 +32,8 @@ from workflow.analysis.compare import SURFACE_MARGIN
 from workflow.analysis.records import CalibrationRecord, FitResult, SetupRecord
 from workflow.analysis.estimators.result import C_RANGE_DEFAULT
 from workflow.analysis.estimators import NAMES as ESTIMATOR_NAMES
+from workflow.analysis.estimators.fitting import (BOOTSTRAP_SPAN, BOUND_FACTOR, BRENT_XATOL, SCAN_POINTS, at_bound,
+                                                  at_top, upper_bound_retry)
 from workflow.errors import UserError
 
 
@@ -150,11 +152,16 @@ class ScaledSolution:
         return (1 - w) * self.F[j] + w * self.F[j + 1]
 
 
+#: the unit solution's time grid reaches these factors below the smallest and above the largest C t
+TIME_GRID_MARGINS = (0.999, 1.001)
+
+
 def scaled_time_grid(t_data, c_lo: float, c_hi: float, n: int = 320) -> np.ndarray:
     """s = 0 plus n geometric points covering C t for C in [c_lo, c_hi] and every data time."""
     tpos = np.asarray(t_data, float)
     tpos = tpos[tpos > 0]
-    return np.concatenate([[0.0], np.geomspace(c_lo * tpos.min() * 0.999, c_hi * tpos.max() * 1.001, n)])
+    return np.concatenate([[0.0], np.geomspace(c_lo * tpos.min() * TIME_GRID_MARGINS[0],
+                                              c_hi * tpos.max() * TIME_GRID_MARGINS[1], n)])
 
 
 # ---------------------------------------------------------------------------------------
@@ -168,6 +175,11 @@ def sse_per_snapshot(model: ScaledSolution, t, data, C) -> np.ndarray:
     return out
 
 
+#: the field fit's bootstrap grid (estimators.fitting.BOOTSTRAP_POINTS for the other estimators: the
+#: two engines differ here, and unifying them changes the field's error; issue 18)
+FIELD_BOOTSTRAP_POINTS = 481
+
+
 def fit_c_liq(model: ScaledSolution, t, data, *, c_lo: float, c_hi: float, n_boot: int = 200,
               seed: int = 0) -> FitResult:
     """Least-squares C_liq of ``data`` (nt, m) at times ``t`` (> 0) given the unit solution ``model``."""
@@ -176,15 +188,15 @@ def fit_c_liq(model: ScaledSolution, t, data, *, c_lo: float, c_hi: float, n_boo
     t = np.asarray(t, float)
     if t.size < 1 or np.any(t <= 0):
         raise UserError("calibration needs snapshots after the start of shearing (t > 0)")
-    grid = np.geomspace(c_lo, c_hi, 241)
+    grid = np.geomspace(c_lo, c_hi, SCAN_POINTS)
     sse = sse_per_snapshot(model, t, data, grid).sum(axis=1)
     k = int(np.argmin(sse))
     a, b = grid[max(k - 1, 0)], grid[min(k + 1, grid.size - 1)]
     res = minimize_scalar(lambda lc: sse_per_snapshot(model, t, data, math.exp(lc)).sum(),
                           bounds=(math.log(a), math.log(b)), method="bounded",
-                          options={"xatol": 1e-7})
+                          options={"xatol": BRENT_XATOL})
     C = float(math.exp(res.x))
-    at_bound = bool(C <= c_lo * 1.02 or C >= c_hi / 1.02)
+    bound = at_bound(C, c_lo, c_hi)
 
     # (a) Gauss-Newton standard error from the Jacobian dr/dC
     r0 = (model.at(C * t) - data).ravel()
@@ -198,7 +210,7 @@ def fit_c_liq(model: ScaledSolution, t, data, *, c_lo: float, c_hi: float, n_boo
     # (b) bootstrap over snapshots on a fine local grid, parabola-refined
     err_b = float("nan")
     if t.size >= 3 and n_boot > 0:
-        fine = C * np.geomspace(1 / 3, 3, 481)
+        fine = C * np.geomspace(1 / BOOTSTRAP_SPAN, BOOTSTRAP_SPAN, FIELD_BOOTSTRAP_POINTS)
         fine = fine[(fine >= c_lo) & (fine <= c_hi)]
         S = sse_per_snapshot(model, t, data, fine)                   # (nf, nt)
         rng = np.random.default_rng(seed)
@@ -216,7 +228,7 @@ def fit_c_liq(model: ScaledSolution, t, data, *, c_lo: float, c_hi: float, n_boo
     err = max(err_j, err_b) if math.isfinite(err_b) else err_j
     return FitResult(C=C, C_err=err, C_err_jacobian=err_j, C_err_bootstrap=err_b, rss=float(r0 @ r0),
                      n_points=n, n_snapshots=int(t.size), rms_residual=math.sqrt(float(r0 @ r0) / n),
-                     at_bound=at_bound, bootstrap_samples=n_boot if math.isfinite(err_b) else 0)
+                     at_bound=bound, bootstrap_samples=n_boot if math.isfinite(err_b) else 0)
 
 
 # ---------------------------------------------------------------------------------------
@@ -235,18 +247,16 @@ def fit_unit_solver(dem, setup: ContinuumSetup, unit_solve, *, c_lo: float, c_hi
     rows = observation_mask(dem, margin)
     t_data = dem.t[1:]
     data = (dem.Q[1:][:, rows, :] / dem.Q0).reshape(t_data.size, -1)
-    hi = c_hi
-    for attempt in range(3):                    # extend the range if the optimum sits at the top
+    def fit_at(hi):
         s = scaled_time_grid(t_data, c_lo, hi, n_s)
         tf = time.perf_counter()
         Q, info = unit_solve(s)
         forward_wall = time.perf_counter() - tf
         obs = regrid(Q, setup.x, setup.z, dem.x, dem.z[rows]) / dem.Q0
         model = ScaledSolution(s=s, F=obs.reshape(s.size, -1))
-        fit = fit_c_liq(model, t_data, data, c_lo=c_lo, c_hi=hi, n_boot=n_boot)
-        if not (fit.at_bound and fit.C >= hi / 1.02) or attempt == 2:
-            break
-        hi *= 10
+        return fit_c_liq(model, t_data, data, c_lo=c_lo, c_hi=hi, n_boot=n_boot), forward_wall, info
+
+    (fit, forward_wall, info), hi = upper_bound_retry(fit_at, c_hi, lambda o, hi: at_top(o[0].C, o[0].at_bound, hi))
     return fit, forward_wall, info, hi
 
 
@@ -302,15 +312,14 @@ def calibrate(dem, *, nx: int = 120, nz: int = 48, W_min: float = W_MIN, convent
     setup = build_setup(dem, nx=nx, nz=nz, W_min=W_min, convention=convention, initial=initial,
                         profile=profile)
     names = ["field"] + [n for n in estimators if n != "field"]
-    hi = c_hi
-    for attempt in range(3):                    # extend the range if the field optimum sits at the top
+    def field_at(hi):
         ctx = build_context(dem, run_dir, setup, smooth=smooth, c_lo=c_lo, c_hi=hi, n_s=n_s, n_boot=n_boot,
                             margin=margin, smooth_initial=smooth_initial)
-        field = est.run(ctx, ["field"])[0]["field"]
-        f = field.extras["fit"]
-        if not (f["at_bound"] and f["C"] >= hi / 1.02) or attempt == 2:
-            break
-        hi *= 10
+        return ctx, est.run(ctx, ["field"])[0]["field"]
+
+    (ctx, field), hi = upper_bound_retry(field_at, c_hi, lambda o, hi: at_top(o[1].extras["fit"]["C"],
+                                                                                o[1].extras["fit"]["at_bound"], hi))
+    f = field.extras["fit"]
     done, missing = est.run(ctx, names[1:], required=required)
     done = {"field": field, **done}
     k = ctx.to_paper
@@ -328,7 +337,7 @@ def calibrate(dem, *, nx: int = 120, nz: int = 48, W_min: float = W_MIN, convent
                             f"saturation Q/phi {mig['saturation_change_rel']:+.1%} ({mig['saturation_direction']})")
     except Unavailable as exc:
         mig = {"direction": "none", "note": str(exc)}
-    low = f["at_bound"] and f["C"] <= c_lo * 1.02
+    low = f["at_bound"] and f["C"] <= c_lo * BOUND_FACTOR
     resolved = mig["direction"] == "outward" and not low and fit.C > 0
     why = {"inward": "migrates into the band", "none": "does not measurably leave the band"}.get(mig["direction"])
     note = ("" if resolved else

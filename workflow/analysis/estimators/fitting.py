@@ -19,6 +19,40 @@ import numpy as np
 
 from workflow.analysis.records import FitResult
 
+#: log-spaced values of the first scan over [c_lo, c_hi]
+SCAN_POINTS = 241
+#: Brent's tolerance on log C of the refinement between the scan's neighbours
+BRENT_XATOL = 1e-7
+#: a C within this factor of a bound is "at the bound" (the optimum may lie beyond it)
+BOUND_FACTOR = 1.02
+#: the bootstrap's fine grid: C / span .. C * span in this many log-spaced values (smooth objectives)
+BOOTSTRAP_SPAN = 3.0
+BOOTSTRAP_POINTS = 161
+#: a fit at the top of its range is retried with the range widened by this factor, at most this
+#: many times in all (upper_bound_retry)
+WIDEN_FACTOR = 10.0
+WIDEN_TRIES = 3
+
+
+def at_bound(C: float, c_lo: float, c_hi: float) -> bool:
+    """C within BOUND_FACTOR of either bound of its search range."""
+    return bool(C <= c_lo * BOUND_FACTOR or C >= c_hi / BOUND_FACTOR)
+
+
+def at_top(C: float, is_at_bound: bool, c_hi: float) -> bool:
+    return bool(is_at_bound and C >= c_hi / BOUND_FACTOR)
+
+
+def upper_bound_retry(fit_at: Callable[[float], object], c_hi: float, top: Callable[[object, float], bool]):
+    """(result, upper bound used) of ``fit_at(hi)``, hi = c_hi widened by WIDEN_FACTOR while
+    ``top(result, hi)`` says the optimum sits at the top (WIDEN_TRIES fits at most)."""
+    hi = c_hi
+    for attempt in range(WIDEN_TRIES):
+        out = fit_at(hi)
+        if attempt == WIDEN_TRIES - 1 or not top(out, hi):
+            return out, hi
+        hi *= WIDEN_FACTOR
+
 
 def sse_table(residual: Callable, C_values) -> np.ndarray:
     """(nC, nt) sum of squared residuals per snapshot."""
@@ -39,8 +73,8 @@ def _parabola(obj: np.ndarray, lgrid: np.ndarray, k: np.ndarray) -> np.ndarray:
     return lgrid[k] + np.clip(shift, -1, 1) * (lgrid[1] - lgrid[0])
 
 
-def fit_scalar(residual: Callable, *, c_lo: float, c_hi: float, n_grid: int = 241, n_boot: int = 200,
-               smooth: bool = True, seed: int = 0, boot_span: float = 3.0) -> FitResult:
+def fit_scalar(residual: Callable, *, c_lo: float, c_hi: float, n_grid: int = SCAN_POINTS, n_boot: int = 200,
+               smooth: bool = True, seed: int = 0, boot_span: float = BOOTSTRAP_SPAN) -> FitResult:
     """Least-squares C of ``residual`` (see the module docstring)."""
     from scipy.optimize import minimize_scalar
 
@@ -51,12 +85,12 @@ def fit_scalar(residual: Callable, *, c_lo: float, c_hi: float, n_grid: int = 24
     if smooth:
         a, b = grid[max(k - 1, 0)], grid[min(k + 1, grid.size - 1)]
         res = minimize_scalar(lambda lc: float(np.sum(residual(math.exp(lc)) ** 2)),
-                              bounds=(math.log(a), math.log(b)), method="bounded", options={"xatol": 1e-7})
+                              bounds=(math.log(a), math.log(b)), method="bounded", options={"xatol": BRENT_XATOL})
         C = float(math.exp(res.x))
     else:
         C = float(math.exp(_parabola(tot[None, :], np.log(grid), np.array([k]))[0]))
         C = min(max(C, c_lo), c_hi)
-    at_bound = bool(C <= c_lo * 1.02 or C >= c_hi / 1.02)
+    bound = at_bound(C, c_lo, c_hi)
     r0 = residual(C)
     nt = r0.shape[0]
     r0 = r0.ravel()
@@ -71,7 +105,7 @@ def fit_scalar(residual: Callable, *, c_lo: float, c_hi: float, n_grid: int = 24
     err_b = float("nan")
     if nt >= 3 and n_boot > 0:
         if smooth:          # a fine grid around C (the objective is smooth and well-behaved)
-            fine = C * np.geomspace(1 / boot_span, boot_span, 161)
+            fine = C * np.geomspace(1 / boot_span, boot_span, BOOTSTRAP_POINTS)
             fine = fine[(fine >= c_lo) & (fine <= c_hi)]
             Sf = sse_table(residual, fine)
         else:               # the whole scan: an ill-conditioned objective may jump far
@@ -87,7 +121,7 @@ def fit_scalar(residual: Callable, *, c_lo: float, c_hi: float, n_grid: int = 24
     err = max(errs) if errs else float("nan")
     return FitResult(C=C, C_err=err, C_err_jacobian=err_j, C_err_bootstrap=err_b, rss=float(r0 @ r0), n_points=n,
                      n_snapshots=int(nt), rms_residual=math.sqrt(float(r0 @ r0) / n) if n else float("nan"),
-                     at_bound=at_bound, bootstrap_samples=n_boot if math.isfinite(err_b) else 0)
+                     at_bound=bound, bootstrap_samples=n_boot if math.isfinite(err_b) else 0)
 
 
 def near(ctx, C: float, span: float = 4.0, n_grid: int = 41) -> dict:
