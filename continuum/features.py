@@ -46,3 +46,19 @@ def eta(phi_split_after, phi_before):
     """eta = (phi_split(t + Dt) - phi_simp(t)) / phi_simp(t) (drift: > 0; diffusion: can be < 0)."""
     phi_before = np.asarray(phi_before, dtype=float)
     return (np.asarray(phi_split_after, dtype=float) - phi_before) / phi_before
+
+
+def _number(v) -> float | None:
+    """A JSON-able float: NaN and infinities become None."""
+    v = float(v)
+    return v if np.isfinite(v) else None
+
+
+def feature_rows(x, Q, Q0, times, *, z=None, W=None) -> list[dict]:
+    """One record per time of the profiles Q (nt, nx) at one height: {"t", "z", "W", "x_c"
+    (4.1), "phi" (4.2)}, NaN as None (the feature tables of `wetshear continuum` and
+    `wetshear analytic`)."""
+    xc = peak_location(x, Q, Q0)
+    phi = accumulated_liquid(x, Q, Q0)
+    return [dict(t=float(t), z=None if z is None else float(z), W=None if W is None else float(W),
+                 x_c=_number(xc[i]), phi=_number(phi[i])) for i, t in enumerate(times)]

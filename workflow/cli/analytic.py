@@ -6,7 +6,6 @@ Features per requested time as JSON (--json): x_c, phi and (drift) the estimate 
 """
 from __future__ import annotations
 
-import math
 import time
 
 import numpy as np
@@ -47,7 +46,7 @@ def run(a) -> int:
     require(float(a.nx) * (SIMPLIFIED_BYTES_PER_CELL + 16.0 * len(times)), f"--nx {a.nx}")
 
     from continuum import analytic as an
-    from continuum.features import accumulated_liquid, peak_location
+    from continuum.features import feature_rows
     from continuum.grid import centres
 
     kw = dict(W=a.W, C_liq=a.C_liq, V=a.V, Q0=a.Q0, convention=a.convention)
@@ -59,16 +58,12 @@ def run(a) -> int:
     else:
         Q = an.diffusion_solution(x, np.asarray(times), **kw)
         xe = None
-    xc = peak_location(x, Q, a.Q0)
-    phi = accumulated_liquid(x, Q, a.Q0)
+    feats = feature_rows(x, Q, a.Q0, times, W=a.W)
     wall = time.perf_counter() - t0
-    feats = []
-    for i, t in enumerate(times):
-        f = dict(t=t, z=None, W=a.W, x_c=finite_or_none(xc[i]), phi=finite_or_none(phi[i]),
-                 peclet=finite_or_none(an.peclet(xc[i], a.W)) if math.isfinite(xc[i]) else None)
+    for i, f in enumerate(feats):           # the local Peclet number at the peak, the drift estimate
+        f["peclet"] = finite_or_none(an.peclet(f["x_c"], a.W)) if f["x_c"] is not None else None
         if xe is not None:
             f["x_e"] = finite_or_none(xe[i])
-        feats.append(f)
     out = {"model": a.kind, "scheme": "analytic", "wall_s": wall, "features": feats,
            "mass": (Q.sum(axis=1) * a.Lx / a.nx).tolist(), "x_c0": float(pr.initial_peak_location(a.W)),
            "units": "non-dimensional: lengths in d_p, time in 1/gdot_c^s"}

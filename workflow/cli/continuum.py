@@ -22,7 +22,7 @@ import numpy as np
 from continuum import profiles as pr
 from continuum.solvers import PAPER_DT
 from workflow.atomic import dumps
-from workflow.cli.args import (ALPHA_RANGE, BAND_WIDTH_RANGE, add_convention, finite_or_none, floats,
+from workflow.cli.args import (ALPHA_RANGE, BAND_WIDTH_RANGE, add_convention, floats,
                                in_range, output_file, output_times, require_positive)
 from workflow.errors import UserError
 
@@ -136,7 +136,7 @@ def run(a) -> int:
     if a.run is not None:
         return run_stage(a)
     model, times, zs = _validate(a)
-    from continuum.features import accumulated_liquid, peak_location
+    from continuum.features import feature_rows
     from continuum.solvers import solve_full, solve_simplified
 
     common = dict(times=times, C_liq=a.C_liq, Q0=a.Q0, nx=a.nx, Lx=a.Lx, scheme=a.scheme, dt=a.dt,
@@ -147,12 +147,9 @@ def run(a) -> int:
         if model == "full":
             res = solve_full(nz=a.nz, H=a.H, W_top=a.W_top, alpha=a.alpha, W_min=a.W_min, **common)
             k = [int(np.argmin(np.abs(res.z - z))) for z in zs]
-            xc = peak_location(res.x, res.Q[:, k, :], a.Q0)
-            phi = accumulated_liquid(res.x, res.Q[:, k, :], a.Q0)
-            for it, t in enumerate(res.t):
-                for j, kk in enumerate(k):
-                    feats.append(dict(t=float(t), z=float(res.z[kk]), W=float(res.W[kk]),
-                                      x_c=finite_or_none(xc[it, j]), phi=finite_or_none(phi[it, j])))
+            for kk in k:
+                feats += feature_rows(res.x, res.Q[:, kk, :], a.Q0, res.t, z=res.z[kk], W=res.W[kk])
+            feats.sort(key=lambda f: f["t"])        # by time, each time's heights in the order asked (stable)
             results.append(res)
             wall, mass = res.wall_s, res.mass.tolist()
         else:
@@ -164,10 +161,7 @@ def run(a) -> int:
                 results.append(res)
                 wall += res.wall_s
                 mass.append(res.mass.tolist())
-                xc = peak_location(res.x, res.Q, a.Q0)
-                phi = accumulated_liquid(res.x, res.Q, a.Q0)
-                for it, t in enumerate(res.t):
-                    feats.append(dict(t=float(t), z=z, W=W, x_c=finite_or_none(xc[it]), phi=finite_or_none(phi[it])))
+                feats += feature_rows(res.x, res.Q, a.Q0, res.t, z=z, W=W)
             if len(mass) == 1:
                 mass = mass[0]
             feats.sort(key=lambda f: (f["t"], -1.0 if f["z"] is None else f["z"]))  # by time, then height
