@@ -74,6 +74,13 @@ def base_scene(name: str) -> str:
     return re.sub(r"-s\d+$", "", name or "")
 
 
+def ensemble_file(scene: str, root: Path | None = None) -> Path:
+    """ROOT/BASE-ensemble/ensemble.json of a scene's seed runs (`wetshear ensemble`; BASE: the
+    scene with a seed run's -sN dropped), ROOT the runs root by default."""
+    base = check_name(base_scene(scene))
+    return Path(runs_root() if root is None else root) / f"{base}-ensemble" / "ensemble.json"
+
+
 def run_dir(scene: str) -> Path:
     """runs_root()/SCENE for a safe name (check_name) that resolves inside the runs root."""
     return check_inside(runs_root() / check_name(scene))

@@ -3,7 +3,8 @@
 import json
 from pathlib import Path
 
-from workflow.report.cliq_section import cliq_section, load_ensemble
+from workflow.analysis.ensemble import load_ensemble
+from workflow.report.cliq_section import cliq_section
 
 ROOT = Path(__file__).resolve().parents[2]
 

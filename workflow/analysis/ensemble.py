@@ -45,3 +45,16 @@ def spread_text(ens: dict, name: str) -> str:
     if e["n"] < 2:
         return f"{e['mean']:.3g} (1 run)"
     return f"{e['mean']:.3g} +- {e['sem']:.2g} (std {e['std']:.2g} over {e['n']} seeds)"
+
+
+def load_ensemble(runs_root, scene: str) -> dict | None:
+    """ensemble.json of a scene's seed runs (layout.ensemble_file: the base scene, a -sN suffix
+    dropped) under ``runs_root``, or None when there is none."""
+    import json
+
+    from workflow import layout
+
+    if not layout.base_scene(scene):
+        return None
+    p = layout.ensemble_file(scene, runs_root)
+    return json.loads(p.read_text()) if p.is_file() else None

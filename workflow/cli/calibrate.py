@@ -106,7 +106,7 @@ def run(args) -> int:
         for n, why in cal["estimators_unavailable"].items():
             print(f"  {n:6s} not evaluated: {why}")
         from workflow.analysis.ensemble import spread_text
-        from workflow.report.cliq_section import load_ensemble
+        from workflow.analysis.ensemble import load_ensemble
         ens = load_ensemble(layout.runs_root(), run_dir.name)   # runs/SCENE-ensemble (wetshear ensemble)
         for n in cal["estimators"] if ens else ():
             if spread_text(ens, n):

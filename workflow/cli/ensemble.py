@@ -44,7 +44,7 @@ def run(args) -> int:
             raise UserError(f"{path}: missing; run `wetshear calibrate {name}` first")
         cals[name] = read_json(path, f"calibration; run `wetshear calibrate {name}`")
     ens = aggregate(cals)
-    out = layout.run_dir(f"{args.scene}-ensemble") / "ensemble.json"
+    out = layout.check_inside(layout.ensemble_file(args.scene).parent) / "ensemble.json"
     out.parent.mkdir(parents=True, exist_ok=True)
     write_json(out, ens)
     for n in NAMES:

@@ -93,7 +93,8 @@ def build_report(run: Path, *, out_dir: Path | None = None, paper: bool | None =
     extra = (paper_section(dem, load_calibration(run), rdir, read_json(cj, "DEM run summary") if cj.exists() else None)
              if wanted(dem, paper) else None)
     figs += extra.figs if extra else []
-    from workflow.report.cliq_section import cliq_section, load_ensemble   # the four C_liq estimators
+    from workflow.analysis.ensemble import load_ensemble
+    from workflow.report.cliq_section import cliq_section       # the four C_liq estimators
     cliq = cliq_section(cal, rdir, load_ensemble(layout.runs_root(), run.name), dem=dem)
     figs += cliq.figs
     from workflow.report.forecast_section import forecast_section   # how much DEM is enough

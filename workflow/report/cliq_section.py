@@ -36,17 +36,6 @@ WHY = ("Why the paper's 3.099 may differ (measured on the shipped paper-width ru
        "measured, far beyond those uncertainties: the DEMs differ, not only the fits.")
 
 
-def load_ensemble(runs_root: Path, scene: str) -> dict | None:
-    """ensemble.json of runs/SCENE-ensemble (the base scene name, a -sN suffix dropped), or None."""
-    import json
-
-    from workflow import layout
-
-    base = layout.base_scene(scene)
-    p = Path(runs_root) / f"{base}-ensemble" / "ensemble.json"
-    return json.loads(p.read_text()) if base and p.is_file() else None
-
-
 def fig_estimates(cal: dict, ens: dict | None, out: Path) -> Path:
     """C_liq* of each estimator with its error bar (log axis), the seed ensemble's mean +- std
     beside it, and the paper's value as a line."""
