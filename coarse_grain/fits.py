@@ -310,3 +310,16 @@ def fitted_shear_rate(x: np.ndarray, z: np.ndarray, fit: ShearBandFit, V: float 
     U = float(np.mean(np.abs(fit.U))) if V is None else V
     xc = float(np.mean(fit.xc)) if fit.xc else 0.0
     return shear_rate(x[None, :] - xc, W[:, None], V=U, convention=convention)
+
+
+def shear_rate_record(cg, fit: ShearBandFit, convention: str = "erf"):
+    """(z rows >= 0 above z0, gdot (nz_rows, nx) in 1/s, attributes) of ``fit`` on the grid of the
+    fields ``cg``: W(z) of the (2.1) fit, or the measured per-height W where (2.1) is not
+    determined (attribute W_source says which)."""
+    z = np.asarray(cg.z, float) - fit.z0
+    rows = z >= 0
+    source = "(2.1) fit" if fit.band.ok else f"measured W(z) (the (2.1) fit is not determined: {fit.band.reason})"
+    gdot = fitted_shear_rate(cg.x, z[rows], fit, convention=convention, use_model=fit.band.ok)
+    attrs = {"convention": convention, "W_source": source, "W_top": fit.band.W_top, "H": fit.band.H,
+             "alpha": fit.band.alpha, "z0": fit.z0, "U": float(np.mean(np.abs(fit.U))), "xc": float(np.mean(fit.xc))}
+    return z[rows], gdot, attrs

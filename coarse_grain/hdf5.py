@@ -230,3 +230,28 @@ def _write_xdmf(h5_path: Path, names, t, nz: int, nx: int, x0: float, z0: float,
     tmp.write_text("\n".join(lines))
     os.replace(tmp, out)
     return out
+
+
+def write_gdot(path, x, z, gdot, attrs: dict) -> None:
+    """The shear-rate file of `wetshear fit --gdot` (x, z above z0 in m, gdot in 1/s, attributes:
+    coarse_grain.fits.shear_rate_record), atomically."""
+    path = Path(path)
+    tmp = _atomic_target(path)
+    try:
+        with h5py.File(tmp, "w") as h5:
+            h5.create_dataset("x", data=x).attrs["units"] = "m"
+            h5.create_dataset("z", data=z).attrs["units"] = "m (above z0)"
+            h5.create_dataset("gdot", data=gdot).attrs["units"] = "1/s"
+            h5.attrs.update(attrs)
+        os.chmod(tmp, 0o666 & ~_umask())
+        os.replace(tmp, path)
+    except BaseException:
+        if tmp.exists():
+            tmp.unlink()
+        raise
+
+
+def _umask() -> int:
+    mask = os.umask(0)
+    os.umask(mask)
+    return mask

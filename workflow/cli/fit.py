@@ -72,7 +72,11 @@ def run(args) -> int:
 
         write_json(out, data)
     if gdot is not None:
-        _write_gdot(gdot, cg, fit, args.convention)
+        from coarse_grain.fits import shear_rate_record
+        from coarse_grain.hdf5 import write_gdot
+
+        z_rows, rate, attrs = shear_rate_record(cg, fit, args.convention)
+        write_gdot(gdot, cg.x, z_rows, rate, attrs)
     if args.json:
         print(dumps(data))
     else:
@@ -82,26 +86,3 @@ def run(args) -> int:
               f"H = {fmt(b.H, b.H_err)}, alpha = {fmt(b.alpha, b.alpha_err)}"
               + ("" if b.ok else f" (band fit failed: {b.reason})") + (f"; wrote {out}" if out else ""))
     return 0
-
-
-def _write_gdot(path: Path, cg, fit, convention: str) -> None:
-    """gdot(x, z) of the W(z) fit on the CG grid rows z - z0 >= 0 (1/s), atomically (the attribute
-    W_source says whether W is the (2.1) fit's or the measured one)."""
-    import h5py
-    import numpy as np
-
-    from coarse_grain.fits import fitted_shear_rate
-    from workflow.atomic import atomic_path
-
-    z = cg.z - fit.z0
-    rows = z >= 0
-    # the (2.1) fit's W(z), or the measured per-height W where (2.1) is not determined
-    source = "(2.1) fit" if fit.band.ok else f"measured W(z) (the (2.1) fit is not determined: {fit.band.reason})"
-    gdot = fitted_shear_rate(cg.x, z[rows], fit, convention=convention, use_model=fit.band.ok)
-    with atomic_path(path) as tmp:
-        with h5py.File(tmp, "w") as h5:
-            h5.create_dataset("x", data=cg.x).attrs["units"] = "m"
-            h5.create_dataset("z", data=z[rows]).attrs["units"] = "m (above z0)"
-            h5.create_dataset("gdot", data=gdot).attrs["units"] = "1/s"
-            h5.attrs.update({"convention": convention, "W_source": source, "W_top": fit.band.W_top, "H": fit.band.H, "alpha": fit.band.alpha,
-                             "z0": fit.z0, "U": float(np.mean(np.abs(fit.U))), "xc": float(np.mean(fit.xc))})
