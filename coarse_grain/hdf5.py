@@ -255,3 +255,15 @@ def _umask() -> int:
     mask = os.umask(0)
     os.umask(mask)
     return mask
+
+
+def liquid_summary(path) -> dict:
+    """The liquid of a written fields file, over its snapshots: mean total and in-grid liquid (m^3),
+    the snapshot-weighted sum of the totals, the fraction of the liquid inside the grid (None
+    when there is none) and the snapshot count."""
+    with h5py.File(path, "r") as h5:
+        sc = {k: h5["scalars"][k][()] for k in ("liquid_total", "liquid_in_domain", "n_snapshots")}
+    total = float(np.sum(sc["liquid_total"] * sc["n_snapshots"]))
+    return {"liquid_total": float(np.mean(sc["liquid_total"])), "liquid_in_domain": float(np.mean(sc["liquid_in_domain"])),
+            "liquid_snapshot_sum": total, "snapshots": int(sc["n_snapshots"].sum()),
+            "liquid_in_grid_fraction": float(np.sum(sc["liquid_in_domain"] * sc["n_snapshots"])) / total if total else None}

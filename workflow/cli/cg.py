@@ -170,8 +170,6 @@ def run(args) -> int:
 
 
 def _run(args, comm, rank) -> int:
-    import numpy as np
-
     from coarse_grain.dump_reader import DumpFormatError, expand_glob
     from coarse_grain.hdf5 import FieldWriter
     from coarse_grain.pipeline import coarse_grain, first_snapshot, preflight, window_time
@@ -229,19 +227,16 @@ def _run(args, comm, rank) -> int:
         from workflow.cli.run_arg import resolve_run
         contacts.store(writer, resolve_run(args.run, need=None), atoms, bridges, cfg.bridge_columns)
     writer.close(grid.x, grid.z, attrs, xdmf=not args.no_xdmf)
-    import h5py
+    from coarse_grain.hdf5 import liquid_summary
 
-    with h5py.File(out, "r") as h5:
-        sc = {k: h5["scalars"][k][()] for k in ("liquid_total", "liquid_in_domain", "n_snapshots")}
+    liq = liquid_summary(out)
     rel = writer.max_rel_error
-    total = float(np.sum(sc["liquid_total"] * sc["n_snapshots"]))
-    in_grid = float(np.sum(sc["liquid_in_domain"] * sc["n_snapshots"])) / total if total else None
+    total, in_grid = liq["liquid_snapshot_sum"], liq["liquid_in_grid_fraction"]
     summary = {"out": str(out), "windows": int(nt), "grid": [grid.nx, grid.nz],
-               "kernel_width": attrs["kernel_width"], "snapshots": int(sc["n_snapshots"].sum()),
-               "liquid_total": float(np.mean(sc["liquid_total"])),
-               "liquid_in_domain": float(np.mean(sc["liquid_in_domain"])), "Q_integral_rel_error": rel,
-               "liquid_columns": attrs["liquid_columns"], "liquid_in_grid_fraction": in_grid,
-               "mpi_ranks": comm.Get_size() if comm is not None else 1}
+               "kernel_width": attrs["kernel_width"], "snapshots": liq["snapshots"],
+               "liquid_total": liq["liquid_total"], "liquid_in_domain": liq["liquid_in_domain"],
+               "Q_integral_rel_error": rel, "liquid_columns": attrs["liquid_columns"],
+               "liquid_in_grid_fraction": in_grid, "mpi_ranks": comm.Get_size() if comm is not None else 1}
     if not attrs["liquid_columns"] and not bridges:
         liquid = f"no liquid columns ({cfg.film_column}, {cfg.share_column} absent): Q = 0"
     elif not total:
