@@ -14,6 +14,11 @@ import numpy as np
 import scipy.sparse as sp
 
 
+def nearest(values, target) -> int:
+    """Index of the entry of ``values`` nearest to ``target`` (the first of equals)."""
+    return int(np.argmin(np.abs(np.asarray(values) - target)))
+
+
 def centres(n: int, length: float) -> np.ndarray:
     """Centres (i + 1/2) h, h = length / n, of n equal cells on [0, length]."""
     return (np.arange(n) + 0.5) * (length / n)

@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from continuum.grid import nearest
 from continuum.features import accumulated_liquid, peak_location
 from continuum.profiles import COMPARISON_HEIGHT_FRACTIONS
 
@@ -32,7 +33,7 @@ def default_heights(H: float) -> list[float]:
 
 
 def nearest_rows(z: np.ndarray, heights) -> list[int]:
-    idx = [int(np.argmin(np.abs(np.asarray(z) - h))) for h in heights]
+    idx = [nearest(np.asarray(z), h) for h in heights]
     return sorted(set(idx), key=idx.index)
 
 

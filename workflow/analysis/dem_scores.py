@@ -22,6 +22,7 @@ from pathlib import Path
 
 import numpy as np
 
+from continuum.grid import nearest
 from coarse_grain.bridges import BridgeColumns
 from coarse_grain.dump_reader import DumpFormatError, iter_file
 from continuum import profiles as pr
@@ -145,10 +146,10 @@ def drain_scores(run: Path, rj: dict, fit: dict) -> dict:
     fit_W_top = fit["W_top"] if fit["band_fit_ok"] else surface_width(np.asarray(fit["W_z_dp"]), np.asarray(fit["z_dp"]),
                                                                       H_bed / d_p)
     t_since = t - float(rj["shear_start_time"])
-    gdot_c = math.sqrt(2 / math.pi) * float(rj["V"]) / (fit_W_top * d_p) * math.exp(-1.5)
+    gdot_c = pr.reference_shear_rate(float(rj["V"]), fit_W_top * d_p)       # the time scale, docs/model.md §2
     curves = {}
     bulk = (z >= BULK_MARGIN_DP * d_p) & (z <= H_bed - BULK_MARGIN_DP * d_p)
-    rows = {f"z{frac * H_fill / d_p:.1f}": [int(np.argmin(np.abs(z - frac * H_fill)))]
+    rows = {f"z{frac * H_fill / d_p:.1f}": [nearest(z, frac * H_fill)]
             for frac in COMPARISON_FRACTIONS}
     for key, sel in {**rows, "bulk": bulk}.items():
         try:

@@ -197,7 +197,7 @@ def compare_with_paper(dem, cal, complete: dict | None = None, *, heights=PAPER_
     """Everything of the module docstring for ``dem`` (workflow.analysis.inputs.DemData) with its
     calibration ``cal`` (workflow.analysis.records.CalibrationRecord) and DEM summary ``complete``
     (the complete.json content, or None)."""
-    from continuum.grid import regrid
+    from continuum.grid import nearest, regrid
     from workflow.analysis.calibrate import solve_setup
     from workflow.analysis.continuum_runs import calibrated_setup
 
@@ -222,14 +222,14 @@ def compare_with_paper(dem, cal, complete: dict | None = None, *, heights=PAPER_
     # -- the paper's model: uniform Q0, its parameters, its grid rows nearest the heights
     times_p = np.unique(np.concatenate([tp[tp > 0], [t_max], np.linspace(0.0, max(t_max, tp[-1]), 73)[1:]]))
     res_p, wall_p = solve_paper_model(times_p)
-    rows_p = [int(np.argmin(np.abs(res_p.z - h))) for h in hs]
+    rows_p = [nearest(res_p.z, h) for h in hs]
     xc_p_all = np.stack([np.asarray(features(res_p.x, res_p.Q[:, r], pr.Q0_PAPER, 0.0)[0]) for r in rows_p])
     xc_p = np.full((len(hs), tp.size), np.nan)
     for j, t in enumerate(tp):
         if t > 0:
-            xc_p[:, j] = xc_p_all[:, int(np.argmin(np.abs(times_p - t)))]
-    i72 = int(np.argmin(np.abs(times_p - t_max)))            # the paper's check: x_c(72)
-    il = int(np.argmin(np.abs(times_p - tp[-1])))           # the run's last window
+            xc_p[:, j] = xc_p_all[:, nearest(times_p, t)]
+    i72 = nearest(times_p, t_max)            # the paper's check: x_c(72)
+    il = nearest(times_p, tp[-1])           # the run's last window
 
     # -- the calibrated model: the run's own set-up and C*, at the same windows (its t = 0 is the
     #    first CG window, as in the calibration)

@@ -14,6 +14,7 @@ from pathlib import Path
 
 import numpy as np
 
+from continuum.grid import nearest
 from workflow import layout
 from workflow.analysis.records import read_json
 from workflow.errors import UserError
@@ -53,7 +54,7 @@ def run_windows(run: Path, dem) -> Windows:
     if len(groups) != t_all.size:
         raise UserError(f"{layout.cg_file(run)}: {t_all.size} CG windows, but run.json's {times.size} dumps in "
                         f"windows of {n} make {len(groups)}; coarse-grain the run again (`wetshear cg RUN`)")
-    keep = [int(np.argmin(np.abs(t_all - t))) for t in dem.t_si]
+    keep = [nearest(t_all, t) for t in dem.t_si]
     centre = np.asarray(dem.t_si, float) - t_shear
     end = np.array([times[groups[k][-1]] for k in keep])
     return Windows(centre_s=centre, end_s=end, dump_interval_s=float(times[1] - times[0]), snapshots=n)

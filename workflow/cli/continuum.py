@@ -19,6 +19,7 @@ import warnings
 
 import numpy as np
 
+from continuum.grid import nearest
 from continuum import profiles as pr
 from continuum.solvers import PAPER_DT
 from workflow.atomic import dumps
@@ -146,7 +147,7 @@ def run(a) -> int:
         warnings.simplefilter("always")
         if model == "full":
             res = solve_full(nz=a.nz, H=a.H, W_top=a.W_top, alpha=a.alpha, W_min=a.W_min, **common)
-            k = [int(np.argmin(np.abs(res.z - z))) for z in zs]
+            k = [nearest(res.z, z) for z in zs]
             for kk in k:
                 feats += feature_rows(res.x, res.Q[:, kk, :], a.Q0, res.t, z=res.z[kk], W=res.W[kk])
             feats.sort(key=lambda f: f["t"])        # by time, each time's heights in the order asked (stable)

@@ -11,6 +11,7 @@ from pathlib import Path
 
 import numpy as np
 
+from continuum.grid import nearest
 from workflow.report.numbers import numbers_in_text
 from workflow.report.output import report_file
 
@@ -44,7 +45,7 @@ def fig_velocity(dem, out: Path, W_used=None) -> Path:
             v = np.nanmean(vy[sheared], axis=0) if sheared.any() else vy[-1]
         v = v / dem.scales.velocity_m_s
         for h in (0.3 * dem.H, 0.55 * dem.H, 0.8 * dem.H):
-            r = int(np.argmin(np.abs(zs - h)))
+            r = nearest(zs, h)
             (ln,) = a.plot(xs, v[r], ".", ms=3, label=f"DEM z={zs[r]:.2f}")
             if dem.W_z.size:
                 W = float(np.interp(zs[r], dem.W_zz, dem.W_z))
@@ -127,7 +128,7 @@ def fig_trajectories(dem, cmp, cont, out: Path) -> Path:
         p.plot(td, np.asarray(ph["phi_cont"], float)[1:], "-", color=c, label=f"full 2D {key}")
         p.plot(tf[1:], np.asarray(accumulated_liquid(cont["x"], hh["Q_simplified"], hh["Q0"]))[1:], "--",
                color=c, lw=1, label=f"simplified {key}")
-        rc = int(np.argmin(np.abs(cont["z"] - ph["z"])))
+        rc = nearest(cont["z"], ph["z"])
         curves = (("full 2D", "-", _xc(cont["x"], cont["Q_fine"][:, rc], ph["Q0"], ph["eps"])),
                   ("simplified", "--", _xc(cont["x"], hh["Q_simplified"], hh["Q0"])))
         for lab, ls, xc in curves:

@@ -34,7 +34,7 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 
 from coarse_grain.smoothing import Axis, apply, axis_matrix, half_cell_x_matrix, window_groups
-from continuum.grid import interp_matrix
+from continuum.grid import interp_matrix, nearest
 from workflow.analysis.calibrate import ScaledSolution, scaled_time_grid, solve_setup
 from workflow.analysis.estimators.result import C_RANGE_DEFAULT
 from workflow.errors import UserError
@@ -106,7 +106,7 @@ def window_subtimes(dem, run_json: dict, kernel: CGKernel | None) -> tuple[list[
         return fallback
     if not np.allclose([0.5 * (steps[g[0]] + steps[g[-1]]) for g in groups], centre, atol=0.5):
         return fallback
-    keep = [int(np.argmin(np.abs(t_all - t))) for t in dem.t_si]
+    keep = [nearest(t_all, t) for t in dem.t_si]
     t_shear = float(dem.raw["t_shear_s"])
     out = [np.maximum(dem.scales.time_to_nd(steps[groups[k]] * dt - t_shear), 0.0) for k in keep]
     return out, f"the {kernel.window} dump times of each CG window (run.json dump_steps)"
