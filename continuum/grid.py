@@ -19,6 +19,13 @@ def nearest(values, target) -> int:
     return int(np.argmin(np.abs(np.asarray(values) - target)))
 
 
+def bulk_rows(z, H: float, margin: float) -> np.ndarray:
+    """Mask of the heights ``z`` at least ``margin`` from the plate (z = 0) and from the bed
+    surface H: the bulk, where the liquid is compared (docs/workflow.md, "Comparisons")."""
+    z = np.asarray(z)
+    return (z >= margin) & (z <= H - margin)
+
+
 def centres(n: int, length: float) -> np.ndarray:
     """Centres (i + 1/2) h, h = length / n, of n equal cells on [0, length]."""
     return (np.arange(n) + 0.5) * (length / n)

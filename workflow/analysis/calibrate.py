@@ -25,7 +25,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from continuum.grid import centres, regrid
+from continuum.grid import bulk_rows, centres, regrid
 from continuum.profiles import W_MIN
 from workflow.analysis.cell_problem import CellProblem
 from workflow.analysis.compare import SURFACE_MARGIN
@@ -234,7 +234,7 @@ def fit_c_liq(model: ScaledSolution, t, data, *, c_lo: float, c_hi: float, n_boo
 # ---------------------------------------------------------------------------------------
 def observation_mask(dem, margin: float = SURFACE_MARGIN) -> np.ndarray:
     """Rows of the DEM grid used in the fit: ``margin`` (d_p) away from the plate and the surface."""
-    rows = (dem.z >= margin) & (dem.z <= dem.H - margin)
+    rows = bulk_rows(dem.z, dem.H, margin)
     if rows.sum() < 2:
         rows = np.ones_like(dem.z, bool)
     return rows

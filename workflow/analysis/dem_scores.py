@@ -22,7 +22,7 @@ from pathlib import Path
 
 import numpy as np
 
-from continuum.grid import nearest
+from continuum.grid import bulk_rows, nearest
 from coarse_grain.bridges import BridgeColumns
 from coarse_grain.dump_reader import DumpFormatError, iter_file
 from continuum import profiles as pr
@@ -148,7 +148,7 @@ def drain_scores(run: Path, rj: dict, fit: dict) -> dict:
     t_since = t - float(rj["shear_start_time"])
     gdot_c = pr.reference_shear_rate(float(rj["V"]), fit_W_top * d_p)       # the time scale, docs/model.md §2
     curves = {}
-    bulk = (z >= BULK_MARGIN_DP * d_p) & (z <= H_bed - BULK_MARGIN_DP * d_p)
+    bulk = bulk_rows(z, H_bed, BULK_MARGIN_DP * d_p)
     rows = {f"z{frac * H_fill / d_p:.1f}": [nearest(z, frac * H_fill)]
             for frac in COMPARISON_FRACTIONS}
     for key, sel in {**rows, "bulk": bulk}.items():

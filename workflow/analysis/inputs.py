@@ -14,6 +14,7 @@ from pathlib import Path
 
 import numpy as np
 
+from continuum.grid import bulk_rows
 from workflow import layout
 from workflow.analysis.compare import SURFACE_MARGIN, WALL_MARGIN
 from workflow.analysis.records import RunRecord, read_json
@@ -186,7 +187,7 @@ def load(run: Path, fit: dict | None = None, fit_source: str | None = None) -> D
     # Q0: mean of the initial state in the bulk (SURFACE_MARGIN from plate and surface, WALL_MARGIN
     # from the side wall: the glued wall layer plus the kernel reach)
     Hn, Lxn = scales.length_to_nd(H), scales.length_to_nd(L / 2)
-    bz = (z_nd >= SURFACE_MARGIN) & (z_nd <= Hn - SURFACE_MARGIN)
+    bz = bulk_rows(z_nd, Hn, SURFACE_MARGIN)
     bx = x_nd <= Lxn - WALL_MARGIN
     if not bz.any() or not bx.any():
         bz, bx = np.ones_like(z_nd, bool), np.ones_like(x_nd, bool)

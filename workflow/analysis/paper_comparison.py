@@ -29,6 +29,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from continuum.grid import bulk_rows
 from continuum import profiles as pr
 from workflow.analysis.compare import SURFACE_MARGIN, WALL_MARGIN, features, mean_relative_error, row_baseline
 from workflow.analysis.records import CalibrationRecord
@@ -288,7 +289,7 @@ def compare_with_paper(dem, cal, complete: dict | None = None, *, heights=PAPER_
                    "Q_paper_smoothed": Qp_s / pr.Q0_PAPER, "Q_cal_smoothed": Qc_s / q0}
 
     # -- peak locus at the last window, bulk rows
-    bulk = (dem.z >= SURFACE_MARGIN) & (dem.z <= dem.H - SURFACE_MARGIN)
+    bulk = bulk_rows(dem.z, dem.H, SURFACE_MARGIN)
     zl = dem.z[bulk]
     Qc_rows = regrid(np.asarray(res_c.Q)[-1], setup.x, setup.z, dem.x, zl)
     loc_d, loc_c = [], []
@@ -296,7 +297,7 @@ def compare_with_paper(dem, cal, complete: dict | None = None, *, heights=PAPER_
         q0, eps = row_baseline(dem.x, dem.Q[0, r], dem.Lx)
         loc_d.append(float(features(dem.x, dem.Q[last, r], q0, eps)[0]))
         loc_c.append(float(features(dem.x, Qc_rows[j], q0, eps)[0]))
-    pb = (res_p.z >= SURFACE_MARGIN) & (res_p.z <= pr.H_FILL - SURFACE_MARGIN)
+    pb = bulk_rows(res_p.z, pr.H_FILL, SURFACE_MARGIN)
     loc_p = np.asarray(features(res_p.x, res_p.Q[il][pb], pr.Q0_PAPER, 0.0)[0], float)
     lin = {"dem": linearity(zl, loc_d), "paper_model": linearity(res_p.z[pb], loc_p),
            "calibrated": linearity(zl, loc_c)}

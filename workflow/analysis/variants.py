@@ -22,7 +22,7 @@ from pathlib import Path
 
 import numpy as np
 
-from continuum.grid import regrid
+from continuum.grid import bulk_rows, regrid
 from continuum.operators import depth_operator, gravity_operator, integrate
 from workflow import layout
 from workflow.analysis import contacts
@@ -51,7 +51,7 @@ def depth_profile(run: Path, dem, z_cells: np.ndarray) -> dict:
 def _score(dem, setup, Q_dem_times):
     Qc = regrid(Q_dem_times, setup.x, setup.z, dem.x, dem.z)
     cmp = compare_fields(dem.x, dem.z, dem.t, dem.Q, Qc, dem.Lx, H=dem.H)
-    rows = (dem.z >= SURFACE_MARGIN) & (dem.z <= dem.H - SURFACE_MARGIN)
+    rows = bulk_rows(dem.z, dem.H, SURFACE_MARGIN)
     rms = float(np.sqrt(np.mean(((Qc - dem.Q)[1:, rows]) ** 2)) / dem.Q0)
     xe = [v for v in cmp["x_c_rel_error"].values() if np.isfinite(v)]
     return rms, (max(xe) if xe else float("nan")), cmp["x_c_rel_error"]

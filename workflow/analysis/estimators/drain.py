@@ -15,6 +15,7 @@ import math
 
 import numpy as np
 
+from continuum.grid import bulk_rows
 from workflow.analysis.estimators.fitting import fit_scalar, near
 from workflow.analysis.estimators.result import EstimatorResult, Unavailable, relative_change
 
@@ -83,7 +84,7 @@ def compaction(phi, Q, mask: np.ndarray) -> dict:
 def centre_mask(x: np.ndarray, z: np.ndarray, W: np.ndarray, H: float, margin: float) -> np.ndarray:
     """(nz, nx) mask of the band centre |x| < W(z)/sqrt(2) on the rows margin <= z <= H - margin
     (x >= 0 the half-cell columns, W the band width on the rows z; one length unit)."""
-    rows = (z >= margin) & (z <= H - margin)
+    rows = bulk_rows(z, H, margin)
     return rows[:, None] & (x[None, :] < np.asarray(W, float)[:, None] / math.sqrt(2))
 
 

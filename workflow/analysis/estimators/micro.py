@@ -29,6 +29,7 @@ import warnings
 
 import numpy as np
 
+from continuum.grid import bulk_rows
 from coarse_grain.dump_reader import DumpFormatError, expand_glob
 from coarse_grain.hops import hop_statistics, read_frames, self_diffusion
 from coarse_grain.smoothing import fold_matrix
@@ -113,7 +114,7 @@ def estimate(ctx) -> EstimatorResult:
 
     def one(f):
         def band(x, z):
-            return (np.abs(x) < setup.W_at(z) * f / 2) & (z >= ctx.margin) & (z <= dem.H - ctx.margin)
+            return (np.abs(x) < setup.W_at(z) * f / 2) & bulk_rows(z, dem.H, ctx.margin)
         hs = hop_statistics(frames, band, gdot)
         est = hs.estimate()
         sd = self_diffusion(frames, band, gdot, types=free_types(rj))

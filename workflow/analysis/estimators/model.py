@@ -34,7 +34,7 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 
 from coarse_grain.smoothing import Axis, apply, axis_matrix, half_cell_x_matrix, window_groups
-from continuum.grid import interp_matrix, nearest
+from continuum.grid import bulk_rows, interp_matrix, nearest
 from workflow.analysis.calibrate import ScaledSolution, scaled_time_grid, solve_setup
 from workflow.analysis.estimators.result import C_RANGE_DEFAULT
 from workflow.errors import UserError
@@ -228,7 +228,7 @@ class Context:
         dem = self.dem
         Mz, Mx = smoothing_matrices(dem, self.setup, self.kernel)
         S1 = apply(Mz, np.ones((self.setup.nz, self.setup.nx)), Mx)
-        rows = (dem.z >= self.margin) & (dem.z <= dem.H - self.margin)
+        rows = bulk_rows(dem.z, dem.H, self.margin)
         cols = dem.x <= dem.Lx - WALL_MARGIN
         if not rows.any() or not cols.any():
             rows, cols = np.ones_like(dem.z, bool), np.ones_like(dem.x, bool)
