@@ -57,16 +57,24 @@ def check_finite(args, parser) -> None:
             raise UserError(f"{name} must be finite, got {v}")
 
 
+#: the output times a solver takes, non-dimensional (the paper runs to t* = 72; beyond T_MAX a
+#: run is decades past the steady state, below T_MIN a time is round-off)
+T_MIN, T_MAX = 1e-9, 1e5
+
+
 def output_times(times: str | None, t_end: float) -> list[float]:
-    """Output times from --times t1,t2,... (>= 0, strictly increasing) or 10 equal steps to --t-end."""
+    """Output times from --times t1,t2,... (>= 0, strictly increasing) or 10 equal steps to --t-end,
+    each 0 or in [T_MIN, T_MAX]."""
     if times is not None:
         out = floats(times, "--times")
     else:
-        if not (math.isfinite(t_end) and t_end > 0):
-            raise UserError(f"--t-end must be positive, got {t_end}")
+        if not (math.isfinite(t_end) and T_MIN <= t_end <= T_MAX):
+            raise UserError(f"--t-end = {t_end:g} must lie in [{T_MIN:g}, {T_MAX:g}] (non-dimensional time)")
         out = [t_end * k / 10 for k in range(1, 11)]
     if any(t < 0 for t in out):
         raise UserError(f"--times must be >= 0, got {out}")
+    if any(t != 0 and not T_MIN <= t <= T_MAX for t in out):
+        raise UserError(f"--times {out}: every time must be 0 or lie in [{T_MIN:g}, {T_MAX:g}] (non-dimensional)")
     if any(b <= c for c, b in zip(out, out[1:])):
         raise UserError(f"--times must be strictly increasing, got {out}")
     return out

@@ -101,10 +101,17 @@ def _validate(a):
     if a.nz < 2:
         raise UserError(f"--nz must be >= 2, got {a.nz}")
     require_positive(a, "C_liq", "V", "W_top", "H", "W_min", "Lx", "rtol")
-    if not (math.isfinite(a.Q0) and a.Q0 >= 0):
-        raise UserError(f"--Q0 must be >= 0, got {a.Q0}")
-    if a.dt is not None and not (math.isfinite(a.dt) and a.dt > 0):
-        raise UserError(f"--dt must be positive, got {a.dt}")
+    # ranges beyond which the solvers only meet round-off, overflow or a run of years (the
+    # paper: C* = 3.1, V = 14.5, H = 8, L/2 = 30, docs/model.md §6)
+    in_range(a, "C_liq", 1e-8, 1e3, "the transport coefficient, non-dimensional (the paper's is 3.1)")
+    in_range(a, "V", 1e-6, 1e4, "the wall velocity difference, non-dimensional (the paper's is 14.5)")
+    in_range(a, "H", 1.0, 1e4, "the filling height in particle diameters")
+    in_range(a, "Lx", 1.0, 1e5, "the half width L/2 in particle diameters")
+    in_range(a, "rtol", 1e-12, 0.5, "the fast scheme's relative tolerance")
+    if not (math.isfinite(a.Q0) and 0 <= a.Q0 < 1):
+        raise UserError(f"--Q0 = {a.Q0:g} must lie in [0, 1) (a liquid volume fraction)")
+    if a.dt is not None and not (math.isfinite(a.dt) and 1e-9 <= a.dt <= 10):
+        raise UserError(f"--dt = {a.dt:g} must lie in [1e-9, 10] (non-dimensional time step)")
     if not 0.0 <= a.theta <= 1.0:
         raise UserError(f"--theta must be in [0, 1], got {a.theta}")
     if a.W is not None:
