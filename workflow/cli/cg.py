@@ -106,13 +106,10 @@ def _check_against_run(args, atoms: list[str], bridges: list[str] | None, cfg, s
     from workflow import layout
     from workflow.dem.dump_check import check_run_dumps, expectation
 
+    from workflow.analysis.records import CompletionRecord
+
     run, rj = args.run_record
-    complete = None
-    if layout.dem_complete(run).exists():
-        try:
-            complete = json.loads(layout.dem_complete(run).read_text())
-        except (OSError, json.JSONDecodeError) as exc:
-            raise UserError(f"{layout.dem_complete(run)}: unreadable ({exc})") from None
+    complete = CompletionRecord.from_json(layout.dem_complete(run)) if layout.dem_complete(run).exists() else None
     check_run_dumps(rj, complete, atoms, bridges, str(layout.dumps_dir(run)))
     mode = (rj.get("liquid") or {}).get("mode", "off")
     if mode != "off":

@@ -58,9 +58,10 @@ def check_steps(paths: list[str], expected: list[int], *, complete: bool, what: 
                         "not only at its unfinished end")
 
 
-def check_run_dumps(rj: dict, complete: dict | None, atoms: list[str], bridges: list[str] | None,
+def check_run_dumps(rj: dict, complete, atoms: list[str], bridges: list[str] | None,
                     where: str) -> None:
-    """The shear-stage dumps of a run against run.json (see the module docstring)."""
+    """The shear-stage dumps of a run against run.json (see the module docstring); ``complete``
+    its records.CompletionRecord, None while it runs."""
     steps = rj.get("dump_steps")
     if not isinstance(steps, list) or not steps:
         raise UserError(f"{where}: run.json has no dump_steps to check the dumps against")
@@ -76,9 +77,10 @@ def check_run_dumps(rj: dict, complete: dict | None, atoms: list[str], bridges: 
             raise UserError(f"{where}: atoms and bridges dumps at different timesteps ({_steps_text(a ^ b)})")
 
 
-def expectation(rj: dict, complete: dict | None, source: str) -> RunExpectation:
-    """What every snapshot of the run must hold (atom count, total liquid)."""
-    n_atoms = int(complete["atoms"]) if complete and isinstance(complete.get("atoms"), (int, float)) else None
+def expectation(rj: dict, complete, source: str) -> RunExpectation:
+    """What every snapshot of the run must hold (atom count, total liquid); ``complete`` the run's
+    records.CompletionRecord (None: an unfinished run)."""
+    n_atoms = complete.atoms if complete is not None else None
     total = None
     mode = (rj.get("liquid") or {}).get("mode", "off")
     try:
