@@ -42,7 +42,13 @@ NUMBER = re.compile(r"<!-- n (\S+) -->([^<]+)<!-- /n -->")
 
 
 def _lookup(doc: dict, path: str):
-    """points[NAME].scores.KEY style paths: 'NAME:KEY' (a point's mean) or 'NAME:KEY:spread'."""
+    """'NAME:KEY' (a point's mean), 'NAME:KEY:spread', or 'paper_regime:...' (keys and list
+    indices into that block)."""
+    if path.startswith("paper_regime:"):
+        v = doc["paper_regime"]
+        for k in path.split(":")[1:]:
+            v = v[int(k)] if isinstance(v, list) else v[k]
+        return v
     name, key, *what = path.split(":")
     p = next(p for p in doc["points"] if p["name"] == name)
     return p["spread" if what == ["spread"] else "scores"][key]

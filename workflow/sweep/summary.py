@@ -9,7 +9,8 @@ Schema (``SCHEMA``)::
                  "scores": {KEY: mean, "direction": ...}, "spread": {KEY: seed std}, "n": {KEY: seeds with a value},
                  "values": {KEY: [per seed]}, "direction": ..., "unresolved": {KEY: [why, ...]}}],
      "base_values": {parameter: the base scene's value},
-     "elasticities": {parameter: {KEY: {"elasticity", "err", "resolved", "points"}}}}
+     "elasticities": {parameter: {KEY: {"elasticity", "err", "resolved", "points"}}},
+     "paper_regime": {...} (paper_regime), "provenance": {command, code, machine, ...}}
 
 The base point (parameter null) belongs to every parameter's series at the base value.  An
 elasticity is the weighted least-squares slope of ln(mean) against ln(value) over the points of
@@ -73,6 +74,59 @@ def elasticity(values: list[float], means: list, ses: list) -> dict:
     return {"elasticity": slope, "err": err, "resolved": bool(abs(slope) > SIGMAS * err), "points": len(xs)}
 
 
+#: a point whose band centre's solid fraction rises by more than this is compacting (crystallising,
+#: docs/sensitivity.md): not a sound material for the paper's regime
+COMPACTION_LIMIT = 0.02
+
+
+def paper_regime(points: list[dict], base_values: dict, elasticities: dict) -> dict:
+    """Where the paper's DEM sits in the sweep (docs/model.md §2, eq. (2.1)): its W at 3.6 and
+    5.4 d_p from W_top = 4, H = 8, alpha = 0.88; the sound point (band solid fraction rising by
+    at most COMPACTION_LIMIT, C_liq resolved) nearest to it in those two widths; and, for every
+    parameter the value that C* = 3.099 would need on the power law through its points' field C
+    (the least-squares slope e of ln C against ln value of the seed means), value = base *
+    (3.099 / C_base)^(1/e): an extrapolation far beyond the measured range, stated as such, with
+    whether the weighted elasticity is resolved beyond 2 sigma."""
+    from continuum import profiles as pr
+
+    target = {f"W_z{h:g}": float(pr.band_width(h, pr.W_TOP, pr.H_FILL, pr.ALPHA, 0.0)) for h in (3.6, 5.4)}
+
+    def distance(p):
+        w = [p["scores"].get(k) for k in target]
+        return None if any(v is None for v in w) else math.sqrt(sum((v - t) ** 2 for v, t in zip(w, target.values())))
+
+    sound = [p for p in points if (p["scores"].get("band_solid_fraction_change") or 0.0) <= COMPACTION_LIMIT
+             and p["scores"].get("C_liq_field") is not None and distance(p) is not None]
+    ranked = sorted(sound, key=distance)
+    base = next(p for p in points if p["parameter"] is None)
+    c0 = base["scores"].get("C_liq_field")
+    needed = {}
+    for par in elasticities:
+        b = base_values.get(par)
+        series = [(b, base)] + [(p["value"], p) for p in points if p["parameter"] == par]
+        xy = [(math.log(v), math.log(p["scores"]["C_liq_field"])) for v, p in series
+              if isinstance(v, (int, float)) and not isinstance(v, bool) and v > 0
+              and (p["scores"].get("C_liq_field") or 0) > 0]
+        if not (c0 and isinstance(b, (int, float)) and b > 0 and len(xy) >= 2):
+            continue
+        x, y = np.array(xy).T
+        if np.ptp(x) < 1e-12:
+            continue
+        slope = float(np.polyfit(x, y, 1)[0])      # d ln C / d ln value of the seed means
+        e = elasticities[par].get("C_liq_field") or {}
+        needed[par] = {"slope_of_means": slope, "elasticity_resolved": bool(e.get("resolved")), "base_value": b,
+                       "points": len(xy),
+                       "value_for_paper_C": b * (pr.C_LIQ / c0) ** (1.0 / slope) if abs(slope) > 1e-3 else None}
+    best = max((p for p in points if p["scores"].get("C_liq_field") is not None), key=lambda p: p["scores"]["C_liq_field"],
+               default=None)
+    return {"paper_W": target, "paper_C_liq": pr.C_LIQ, "compaction_limit": COMPACTION_LIMIT,
+            "nearest": [{"name": p["name"], "distance": distance(p), **{k: p["scores"][k] for k in target},
+                         "C_liq_field": p["scores"]["C_liq_field"]} for p in ranked[:3]],
+            "base_distance": distance(base),
+            "largest_C_liq_field": None if best is None else {"name": best["name"], "C_liq_field": best["scores"]["C_liq_field"]},
+            "C_liq_needed": needed}
+
+
 def build(base: str, shear_s: float | None, seeds: list[int], points: list[dict], base_values: dict,
           provenance: dict) -> dict:
     """sweep.json: ``points`` as made by point_summary plus name/parameter/value/token."""
@@ -92,4 +146,5 @@ def build(base: str, shear_s: float | None, seeds: list[int], points: list[dict]
                    for _, p in series]
             el[par][key] = elasticity([v for v, _ in series], means, ses)
     return {"schema": SCHEMA, "base": base, "shear_s": shear_s, "seeds": seeds, "score_keys": list(SCORES),
-            "points": points, "base_values": base_values, "elasticities": el, "provenance": provenance}
+            "points": points, "base_values": base_values, "elasticities": el,
+            "paper_regime": paper_regime(points, base_values, el), "provenance": provenance}
