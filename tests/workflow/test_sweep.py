@@ -173,3 +173,22 @@ def test_a_real_sweep_runs_analyses_and_resumes(tmp_path, monkeypatch, capsys, l
     capsys.readouterr()
     assert main(argv + ["--analyse-only"]) == 2           # without --partial: refused, naming the run
     assert "friction-0.2-s1" in capsys.readouterr().err
+
+
+def test_paper_regime_names_the_nearest_sound_point_and_the_value_a_paper_c_needs():
+    from workflow.sweep.summary import paper_regime
+
+    def pt(name, par, value, W36, W54, C, dphi=0.0):
+        return {"name": name, "parameter": par, "value": value,
+                "scores": {"W_z3.6": W36, "W_z5.4": W54, "C_liq_field": C, "band_solid_fraction_change": dphi}}
+    points = [pt("base", None, None, 2.7, 3.0, 0.05),
+              pt("f-1", "contact.friction", 1.0, 2.8, 3.5, 0.1),
+              pt("f-0.1", "contact.friction", 0.1, 2.9, 3.62, None, dphi=0.06),   # compacting: not sound
+              pt("f-2", "contact.friction", 2.0, 1.0, 1.0, 0.2)]
+    r = paper_regime(points, {"contact.friction": 0.5}, {"contact.friction": {"C_liq_field": {"resolved": True}}})
+    assert r["paper_W"]["W_z3.6"] == pytest.approx(2.91, abs=0.01) and r["paper_W"]["W_z5.4"] == pytest.approx(3.63, abs=0.01)
+    assert [p["name"] for p in r["nearest"]][0] == "f-1"          # f-0.1 is nearer but compacts
+    need = r["C_liq_needed"]["contact.friction"]
+    assert need["slope_of_means"] == pytest.approx(1.0, rel=1e-9)  # C = 0.1 * friction exactly
+    assert need["value_for_paper_C"] == pytest.approx(0.5 * 3.099 / 0.05, rel=1e-9)
+    assert r["largest_C_liq_field"]["name"] == "f-2"
