@@ -30,7 +30,7 @@ from workflow.atomic import atomic_path, write_json
 from workflow.dem import runner
 from workflow.dem.deck import THERMO_COLUMNS, FilmsReader, plan_chunks, stage_bounds
 from workflow.dem.export import DECK_NAME, RECORD_NAME, SCHEMA, _sha256, deck_paths
-from workflow.dem.scene import Scene
+from workflow.dem.scene import _LATE_DEFAULTS, Scene
 from workflow.errors import UserError
 
 LOG_NAME = "log.liggghts"
@@ -51,6 +51,8 @@ def read_record(folder: Path) -> tuple[dict, Scene]:
                         f"expected {SCHEMA!r})")
     vals = rec.get("scene_values")
     names = {f.name for f in fields(Scene)}
+    if isinstance(vals, dict):       # a deck exported before the polydispersity keys: their defaults
+        vals = {**{k: v for k, v in _LATE_DEFAULTS.items() if k not in vals}, **vals}
     if not isinstance(vals, dict) or set(vals) != names:
         raise UserError(f"{path}: scene_values does not hold the fields of a scene")
     scene = Scene(**vals)
