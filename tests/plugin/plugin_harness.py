@@ -96,16 +96,7 @@ dump_modify dl format "%.17g %.17g %.17g"
 dump da all custom 500 atoms.dump {cols}
 dump_modify da format "{fmt}"
 thermo 1000
-variable k loop {kicks}
-label kick
-variable vx atom 0.5*sin(2*PI*(y+0.37*z)/v_L+v_k)
-variable vy atom 0.5*sin(2*PI*(z+0.53*x)/v_L+1.7*v_k)
-variable vz atom 0.5*sin(2*PI*(x+0.71*y)/v_L+2.3*v_k)
-velocity all set v_vx v_vy v_vz
-run 1000
-next k
-jump SELF kick
-""")
+""" + stir(kicks))
 
 @dataclass
 class Result:
@@ -211,3 +202,32 @@ def willett(s, vb, reff, gamma, theta_rad):
 def rupture_distance(vb, theta_rad):
     """s_c = (1 + theta/2) V_b^(1/3) (docs/model.md §3.2), m."""
     return (1 + theta_rad / 2) * np.cbrt(vb)
+
+
+def stir(kicks: int, steps: int = 1000) -> str:
+    """``kicks`` rounds of a smooth, seeded velocity field (wavelength v_L, the box length) and
+    ``steps`` steps each: a bed stirred so that bridges form and rupture everywhere."""
+    return f"""variable k loop {kicks}
+label kick
+variable vx atom 0.5*sin(2*PI*(y+0.37*z)/v_L+v_k)
+variable vy atom 0.5*sin(2*PI*(z+0.53*x)/v_L+1.7*v_k)
+variable vz atom 0.5*sin(2*PI*(x+0.71*y)/v_L+2.3*v_k)
+velocity all set v_vx v_vy v_vz
+run {steps}
+next k
+jump SELF kick
+"""
+
+
+def approach_and_retreat(V: float, n_in: int, n_out: int) -> str:
+    """Groups g1 and g2 moved towards each other at +-V along x for n_in steps, then apart for
+    n_out steps (a bridge forms on contact and ruptures on the way out)."""
+    return f"""fix mv1 g1 move linear {V} 0 0
+fix mv2 g2 move linear -{V} 0 0
+run {n_in}
+unfix mv1
+unfix mv2
+fix mv1 g1 move linear -{V} 0 0
+fix mv2 g2 move linear {V} 0 0
+run {n_out}
+"""

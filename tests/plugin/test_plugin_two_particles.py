@@ -45,15 +45,7 @@ dump dl all local 1 pairs.dump c_pl[1] c_pl[2] c_pl[3] c_pl[4] c_pl[5] c_pl[6] c
 dump_modify dl format "%.17g %.17g %.17g %.17g %.17g %.17g %.17g %.17g %.17g %.17g %.17g %.17g %.17g"
 dump da all custom 1 atoms.dump id x y z f_liquidFilmVolume f_liquidBridgeShare
 dump_modify da format "%d %.17g %.17g %.17g %.17g %.17g"
-fix mv1 g1 move linear {V} 0 0
-fix mv2 g2 move linear -{V} 0 0
-run {N_IN}
-unfix mv1
-unfix mv2
-fix mv1 g1 move linear -{V} 0 0
-fix mv2 g2 move linear {V} 0 0
-run {N_OUT}
-""")
+""" + H.approach_and_retreat(V, N_IN, N_OUT))
 
 
 def run_pair(tmp_path, film1, film2, vmax, np_):

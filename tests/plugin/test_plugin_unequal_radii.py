@@ -72,15 +72,7 @@ dump da g1 custom 1 atoms1.dump id x y z radius f_liquidFilmVolume f_liquidBridg
 dump_modify da format "%d %.17g %.17g %.17g %.17g %.17g %.17g"
 dump db g2 custom 1 atoms2.dump id x y z radius f_liquidFilmVolume f_liquidBridgeShare
 dump_modify db format "%d %.17g %.17g %.17g %.17g %.17g %.17g"
-fix mv1 g1 move linear {V} 0 0
-fix mv2 g2 move linear -{V} 0 0
-run {N_IN}
-unfix mv1
-unfix mv2
-fix mv1 g1 move linear -{V} 0 0
-fix mv2 g2 move linear {V} 0 0
-run {N_OUT}
-""")
+""" + H.approach_and_retreat(V, N_IN, N_OUT))
 
 
 def run_pair(tmp_path, radii, films, vmax, np_, far_big=False):
@@ -345,16 +337,7 @@ dump da all custom 500 atoms.dump {cols}
 dump_modify da format "{fmt}"
 thermo 1000
 variable L equal lx
-variable k loop {KICKS}
-label kick
-variable vx atom 0.5*sin(2*PI*(y+0.37*z)/v_L+v_k)
-variable vy atom 0.5*sin(2*PI*(z+0.53*x)/v_L+1.7*v_k)
-variable vz atom 0.5*sin(2*PI*(x+0.71*y)/v_L+2.3*v_k)
-velocity all set v_vx v_vy v_vz
-run 1000
-next k
-jump SELF kick
-""")
+""" + H.stir(KICKS))
 
 
 _BED: dict[tuple, tuple] = {}
