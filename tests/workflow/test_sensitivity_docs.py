@@ -62,5 +62,6 @@ def test_the_numbers_in_the_prose_are_the_shipped_ones():
     assert marks, "the page marks its numbers"
     for path, shown in marks:
         value = _lookup(doc, path)
-        digits = len(re.sub(r"[^0-9]", "", shown.strip().lstrip("0.").split("e")[0])) or 1
+        mantissa = shown.strip().lstrip("+-").split("e")[0].lstrip("0.")
+        digits = len(re.sub(r"[^0-9]", "", mantissa)) or 1
         assert float(shown) == pytest.approx(value, rel=0.6 * 10 ** (1 - digits)), (path, shown, value)

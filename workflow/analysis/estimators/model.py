@@ -267,10 +267,11 @@ def build_context(dem, run_dir, setup, *, smooth: bool = True, c_lo: float = C_R
         raise UserError(f"smooth_initial must be 'level' or 'dem', got {smooth_initial!r}")
     from workflow import layout
 
-    try:
-        rj = json.loads(layout.run_json(run_dir).read_text()) if run_dir is not None else {}
-    except (OSError, json.JSONDecodeError):
-        rj = {}
+    from workflow.analysis.records import read_json
+
+    # a run's own run.json, read or refused (never silently empty: the window subtimes come from it);
+    # without a run folder (fields given directly) the windows are taken at their centres
+    rj = read_json(layout.run_json(run_dir), "DEM run description") if run_dir is not None else {}
     kernel = read_kernel(dem)
     note = ""
     if smooth and kernel is None:
