@@ -26,7 +26,6 @@ the kernel and the fold are linear and are applied once to that unit solution.
 """
 from __future__ import annotations
 
-import json
 import math
 import time
 from dataclasses import dataclass, field, replace
