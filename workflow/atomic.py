@@ -38,8 +38,11 @@ def atomic_path(path: str | os.PathLike):
     path = Path(path)
     if path.is_dir():
         raise UserError(f"{path}: is a directory; give a file name")
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    except OSError as exc:      # a read-only or full file system, a file where a folder should be
+        raise UserError(f"{path}: cannot write ({exc.strerror or exc}); is its folder writable?") from None
     os.close(fd)
     try:
         yield Path(tmp)

@@ -99,3 +99,23 @@ def test_lock_refuses_a_second_holder_and_is_released(tmp_path):
     assert not path.exists()
     again = lock(path, "the thing")  # free again
     again.release()
+
+
+def test_a_read_only_folder_is_one_clear_error(tmp_path, monkeypatch):
+    """A writer whose folder cannot take a file (read-only or full file system): UserError naming
+    the output, not an OSError traceback (dem-settings in a read-only runs root raised one)."""
+    import errno
+    import tempfile
+
+    import pytest
+
+    from workflow.atomic import write_json
+    from workflow.errors import UserError
+
+    def refuse(*a, **k):
+        raise OSError(errno.EROFS, "Read-only file system")
+
+    monkeypatch.setattr(tempfile, "mkstemp", refuse)
+    with pytest.raises(UserError, match=r"out\.json: cannot write \(Read-only file system\)"):
+        write_json(tmp_path / "out.json", {"a": 1})
+    assert not (tmp_path / "out.json").exists()
