@@ -126,3 +126,14 @@ def test_the_undamaged_copy_coarse_grains(copy_of_tiny, capsys):
         rj = json.loads(layout.run_json(copy_of_tiny).read_text())
         total = rj["Q0"] * rj["L"] * rj["L_y"] * rj["H_bed"]
         np.testing.assert_allclose(f["scalars/liquid_total"][()], total, rtol=1e-12)
+
+
+def test_a_missing_burst_dump_is_refused_by_the_micro_estimator(copy_of_tiny, capsys):
+    """Half the burst dumps deleted: the hop rate would change silently; calibrate refuses."""
+    assert main(["cg", str(copy_of_tiny), "--no-progress"]) == 0
+    assert main(["fit", str(copy_of_tiny)]) == 0
+    burst = json.loads(layout.run_json(copy_of_tiny).read_text())["burst"]["dump_steps"]
+    for s in burst[1::2]:
+        (layout.burst_dumps_dir(copy_of_tiny) / f"atoms.{s}.txt").unlink()
+    capsys.readouterr()
+    refused(capsys, ["calibrate", str(copy_of_tiny), "--estimators", "micro"], ["burst atoms snapshots are missing"])

@@ -85,6 +85,14 @@ def estimate(ctx) -> EstimatorResult:
     dem, setup = ctx.dem, ctx.setup
     atoms, bridges = burst_paths(ctx.run_dir)
     rj = ctx.run_json
+    # the burst dumps are the run's: every timestep run.json's burst lists, no other (a missing
+    # or stray snapshot changes the hop rate; workflow/dem/dump_check.py)
+    burst = rj.get("burst") or {}
+    if isinstance(burst.get("dump_steps"), list):
+        from workflow.dem.dump_check import check_steps
+        where = str(layout.burst_dumps_dir(ctx.run_dir))
+        check_steps(atoms, burst["dump_steps"], complete=True, what="burst atoms", where=where)
+        check_steps(bridges, burst["dump_steps"], complete=True, what="burst bridges", where=where)
     dt = rj.get("dt")
     if not isinstance(dt, (int, float)) or not dt > 0:
         raise UserError(f"{layout.run_json(ctx.run_dir)}: field 'dt' must be a positive number, got {dt!r}")
