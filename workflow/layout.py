@@ -183,6 +183,15 @@ def report_dir(run: Path) -> Path:
     return Path(run) / "report"
 
 
+#: the report's two files in its folder (report_dir, or the folder a report is written to)
+METRICS_NAME, REPORT_PAGE_NAME = "metrics.json", "index.html"
+
+
+def metrics_file(run: Path) -> Path:
+    """RUN/report/metrics.json: the report's numbers."""
+    return report_dir(run) / METRICS_NAME
+
+
 # ---- one process per stage and run: lock files, the outputs whose stale temporaries a stage
 # removes (workflow/locks.py, docs/workflow.md "One process per run folder") ------------------
 

@@ -25,5 +25,5 @@ def run(args) -> int:
     acquire(run_dir, "report")  # one report per run folder (workflow/locks.py)
     out = build_report(run_dir, paper=args.paper)
     print(out)
-    print(layout.report_dir(run_dir) / "metrics.json")
+    print(layout.metrics_file(run_dir))
     return 0

@@ -61,4 +61,4 @@ def rebuild_report(ref: Path, out_run: Path, *, study: bool = True, variants: bo
     note = {"source": str(ref), "wall_s": walls,
             "note": "report rebuilt from the shipped reference data alone (workflow/reference/rebuild.py)"}
     write_json(rdir / "reference.json", note)
-    return {"index": index, "metrics": rdir / "metrics.json", "wall_s": walls}
+    return {"index": index, "metrics": rdir / layout.METRICS_NAME, "wall_s": walls}

@@ -119,10 +119,10 @@ def build_report(run: Path, *, out_dir: Path | None = None, paper: bool | None =
         metrics["forecast"] = fc.metrics
         # the C_liq to use for prediction, beside the run's own whole-run fit ("C_liq")
         metrics["C_liq_prediction"] = fc.metrics["recommendation"]
-    with report_file(rdir / "metrics.json") as tmp:
+    with report_file(rdir / layout.METRICS_NAME) as tmp:
         tmp.write_text(dumps(metrics, indent=2) + "\n")  # NaN/inf -> null
     page = render_html(run, metrics, cal, study, variants, figs,
                        sections=[pictures, cliq.html] + ([fc.html] if fc else []) + ([extra.html] if extra else []), lead=head.html)
-    with report_file(rdir / "index.html") as tmp:
+    with report_file(rdir / layout.REPORT_PAGE_NAME) as tmp:
         tmp.write_text(page)
-    return rdir / "index.html"
+    return rdir / layout.REPORT_PAGE_NAME
