@@ -48,8 +48,9 @@ def fig_sweep(doc: dict, out: Path) -> Path:
             ax = axs[i][j]
             for k, (v, p, is_base) in enumerate(series):
                 m, s = p["scores"].get(key), p["spread"].get(key)
-                if m is None:
-                    ax.plot([k], [0.0], "x", color="tab:red", ms=5)   # unresolved at this point
+                if m is None:        # at the panel's foot, not on its scale: red an unresolved C, grey another gap
+                    ax.plot([k], [0.03], "x", color="tab:red" if key.startswith("C_liq") else "0.6", ms=5,
+                            transform=ax.get_xaxis_transform(), clip_on=False)
                     continue
                 ax.errorbar([k], [m], yerr=[s or 0.0], fmt="o", color="k" if is_base else "tab:blue",
                             ms=3.5, capsize=2, lw=0.8)
@@ -65,7 +66,7 @@ def fig_sweep(doc: dict, out: Path) -> Path:
                 ax.set_xlabel(par.split(".")[-1], fontsize=7)
     fig.suptitle(f"sweep around {doc['base']} ({doc['shear_s'] or 'base'} s of shear, seeds "
                  f"{', '.join(str(s) for s in doc['seeds'])})\nmean ± seed std; base point black; "
-                 "x = unresolved C_liq; green: elasticity resolved beyond 2 sigma", fontsize=9)
+                 "red x = unresolved C_liq, grey x = not determined (the (2.1) fit); green: elasticity resolved beyond 2 sigma", fontsize=9)
     fig.tight_layout(rect=(0, 0, 1, 0.98))
     out = Path(out)
     with atomic_path(out) as tmp:
