@@ -164,6 +164,12 @@ def test_a_real_sweep_runs_analyses_and_resumes(tmp_path, monkeypatch, capsys, l
     assert main(argv) == 0
     assert "0 to run" in capsys.readouterr().out
     assert {p: p.stat().st_mtime_ns for p in sweep.rglob("calibration.json")} == stamps
+    # another shear length over the same sweep folder: refused before a scene file is rewritten
+    scenes = {p: p.read_text() for p in (sweep / "scenes").glob("*.toml")}
+    other = [a if a != "4" else "5" for a in argv]
+    capsys.readouterr()
+    assert main(other) == 2 and "made from another scene" in capsys.readouterr().err
+    assert {p: p.read_text() for p in (sweep / "scenes").glob("*.toml")} == scenes
     # --analyse-only --partial: a point whose run is gone is left out, the rest summarised
     import shutil
     shutil.rmtree(sweep / "friction-0.2-s1" / "dem")

@@ -86,6 +86,11 @@ def run(args) -> int:
     base_name = Path(scene_path(args.base)).stem
     out = sweep_dir(base_name)
     unique = {p.name: p for p in points}
+    job_list = [jb.Job(name, seed, pt.scene_file(out, p)) for seed in seeds for name, p in unique.items()]
+    import dataclasses
+    for j in job_list:   # a finished run of another scene (another --shear-s, an edited base) is not reused
+        want = dataclasses.replace(unique[j.point].scene, seed=j.seed, name=j.run_name).digest()
+        jb.check_same_scene(out, j.run_name, want)
     header = (f"point of `wetshear sweep {base_name}`, written by the sweep (do not edit: the runs are checked "
               "against it)")
     for p in unique.values():
@@ -94,7 +99,6 @@ def run(args) -> int:
         if not path.exists() or path.read_text(encoding="utf-8") != text:
             with atomic_path(path) as tmp:
                 tmp.write_text(text, encoding="utf-8")
-    job_list = [jb.Job(name, seed, pt.scene_file(out, p)) for seed in seeds for name, p in unique.items()]
     if args.emit_slurm:
         from workflow.sweep.slurm import write_slurm
 

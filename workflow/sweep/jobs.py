@@ -48,6 +48,24 @@ def is_finished(sweep_dir: Path, run_name: str) -> bool:
     return layout.dem_complete(Path(sweep_dir) / run_name).exists()
 
 
+def check_same_scene(sweep_dir: Path, run_name: str, digest: str) -> None:
+    """UserError when the sweep folder holds a run of this name made from another scene."""
+    import json
+
+    from workflow.errors import UserError
+
+    state = layout.state_file(Path(sweep_dir) / run_name)
+    if not state.exists():
+        return
+    try:
+        recorded = json.loads(state.read_text()).get("scene_digest")
+    except (OSError, ValueError):
+        raise UserError(f"{state}: unreadable runner state of the sweep run {run_name}") from None
+    if recorded != digest:
+        raise UserError(f"{Path(sweep_dir) / run_name}: this run was made from another scene than the sweep's point now "
+                        f"(another --shear-s or base?); remove that run folder or sweep into another runs root")
+
+
 def command(job: Job) -> list[str]:
     return [sys.executable, "-m", "workflow.cli", "dem", "run", str(job.scene_file), "--seed", str(job.seed),
             "--np", "1", "--resume"]
