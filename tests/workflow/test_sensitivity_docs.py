@@ -44,8 +44,8 @@ NUMBER = re.compile(r"<!-- n (\S+) -->([^<]+)<!-- /n -->")
 def _lookup(doc: dict, path: str):
     """'NAME:KEY' (a point's mean), 'NAME:KEY:spread', or 'paper_regime:...' (keys and list
     indices into that block)."""
-    if path.startswith("paper_regime:"):
-        v = doc["paper_regime"]
+    if path.split(":")[0] in ("paper_regime", "elasticities"):
+        v = doc[path.split(":")[0]]
         for k in path.split(":")[1:]:
             v = v[int(k)] if isinstance(v, list) else v[k]
         return v
