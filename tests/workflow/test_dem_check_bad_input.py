@@ -44,7 +44,7 @@ CASES = [
      ["time.burst_duration_s = 0.5 s becomes"]),
     ("walls-jump", _edit(("velocity_m_s = 0.018", "velocity_m_s = 1000.0")), [],
      ["shear.velocity_m_s = 1000.0", "neighbour skin"]),
-    ("float-overflow", _edit(("diameter_m = 2.2e-3", "diameter_m = 1e200")), [], ["floating-point range"]),
+    ("float-overflow", _edit(("diameter_m = 2.2e-3", "diameter_m = 1e200")), [], ["particles.diameter_m = 1e+200 lies outside"]),
     ("interval-beyond-32-bit", _edit(("checkpoint_interval_s = 1.0", "checkpoint_interval_s = 1e6")), [],
      ["time.checkpoint_interval_s = 1000000.0", "32-bit"]),
     ("too-many-chunks", _edit(("shear_duration_s = 6.0", "shear_duration_s = 200000.0")), [],
