@@ -54,6 +54,8 @@ def sweep_dir(base_name: str) -> Path:
 
 
 def run(args) -> int:
+    import dataclasses
+
     from workflow.atomic import atomic_path
     from workflow.dem.scene import scene_path
     from workflow.sweep import jobs as jb
@@ -73,8 +75,6 @@ def run(args) -> int:
         raise UserError("--partial goes with --analyse-only (a sweep that runs its DEM finishes every run)")
     points = pt.make_points(args.base, varies, args.shear_s)
     if not args.analyse_only:       # every run's preflight (workflow/dem/preflight.py) before any starts
-        import dataclasses
-
         from workflow.dem.preflight import check
 
         for p in {p.name: p for p in points}.values():
@@ -87,7 +87,6 @@ def run(args) -> int:
     out = sweep_dir(base_name)
     unique = {p.name: p for p in points}
     job_list = [jb.Job(name, seed, pt.scene_file(out, p)) for seed in seeds for name, p in unique.items()]
-    import dataclasses
     for j in job_list:   # a finished run of another scene (another --shear-s, an edited base) is not reused
         want = dataclasses.replace(unique[j.point].scene, seed=j.seed, name=j.run_name).digest()
         jb.check_same_scene(out, j.run_name, want)

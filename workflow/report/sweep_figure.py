@@ -9,15 +9,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from workflow.atomic import atomic_path
-
-
-def _series(doc: dict, parameter: str) -> list[tuple[object, dict, bool]]:
-    """(value, point, is_base) of one parameter, sorted by value (words after numbers)."""
-    base = next(p for p in doc["points"] if p["parameter"] is None)
-    pts = [(doc["base_values"].get(parameter), base, True)]
-    pts += [(p["value"], p, False) for p in doc["points"] if p["parameter"] == parameter and p["name"] != base["name"]]
-    return sorted(pts, key=lambda t: (not isinstance(t[0], (int, float)), t[0] if isinstance(t[0], (int, float))
-                                      else str(t[0])))
+from workflow.sweep.summary import series as summary_series
 
 
 def _label(v) -> str:
@@ -43,7 +35,8 @@ def fig_sweep(doc: dict, out: Path) -> Path:
     fig, axs = plt.subplots(len(keys), len(params), figsize=(2.1 * len(params) + 1, 1.45 * len(keys) + 1),
                             squeeze=False, sharey="row")
     for j, par in enumerate(params):
-        series = _series(doc, par)
+        base = next(p for p in doc["points"] if p["parameter"] is None)
+        series = [(v, p, p is base) for v, p in summary_series(doc["points"], doc["base_values"], par)]
         for i, key in enumerate(keys):
             ax = axs[i][j]
             for k, (v, p, is_base) in enumerate(series):

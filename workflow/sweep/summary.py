@@ -127,6 +127,16 @@ def paper_regime(points: list[dict], base_values: dict, elasticities: dict) -> d
             "C_liq_needed": needed}
 
 
+def series(points: list[dict], base_values: dict, parameter: str) -> list[tuple[object, dict]]:
+    """(value, point) of one parameter's series: the base point at the base value, then the
+    parameter's own points (a point equal to the base left out), sorted by value, words last."""
+    base = next(p for p in points if p["parameter"] is None)
+    pts = [(base_values.get(parameter), base)]
+    pts += [(p["value"], p) for p in points if p["parameter"] == parameter and p["name"] != base["name"]]
+    return sorted(pts, key=lambda vp: (not isinstance(vp[0], (int, float)),
+                                       vp[0] if isinstance(vp[0], (int, float)) else str(vp[0])))
+
+
 def build(base: str, shear_s: float | None, seeds: list[int], points: list[dict], base_values: dict,
           provenance: dict) -> dict:
     """sweep.json: ``points`` as made by point_summary plus name/parameter/value/token."""
@@ -136,15 +146,13 @@ def build(base: str, shear_s: float | None, seeds: list[int], points: list[dict]
     params = list(dict.fromkeys(p["parameter"] for p in points if p["parameter"] is not None))
     el = {}
     for par in params:
-        series = [(base_values.get(par), base_pt)] + [(p["value"], p) for p in points if p["parameter"] == par]
-        series.sort(key=lambda vp: (not isinstance(vp[0], (int, float)), vp[0] if isinstance(vp[0], (int, float))
-                                    else str(vp[0])))
+        pts = series(points, base_values, par)
         el[par] = {}
         for key in SCORES:
-            means = [p["scores"].get(key) for _, p in series]
+            means = [p["scores"].get(key) for _, p in pts]
             ses = [None if p["spread"].get(key) is None else p["spread"][key] / math.sqrt(max(p["n"][key], 1))
-                   for _, p in series]
-            el[par][key] = elasticity([v for v, _ in series], means, ses)
+                   for _, p in pts]
+            el[par][key] = elasticity([v for v, _ in pts], means, ses)
     return {"schema": SCHEMA, "base": base, "shear_s": shear_s, "seeds": seeds, "score_keys": list(SCORES),
             "points": points, "base_values": base_values, "elasticities": el,
             "paper_regime": paper_regime(points, base_values, el), "provenance": provenance}
