@@ -105,7 +105,7 @@ def deposit(x: np.ndarray, z: np.ndarray, values: np.ndarray, grid: Grid, width:
     return np.ascontiguousarray(out.transpose(1, 0, 2)) / grid.cell_volume
 
 
-def _gauss(coord: np.ndarray, centres: np.ndarray, w: float, cut: float) -> np.ndarray:
+def gaussian(coord: np.ndarray, centres: np.ndarray, w: float, cut: float) -> np.ndarray:
     """exp(-u^2/2), u = (centre - coord)/w, zero for |u| > cut: (len(coord), len(centres))."""
     u2 = centres[None, :] - coord[:, None]
     u2 *= 1.0 / w
@@ -122,7 +122,7 @@ def _z_weights(z: np.ndarray, grid: Grid, w: float, cut: float, zmode: str):
     mirror ("mirror") or wrap ("wrap") the kernel mass falling outside back in, and the
     row sums (= the sum over the whole cut stencil, so rows sum to one once divided)."""
     zc = grid.z
-    Wz = _gauss(z, zc, w, cut)
+    Wz = gaussian(z, zc, w, cut)
     length = grid.z_hi - grid.z_lo
     reach = cut * w
     if zmode != "drop":
@@ -134,7 +134,7 @@ def _z_weights(z: np.ndarray, grid: Grid, w: float, cut: float, zmode: str):
             images = ((lo_img, z - length), (hi_img, z + length))
         for rows, pos in images:
             if rows.any():
-                Wz[rows] += _gauss(pos[rows], zc, w, cut)
+                Wz[rows] += gaussian(pos[rows], zc, w, cut)
     return Wz
 
 
@@ -154,7 +154,7 @@ def _block_sum(out, x, z, values, grid, width, cut, wall, zmode, padx):
     col0 = max(int(cellx.min()) - half, -padx)
     col1 = min(int(cellx.max()) + half, nx + padx - 1)
     cols = np.arange(col0, col1 + 1)
-    Wx = _gauss(x, grid.x_lo + (cols + 0.5) * grid.dx, width, cut)
+    Wx = gaussian(x, grid.x_lo + (cols + 0.5) * grid.dx, width, cut)
     if wall == "renormalise" and not grid.periodic_x:
         Wx[:, (cols < 0) | (cols >= nx)] = 0.0
     Wz = _z_weights(z, grid, width, cut, zmode)

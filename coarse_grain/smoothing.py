@@ -15,7 +15,7 @@ into the same cells as the DEM particles' does.
 The operation is separable and linear: ``F_cg = Mz @ Q @ Mx.T`` with one matrix per axis
 (:func:`axis_matrix`); a half-cell field (x >= 0, mirror symmetric about the slit) is
 deposited at +x and -x and folded back as the DEM fields are (:func:`fold_matrix`, the same
-linear interpolation as workflow's fold of cg/fields.h5).  Units: any, as long as points,
+linear interpolation as :func:`fold`, which folds cg/fields.h5 for the analysis).  Units: any, as long as points,
 grid and width share them.
 """
 from __future__ import annotations
@@ -25,7 +25,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from coarse_grain.kernel import DEFAULT_CUT, WALLS
+from coarse_grain.kernel import DEFAULT_CUT, WALLS, gaussian
 
 
 @dataclass(frozen=True)
@@ -104,12 +104,35 @@ def axis_matrix(src_centres, src_size, axis: Axis, width: float, cut: float = DE
     return (W * (h / sub)[:, None]).T / axis.d
 
 
+def half_centres(x_full, x_mid: float = 0.0) -> np.ndarray:
+    """The centres s > 0 of a whole-cell grid relative to its mirror plane x_mid, ascending: the
+    grid of a field folded onto the half cell (fold, fold_matrix)."""
+    x = np.asarray(x_full, float) - x_mid
+    return np.sort(np.abs(x[x > 0]))
+
+
+def fold(x_full, F, x_mid: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
+    """(x_half, F_half): F (..., n_full) averaged at x_mid + s and x_mid - s onto the half-cell
+    centres s (half_centres; linear interpolation, clamped at the ends: fold_matrix(x_full) @ F
+    to round-off), for a stack of data fields (np.interp per row).  A grid with no centre below
+    x_mid is a half cell already: returned as it is."""
+    x = np.asarray(x_full, float) - x_mid
+    if x.min() >= 0:
+        return np.asarray(x_full, float), F
+    xh = half_centres(x_full, x_mid)
+    rows = np.asarray(F).reshape(-1, x.size)
+    out = np.empty((rows.shape[0], xh.size))
+    for i, row in enumerate(rows):    # rows only (nt*nz), each np.interp is vectorised over x
+        out[i] = 0.5 * (np.interp(xh, x, row) + np.interp(-xh, x, row))
+    return xh, out.reshape(np.shape(F)[:-1] + (xh.size,))
+
+
 def fold_matrix(x_full, x_mid: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
     """(x_half, P): P (n_half, n_full) averages F(x_mid + s) and F(x_mid - s) at the centres
     s > 0 of the grid (linear interpolation, clamped at the ends), so P @ F is the field folded
-    onto the half cell."""
+    onto the half cell (fold's matrix, for the linear operators of a continuum prediction)."""
     x = np.asarray(x_full, float) - x_mid
-    xh = np.sort(np.abs(x[x > 0]))
+    xh = half_centres(x_full, x_mid)
     P = np.zeros((xh.size, x.size))
     for sign in (1.0, -1.0):
         q = np.clip(sign * xh, x[0], x[-1])
@@ -133,6 +156,18 @@ def half_cell_x_matrix(src_centres, src_size, axis: Axis, width: float, x_mid: f
     full = full[:, :c.size] + full[:, c.size:]
     xh, P = fold_matrix(axis.centres, x_mid)
     return xh, P @ full
+
+
+def profile_smoothing(x, width: float = 1.0, cut: float = DEFAULT_CUT, hi: float | None = None) -> np.ndarray:
+    """(n, n) matrix smoothing a profile on the half-cell centres ``x`` (uniform, in [0, hi]) by
+    the CG kernel along x: the Gaussian of std ``width`` cut at ``cut`` widths (coarse_grain.kernel,
+    docs/model.md §4), mirrored at the slit x = 0 (symmetry) and at the wall x = hi (the CG's
+    mirror wall treatment), rows normalised so that a uniform profile stays uniform.  A gather
+    (each output a weighted mean of the profile), where axis_matrix deposits."""
+    x = np.asarray(x, float)
+    hi = float(x[-1] + 0.5 * (x[1] - x[0])) if hi is None else hi
+    K = sum(gaussian(x, img, width, cut) for img in (x, -x, 2 * hi - x))   # the profile and its mirror images
+    return K / K.sum(axis=1, keepdims=True)
 
 
 def apply(Mz: np.ndarray, F: np.ndarray, Mx: np.ndarray) -> np.ndarray:

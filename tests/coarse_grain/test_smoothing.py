@@ -5,7 +5,7 @@ import pytest
 
 from coarse_grain.grid import Grid
 from coarse_grain.kernel import deposit
-from coarse_grain.smoothing import Axis, apply, axis_matrix, fold_matrix, half_cell_x_matrix, kernel_weights, \
+from coarse_grain.smoothing import Axis, apply, axis_matrix, fold, fold_matrix, profile_smoothing, half_cell_x_matrix, kernel_weights, \
     window_groups
 
 
@@ -46,6 +46,21 @@ def test_continuum_field_smoothed_like_particles():
     assert 0.4 < U[top, np.argmin(abs(g.x - 5))] < 0.6          # half the kernel above the surface
 
 
+def test_the_data_fold_is_the_matrix_fold():
+    """fold (cg/fields.h5 onto the half cell, np.interp per row) and fold_matrix (the linear
+    operator of the continuum prediction) are one fold: equal to round-off, off-centre too."""
+    rng = np.random.default_rng(3)
+    for x_mid in (0.0, 0.3):
+        x = np.sort(rng.uniform(-4, 4, 37)) + x_mid
+        F = rng.normal(size=(3, 5, x.size))
+        xh, Fh = fold(x, F, x_mid)
+        xm, P = fold_matrix(x, x_mid)
+        np.testing.assert_array_equal(xh, xm)
+        np.testing.assert_allclose(Fh, F @ P.T, rtol=0, atol=1e-14)
+    half = np.linspace(0.5, 3.5, 4)
+    assert fold(half, np.ones((2, 4)))[1].shape == (2, 4)         # a half cell stays as it is
+
+
 def test_half_cell_fold():
     ax = Axis(-5.0, 5.0, 50)
     xh, P = fold_matrix(ax.centres)
@@ -64,3 +79,17 @@ def test_window_groups():
     assert [g.tolist() for g in window_groups(7, 3)] == [[0, 1, 2], [3, 4, 5], [6]]
     with pytest.raises(ValueError):
         window_groups(4, 0)
+
+
+def test_profile_smoothing_is_the_mirrored_kernel_mean():
+    """The paper comparison's smoothing of a profile: the CG Gaussian (std w, cut 3 w) with its
+    images at the slit and the wall, as an average (a uniform profile stays uniform)."""
+    x = (np.arange(30) + 0.5) * 0.5                    # half cell [0, 15], d_p units
+    K = profile_smoothing(x, width=1.0, hi=15.0)
+    np.testing.assert_allclose(K @ np.full(x.size, 2.5), 2.5, rtol=1e-14)
+    ref = np.zeros((x.size, x.size))
+    for img in (x, -x, 30.0 - x):                      # the formula, written out
+        d = x[:, None] - img[None, :]
+        ref += np.where(np.abs(d) <= 3.0, np.exp(-0.5 * d ** 2), 0.0)
+    np.testing.assert_allclose(K, ref / ref.sum(axis=1, keepdims=True), rtol=1e-13, atol=1e-16)
+    assert np.count_nonzero(K[0]) == 7      # x = 0.25 reaches 3.25; its slit image falls on the same cells

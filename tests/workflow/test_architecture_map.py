@@ -8,7 +8,7 @@ import pytest
 
 ROOT = Path(__file__).resolve().parents[2]
 PACKAGES = ["continuum", "coarse_grain", "workflow", "workflow/dem", "workflow/analysis",
-            "workflow/analysis/estimators", "workflow/report", "workflow/reference", "workflow/cli", "workflow/sweep"]
+            "workflow/analysis/estimators", "workflow/report", "workflow/reference", "workflow/cli", "workflow/sweep", "workflow/records"]
 
 
 def rows() -> dict[str, str]:

@@ -8,8 +8,10 @@ import numpy as np
 import pytest
 
 from continuum.grid import interp_matrix, regrid
-from workflow.analysis.calibrate import ScaledSolution, calibrate
-from workflow.analysis.inputs import fold_half, load
+from workflow.analysis.calibrate import calibrate
+from workflow.analysis.continuum_setup import ScaledSolution
+from coarse_grain.smoothing import fold
+from workflow.analysis.inputs import load
 
 sys.path.insert(0, str(Path(__file__).parent))   # works with any pytest --import-mode
 from wf_synthetic import make_run  # noqa: E402
@@ -60,5 +62,5 @@ def test_interpolation_and_folding():
     assert np.allclose(regrid(F, np.linspace(0, 2, 4), np.linspace(0, 1, 3), np.linspace(0, 2, 4),
                               np.linspace(0, 1, 3)), F)
     x = np.array([-1.5, -0.5, 0.5, 1.5])
-    xh, Fh = fold_half(x, np.array([[1.0, 2.0, 4.0, 8.0]]))
+    xh, Fh = fold(x, np.array([[1.0, 2.0, 4.0, 8.0]]))
     assert np.allclose(xh, [0.5, 1.5]) and np.allclose(Fh, [[3.0, 4.5]])

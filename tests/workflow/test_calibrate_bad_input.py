@@ -17,7 +17,7 @@ from workflow import layout
 def runs(tmp_path_factory):
     root = tmp_path_factory.mktemp("cal_runs")
     make_run(root / "syn")
-    for name, fit in (("broken", '{"W": [1, 2], "z": ['), ("shape", "[1, 2]"), ("keys", '{"W": 1}'), ("nofit", None)):
+    for name, fit in (("broken", '{"W": [1, 2], "z": ['), ("shape", "[1, 2]"), ("keys", '{"W": [1]}'), ("nofit", None)):
         shutil.copytree(root / "syn", root / name)
         f = layout.fit_file(root / name)
         if fit is None:

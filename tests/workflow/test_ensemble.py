@@ -8,6 +8,10 @@ import pytest
 
 from workflow.analysis.ensemble import aggregate, spread_text
 from workflow.cli.main import main
+from workflow.layout import ROOT
+
+#: the shipped paper72 calibration, whose estimators the tests replace
+SHIPPED = json.loads((ROOT / "validation" / "paper72" / "calibration.json").read_text())
 
 
 def _cal(field, drain, err=0.001):
@@ -37,7 +41,7 @@ def test_ensemble_command(tmp_path, monkeypatch, capsys):
     for s, c in ((1, 0.03), (2, 0.05)):
         d = tmp_path / f"tiny-s{s}" / "calibrate"
         d.mkdir(parents=True)
-        (d / "calibration.json").write_text(json.dumps(_cal(c, c)))
+        (d / "calibration.json").write_text(json.dumps({**SHIPPED, **_cal(c, c)}))   # a whole calibration.json
     assert main(["ensemble", "tiny", "--seeds", "1,2"]) == 0
     ens = json.loads((tmp_path / "tiny-ensemble" / "ensemble.json").read_text())
     assert ens["estimators"]["field"]["mean"] == pytest.approx(0.04)

@@ -9,7 +9,8 @@ import h5py
 import numpy as np
 import pytest
 
-from workflow.analysis.calibrate import build_setup, calibrate
+from workflow.analysis.calibrate import calibrate
+from workflow.analysis.continuum_setup import build_setup
 from workflow.analysis.estimators import parse_names
 from workflow.analysis.estimators import run as run_estimators
 from workflow.analysis.estimators.model import build_context

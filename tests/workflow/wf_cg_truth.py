@@ -23,7 +23,7 @@ from scipy.special import erf
 from coarse_grain.grid import Grid
 from coarse_grain.kernel import deposit
 from continuum.grid import centres
-from workflow.analysis.calibrate import ContinuumSetup, solve_setup
+from workflow.analysis.continuum_setup import ContinuumSetup, solve_setup
 from workflow.analysis.units import Scales
 
 D_P, V_SI, W_TOP_SI = 1e-3, 0.05, 3e-3

@@ -17,7 +17,7 @@ import numpy as np
 from scipy.special import erf
 
 from continuum.grid import centres
-from workflow.analysis.calibrate import ContinuumSetup, solve_setup
+from workflow.analysis.continuum_setup import ContinuumSetup, solve_setup
 from workflow.analysis.units import Scales
 
 D_P, V_SI, W_TOP_SI = 1e-3, 0.05, 3e-3

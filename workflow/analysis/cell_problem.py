@@ -1,7 +1,7 @@
 # SPDX-License-Identifier: GPL-2.0-or-later
 """The non-dimensional cell and shear-band parameters of a calibrated DEM run (docs/model.md §2).
 
-Shared by the calibration's continuum set-up (calibrate.ContinuumSetup) and the
+Shared by the calibration's continuum set-up (continuum_setup.ContinuumSetup) and the
 speed-accuracy study's problem (study.Problem): lengths in d_p, velocities in d_p gdot_c^s.
 """
 from __future__ import annotations

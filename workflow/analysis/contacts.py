@@ -15,7 +15,7 @@ from coarse_grain.bridges import BridgeColumns
 from coarse_grain.contacts import ContactProfile, contact_profile, height_bins
 from coarse_grain.dump_reader import DumpFormatError, Snapshot, iter_file
 from workflow import layout
-from workflow.analysis.records import RunRecord
+from workflow.records import RunRecord
 from workflow.dem.deck import FREE_TYPE
 from workflow.errors import UserError
 
@@ -52,10 +52,11 @@ def measure(run: Path, atoms_files: Sequence[str], bridges_files: Sequence[str],
             columns: BridgeColumns) -> ContactProfile | None:
     """N_c(z) of ``run`` from its dumps (SI slab edges), or None without a sheared snapshot."""
     rj = RunRecord.from_json(layout.run_json(run))
-    pairs = sheared_pairs(atoms_files, bridges_files, rj.shear_start_time, rj.dt)
+    t_shear, dt, H_bed, d_p = rj.require("shear_start_time", "dt", "H_bed", "d_p")
+    pairs = sheared_pairs(atoms_files, bridges_files, t_shear, dt)
     if not pairs:
         return None
-    edges = height_bins(rj.H_bed / rj.d_p) * rj.d_p
+    edges = height_bins(H_bed / d_p) * d_p
     return contact_profile(pairs, edges, (FREE_TYPE,), columns)
 
 

@@ -10,16 +10,15 @@ from __future__ import annotations
 
 import json
 import time
-from dataclasses import asdict
 from pathlib import Path
 
 import numpy as np
 
 from workflow import layout
-from workflow.analysis.calibrate import build_setup, solve_setup
+from workflow.analysis.continuum_setup import build_setup, solve_setup
 from workflow.analysis.compare import default_heights, nearest_rows, row_baseline
 from workflow.analysis.inputs import load
-from workflow.analysis.records import CalibrationRecord
+from workflow.records import CalibrationRecord
 from workflow.atomic import atomic_path, dumps
 from workflow.errors import UserError
 
@@ -95,7 +94,7 @@ def run_calibrated(run: Path) -> Path:
             f.attrs["scales"] = dumps(dem.scales.as_attrs())
             for k, v in dem.scales.as_attrs().items():
                 f.attrs[f"scale_{k}"] = v
-            f.attrs["setup"] = dumps(asdict(setup.record()))  # NaN/inf -> null
+            f.attrs["setup"] = dumps(setup.record().to_json())  # NaN/inf -> null
             f.attrs["wall_s"] = dumps(walls)
             f.attrs["scheme"] = str(getattr(res_dem, "scheme", "fast"))
     return out

@@ -28,7 +28,7 @@ from coarse_grain.dump_reader import DumpFormatError, iter_file
 from continuum import profiles as pr
 from workflow import layout
 from workflow.analysis.inputs import band_fit_sane, measured_band, surface_width
-from workflow.analysis.records import read_json
+from workflow.records import CalibrationRecord, CompletionRecord, FitRecord, RunRecord
 from workflow.dem.deck import FREE_TYPE
 from workflow.errors import UserError
 
@@ -38,14 +38,12 @@ LATE_FRACTION = 0.75        # "late" = CG windows centred in the last quarter of
 BULK_MARGIN_DP = 1.0        # bulk rows: 1 d_p from the plate and from the surface
 
 
-def _num(d: dict, key: str, path) -> float:
-    try:
-        v = float(d[key])
-    except KeyError:
-        raise UserError(f"{path}: missing field {key!r}") from None
-    except (TypeError, ValueError):
-        raise UserError(f"{path}: field {key!r} must be a number, got {d[key]!r}") from None
-    return v
+def _num(record, key: str) -> float:
+    """Field ``key`` of a run-file record as a float; UserError naming its file when it is null."""
+    v = getattr(record, key)
+    if v is None:
+        raise UserError(f"{record.path}: field {key!r} must be a number, got null")
+    return float(v)
 
 
 # --- pure measurements -------------------------------------------------------------------------
@@ -85,17 +83,17 @@ def fit_scores(run: Path, d_p: float, H_bed: float | None = None) -> dict:
     band_fit_note, and ``W_z_dp`` / ``z_dp`` (the measured W(z), z from the floor) stand in for
     the drain region."""
     path = layout.fit_file(run)
-    fit = read_json(path, "W(z) fit; run `wetshear fit RUN`")
-    ok = bool(fit.get("band_fit_ok", True))
+    fit = FitRecord.from_json(path)
+    ok = fit.ok
     out = {"band_fit_ok": ok, "band_fit_note": "" if ok else "the (2.1) fit did not converge (fit.json "
                                                                "band_fit_ok false)"}
     if ok:                             # a failed fit may hold nulls: no number to check
         for key, scale in (("W_top", d_p), ("H", d_p), ("alpha", 1.0)):
-            out[key] = _num(fit, key, path) / scale
-            out[key + "_err"] = _num(fit, key + "_err", path) / scale
+            out[key] = _num(fit, key) / scale
+            out[key + "_err"] = _num(fit, key + "_err") / scale
     W_list, z_list = measured_band(fit)
     if ok and H_bed is not None:
-        z0 = float(fit.get("z0") or 0.0)
+        z0 = fit.origin
         out["band_fit_ok"], why = band_fit_sane(out["W_top"] * d_p, out["H"] * d_p, out["alpha"], H_bed - z0,
                                                 W_list, z_list)
         out["band_fit_note"] = "" if out["band_fit_ok"] else why
@@ -113,23 +111,21 @@ def calibration_scores(run: Path) -> dict:
     """C_liq* (and its error) of every estimator calibration.json holds: the top-level field fit
     as ``C_liq``, each entry NAME of "estimators" (workflow.analysis.estimators) as
     ``C_liq_NAME``; ``convention`` the shear-rate convention they are in."""
-    path = layout.calibration_file(run)
-    cal = read_json(path, "calibration; run `wetshear calibrate RUN`")
-    conv = cal.get("convention") or (cal.get("setup") or {}).get("convention") or "erf"
-    out = {"convention": conv, "C_liq": _num(cal, "C_liq", path), "C_liq_err": _num(cal, "C_liq_err", path)}
-    for name, est in (cal.get("estimators") or {}).items():
+    cal = CalibrationRecord.from_json(layout.calibration_file(run))
+    out = {"convention": cal.convention, "C_liq": _num(cal, "C_liq"), "C_liq_err": _num(cal, "C_liq_err")}
+    for name, est in cal.estimators.items():
         if isinstance(est, dict) and "C_liq" in est:
             out[f"C_liq_{name}"] = float(est["C_liq"])
             out[f"C_liq_{name}_err"] = float(est.get("C_liq_err", float("nan")))
     return out
 
 
-def drain_scores(run: Path, rj: dict, fit: dict) -> dict:
+def drain_scores(run: Path, rj: RunRecord, fit: dict) -> dict:
     """Band-centre liquid Q/Q0 against t* at the comparison heights and over the bulk (curves),
     and its late value (the mean of the CG windows in the last quarter of the shear)."""
     import h5py
 
-    d_p, Q0, H_fill, H_bed = (float(rj[k]) for k in ("d_p", "Q0", "H", "H_bed"))
+    d_p, Q0, H_fill, H_bed = (float(v) for v in rj.require("d_p", "Q0", "H", "H_bed"))
     path = layout.cg_file(run)
     if not path.exists():
         raise UserError(f"{path}: missing (CG fields); run `wetshear cg RUN` first")
@@ -145,8 +141,8 @@ def drain_scores(run: Path, rj: dict, fit: dict) -> dict:
         W = np.maximum(np.interp(z / d_p, fit["z_dp"], fit["W_z_dp"]), W_FLOOR_DP) * d_p
     fit_W_top = fit["W_top"] if fit["band_fit_ok"] else surface_width(np.asarray(fit["W_z_dp"]), np.asarray(fit["z_dp"]),
                                                                       H_bed / d_p)
-    t_since = t - float(rj["shear_start_time"])
-    gdot_c = pr.reference_shear_rate(float(rj["V"]), fit_W_top * d_p)       # the time scale, docs/model.md §2
+    t_since = t - float(rj.require("shear_start_time"))
+    gdot_c = pr.reference_shear_rate(float(rj.require("V")), fit_W_top * d_p)       # the time scale, docs/model.md §2
     curves = {}
     bulk = bulk_rows(z, H_bed, BULK_MARGIN_DP * d_p)
     rows = {f"z{frac * H_fill / d_p:.1f}": [nearest(z, frac * H_fill)]
@@ -156,8 +152,7 @@ def drain_scores(run: Path, rj: dict, fit: dict) -> dict:
             curves[key] = band_centre_liquid(Q, x, z, W, Q0, sel)
         except ValueError as exc:   # band_centre_liquid's own check: no cell in the band centre
             raise UserError(f"{path}: drain {key}: {exc} (W_top = {fit_W_top:g} d_p)") from None
-    shear_s = float(rj["dump_times_since_shear_start"][-1]) if rj.get("dump_times_since_shear_start") \
-        else float(t_since[-1])
+    shear_s = rj.shear_s if rj.shear_s is not None else float(t_since[-1])
     late = t_since >= LATE_FRACTION * shear_s
     if not late.any():
         late = t_since == t_since.max()
@@ -172,12 +167,12 @@ def drain_scores(run: Path, rj: dict, fit: dict) -> dict:
     return out
 
 
-def bridge_scores(run: Path, rj: dict, stride: int = 1) -> dict:
+def bridge_scores(run: Path, rj: RunRecord, stride: int = 1) -> dict:
     """Mean wet-bridge volume (d_p^3) and wet-contact number per free particle over the shear:
     every ``stride``-th dump after the shear start (atoms + bridges of the same timestep),
     averaged as totals (sum of volumes / sum of bridges, sum of ends / sum of free particles)."""
-    d_p = float(rj["d_p"])
-    start = int(rj["shear_start_step"])
+    d_p = float(rj.require("d_p"))
+    start = int(rj.require("shear_start_step"))
     atoms = {int(Path(p).name.split(".")[1]): p for p in glob.glob(layout.atoms_glob(run))}
     bridges = {int(Path(p).name.split(".")[1]): p for p in glob.glob(layout.bridges_glob(run))}
     steps = sorted(s for s in atoms if s > start and s in bridges)[::max(1, int(stride))]
@@ -202,37 +197,38 @@ def bridge_scores(run: Path, rj: dict, stride: int = 1) -> dict:
             "bridge_snapshots": len(steps)}
 
 
-def setting_of(rj: dict, complete: dict, run: Path) -> dict:
+def setting_of(rj: RunRecord, complete: CompletionRecord, run: Path) -> dict:
     """The DEM setting of a run: its scene file's name (the scene minus the seed), the rank count,
     and the values that define the physics (to check that runs grouped together agree)."""
-    scene_file = rj.get("scene_file") or rj.get("scene") or Path(run).name
-    d_p = float(rj["d_p"])
-    return {"scene": Path(scene_file).stem, "ranks": int(complete["ranks"]),
-            "timestep_fraction_tc": float(rj["timestep_fraction_tc"]),
-            "L_dp": round(float(rj["L"]) / d_p, 6), "L_y_dp": round(float(rj["L_y"]) / d_p, 6),
-            "H_dp": round(float(rj["H"]) / d_p, 6),
-            "shear_s": round(float(rj["dump_times_since_shear_start"][-1]), 6)
-            if rj.get("dump_times_since_shear_start") else None,
-            "V_m_s": float(rj["V"])}
+    scene_file = rj.scene_file or rj.scene or Path(run).name
+    d_p = float(rj.require("d_p"))
+    return {"scene": Path(scene_file).stem, "ranks": int(complete.require("ranks")),
+            "timestep_fraction_tc": float(rj.require("timestep_fraction_tc")),
+            "L_dp": round(float(rj.require("L")) / d_p, 6), "L_y_dp": round(float(rj.require("L_y")) / d_p, 6),
+            "H_dp": round(float(rj.require("H")) / d_p, 6),
+            "shear_s": round(rj.shear_s, 6) if rj.shear_s is not None else None,
+            "V_m_s": float(rj.require("V"))}
 
 
 def score_run(run: Path, bridge_stride: int = 1) -> dict:
     """Every score of one run (see the module docstring); SI cost, d_p lengths."""
     run = Path(run)
-    rj = read_json(layout.run_json(run), "DEM run description")
-    complete = read_json(layout.dem_complete(run), "a complete DEM run")
-    d_p = float(rj["d_p"])
-    fit = fit_scores(run, d_p, float(rj["H_bed"]))
-    out = {"run": run.name, "seed": int(complete.get("seed", rj.get("seed", 0)) or 0),
+    rj = RunRecord.from_json(layout.run_json(run))
+    complete = CompletionRecord.from_json(layout.dem_complete(run))
+    d_p, H_bed = (float(v) for v in rj.require("d_p", "H_bed"))
+    fit = fit_scores(run, d_p, H_bed)
+    seed = complete.seed if "seed" not in complete.absent else rj.seed
+    out = {"run": run.name, "seed": int(seed or 0),
            "setting": setting_of(rj, complete, run)}
     out.update({k: v for k, v in fit.items() if k not in ("W_z_dp", "z_dp")})
     out.update(calibration_scores(run))
     out.update(drain_scores(run, rj, fit))
     out.update(bridge_scores(run, rj, bridge_stride))
-    ps = float(complete["atoms"]) * float(complete["steps"])
-    out.update({"liquid_drift_max_rel": float(complete["liquid_drift_max_rel"]),
-                "wall_s": float(complete["wall_time_s"]), "particle_steps": ps,
-                "particle_steps_per_s": float(complete["particle_steps_per_s"]),
-                "atoms": int(complete["atoms"]), "steps": int(complete["steps"]),
-                "load_avg_1_5_15": (complete.get("machine") or {}).get("load_avg_1_5_15")})
+    steps = complete.require("steps")
+    ps = float(complete.atoms) * float(steps)
+    out.update({"liquid_drift_max_rel": _num(complete, "liquid_drift_max_rel"),
+                "wall_s": float(complete.wall_time_s), "particle_steps": ps,
+                "particle_steps_per_s": float(complete.require("particle_steps_per_s")),
+                "atoms": int(complete.atoms), "steps": int(steps),
+                "load_avg_1_5_15": (complete.machine or {}).get("load_avg_1_5_15")})
     return out

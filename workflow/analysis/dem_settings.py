@@ -270,7 +270,7 @@ def validate(doc, where: str = "dem-settings") -> dict:
 def load_file(path) -> dict:
     """The checked dem_settings.json at ``path`` (validate); UserError naming the file when it is
     missing, a directory or not such a document."""
-    from workflow.analysis.records import read_json
+    from workflow.records import read_json
 
     return validate(read_json(path, "DEM settings; run `wetshear dem-settings RUN ...`"), str(path))
 

@@ -1,7 +1,7 @@
 # SPDX-License-Identifier: GPL-2.0-or-later
 """Seed ensembles of C_liq (issue 12, section 3; docs/workflow.md "Seeds and ensembles").
 
-``aggregate({run: calibration.json dict})``: per estimator (field, drain, xc, micro) the per-run
+``aggregate({run: calibration.json dict})`` (the content of workflow.records.EnsembleRecord): per estimator (field, drain, xc, micro) the per-run
 C_liq* and fit errors, and over the runs the mean, the standard error of the mean (std/sqrt(n)),
 the sample std (ddof = 1) and the min and max - the run-to-run spread beside the per-run fit
 errors.  All C_liq* non-dimensional, paper convention of (2.2).
@@ -12,6 +12,7 @@ import numpy as np
 
 from workflow.analysis.estimators import NAMES       # the registry: one list of names
 from workflow.errors import UserError
+from workflow.records import EnsembleRecord, EstimatorSpread
 
 
 
@@ -28,13 +29,13 @@ def aggregate(cals: dict) -> dict:
         e = np.array([float(cals[r]["estimators"][name].get("C_liq_err", np.nan)) for r in runs])
         n = c.size
         std = float(c.std(ddof=1)) if n > 1 else float("nan")
-        out[name] = {"runs": runs, "C_liq": c.tolist(), "C_liq_err": e.tolist(), "n": n,
-                     "mean": float(c.mean()), "sem": std / np.sqrt(n) if n > 1 else float("nan"),
-                     "std": std, "min": float(c.min()), "max": float(c.max()),
-                     "rel_std": std / float(c.mean()) if n > 1 else float("nan"),
-                     "mean_fit_err": float(np.nanmean(e)) if np.isfinite(e).any() else float("nan")}
-    return {"convention": "paper", "units": "C_liq* non-dimensional (C_liq / d_p^2)",
-            "runs": list(cals), "estimators": out}
+        out[name] = EstimatorSpread(runs=runs, C_liq=c.tolist(), C_liq_err=e.tolist(), n=n,
+                                    mean=float(c.mean()), sem=std / np.sqrt(n) if n > 1 else float("nan"),
+                                    std=std, min=float(c.min()), max=float(c.max()),
+                                    rel_std=std / float(c.mean()) if n > 1 else float("nan"),
+                                    mean_fit_err=float(np.nanmean(e)) if np.isfinite(e).any() else float("nan"))
+    return EnsembleRecord(convention="paper", units="C_liq* non-dimensional (C_liq / d_p^2)",
+                          runs=list(cals), estimators=out).to_json()
 
 
 def spread_text(ens: dict, name: str) -> str:
@@ -49,12 +50,10 @@ def spread_text(ens: dict, name: str) -> str:
 
 def load_ensemble(runs_root, scene: str) -> dict | None:
     """ensemble.json of a scene's seed runs (layout.ensemble_file: the base scene, a -sN suffix
-    dropped) under ``runs_root``, or None when there is none."""
-    import json
-
+    dropped) under ``runs_root``, checked by its record, or None when there is none."""
     from workflow import layout
 
     if not layout.base_scene(scene):
         return None
     p = layout.ensemble_file(scene, runs_root)
-    return json.loads(p.read_text()) if p.is_file() else None
+    return EnsembleRecord.from_json(p).to_json() if p.is_file() else None

@@ -30,7 +30,7 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np
@@ -39,7 +39,7 @@ from workflow import layout
 from workflow.analysis.compare import (SURFACE_MARGIN, WALL_MARGIN, default_heights, features, mean_relative_error,
                                        row_baseline)
 from workflow.analysis.paper_comparison import key as height_key     # 'z=3.6', as the paper comparison
-from workflow.analysis.records import CalibrationRecord, read_json
+from workflow.records import CalibrationRecord, CompletionRecord, FitRecord, RunRecord
 from workflow.analysis.windows import until
 from workflow.analysis.estimators import WINDOW_NAMES
 from workflow.errors import UserError
@@ -58,31 +58,30 @@ SHORT_RUN_SKIP = 0.25
 def dem_cost(run: Path, shear_s: float) -> dict:
     """The DEM a calibration on the first ``shear_s`` s of shear needs: steps and particle-steps
     (fill, settle and the shear up to then) and the wall time prorated from complete.json."""
-    rj = read_json(layout.run_json(run), "DEM run description")
-    comp = read_json(layout.dem_complete(run), "DEM completion record")
-    dt = float(rj["dt"])
-    steps = int(rj["shear_start_step"]) + int(round(shear_s / dt))
-    atoms, total = int(comp["atoms"]), int(comp["steps"])
-    wall = float(comp["wall_time_s"])
+    rj = RunRecord.from_json(layout.run_json(run))
+    comp = CompletionRecord.from_json(layout.dem_complete(run))
+    dt = float(rj.require("dt"))
+    steps = int(rj.require("shear_start_step")) + int(round(shear_s / dt))
+    atoms, total = int(comp.atoms), int(comp.require("steps"))
+    wall = float(comp.wall_time_s)
     return {"shear_s": float(shear_s), "steps": steps, "atoms": atoms, "particle_steps": float(atoms) * steps,
-            "wall_s": wall * steps / total, "ranks": comp.get("ranks"),
+            "wall_s": wall * steps / total, "ranks": comp.ranks,
             "note": "wall time prorated by steps from the run's complete.json (its machine and load)"}
 
 
-def window_fit(run: Path, t_max_abs: float) -> dict:
-    """fit.json content of ``run``'s W(z) fitted to the CG windows with t <= t_max_abs (s, the
+def window_fit(run: Path, t_max_abs: float) -> FitRecord:
+    """The W(z) fit of ``run`` to the CG windows with t <= t_max_abs (s, the
     file's clock), with the settings of the run's own fit.json (z0, deconvolution, z_min)."""
     from coarse_grain.fits import fit_shear_band
     from coarse_grain.hdf5 import read_fields
     from workflow.analysis.inputs import fit_settings
     from workflow.errors import user_errors
 
-    ref = read_json(layout.fit_file(run), "W(z) fit; run `wetshear fit RUN_DIR`")
+    ref = FitRecord.from_json(layout.fit_file(run))
     with user_errors(ValueError):
         cg = read_fields(layout.cg_file(run))
-        fit = fit_shear_band(cg, t_max=t_max_abs, **fit_settings(ref)).to_json()
-    fit["source"] = f"{layout.cg_file(run)} (windows t <= {t_max_abs:.6g} s)"
-    return fit
+        fit = fit_shear_band(cg, t_max=t_max_abs, **fit_settings(ref))
+    return FitRecord.of(fit, f"{layout.cg_file(run)} (windows t <= {t_max_abs:.6g} s)")
 
 
 # ---- the calibration on the first T seconds -------------------------------------------------
@@ -98,7 +97,7 @@ class WindowCalibration:
     C_liq_err: float
     resolved: bool             # C_liq > 0, finite and not at the search bound
     note: str
-    fit: dict                  # the W(z) fit of the calibration windows (fit.json content)
+    fit: dict                  # the W(z) fit of the calibration windows (a FitRecord's content)
     band: str                  # BANDS: where fit comes from
     record: CalibrationRecord
     windows: int               # CG windows fitted (after the initial one)
@@ -132,8 +131,8 @@ def calibrate_until(run: Path, T_s: float, *, estimator: str = "field", n_boot: 
     if band == "window":
         fit = window_fit(run, float(dem_all.t_si[k]) + 1e-6 * max(1.0, float(dem_all.t_si[k])))
     else:
-        fit = dict(read_json(layout.fit_file(run), "W(z) fit"), source=f"{layout.fit_file(run)} (whole run)")
-    dem = load(run, fit=fit, fit_source=fit["source"])
+        fit = replace(FitRecord.from_json(layout.fit_file(run)), source=f"{layout.fit_file(run)} (whole run)")
+    dem = load(run, fit=fit, fit_source=fit.source)
     cal = calibrate(dem, estimators=(estimator,), required=(estimator,), t_range=(0.0, t1), n_boot=n_boot,
                     run_dir=run)
     est = cal.estimators[estimator]
@@ -147,7 +146,7 @@ def calibrate_until(run: Path, T_s: float, *, estimator: str = "field", n_boot: 
     used = float(win.end_s[k])
     return WindowCalibration(run=run, name=name, T_s=float(T_s), estimator=estimator, C_liq=float(C or float("nan")),
                              C_liq_err=float(err) if err is not None else float("nan"), resolved=bool(ok), note=note,
-                             fit=fit, band=band, record=cal, windows=k, shear_s_used=used, cost=dem_cost(run, used),
+                             fit=fit.to_json(), band=band, record=cal, windows=k, shear_s_used=used, cost=dem_cost(run, used),
                              wall_s=time.perf_counter() - t0)
 
 
@@ -199,7 +198,7 @@ def forecast(target: Path, cal: WindowCalibration, *, until_star: float | None =
     """The calibrated continuum forecast of ``target`` from its initial state (see the module
     docstring); ``until_star``: continue to this paper t* (past the DEM: extrapolation)."""
     from continuum.grid import regrid
-    from workflow.analysis.calibrate import solve_setup
+    from workflow.analysis.continuum_setup import solve_setup
     from workflow.analysis.continuum_runs import calibrated_setup
     from workflow.analysis.inputs import load
 
@@ -209,10 +208,12 @@ def forecast(target: Path, cal: WindowCalibration, *, until_star: float | None =
     t0 = time.perf_counter()
     target = Path(target)
     tname = target_name or target.name
-    dem = load(target, fit=cal.fit, fit_source=cal.fit["source"])    # the target with the calibration's band
-    rj = read_json(layout.run_json(target), "DEM run description")
+    fit = FitRecord.from_dict(cal.fit, cal.fit["source"])
+    dem = load(target, fit=fit, fit_source=fit.source)    # the target with the calibration's band
+    rj = RunRecord.from_json(layout.run_json(target))
     if fill_height_dp is None:
-        fill_height_dp = float(rj.get("H", dem.scales.length_to_si(dem.H))) / dem.scales.d_p
+        H = rj.H if "H" not in rj.absent else dem.scales.length_to_si(dem.H)
+        fill_height_dp = float(H) / dem.scales.d_p
     hs = [round(h, 2) for h in default_heights(fill_height_dp)]     # of the nominal fill: 3.6, 5.4 for H = 8
     keys = [height_key(h) for h in hs]
     tp = paper_times(dem)

@@ -14,10 +14,11 @@ from pathlib import Path
 
 import numpy as np
 
+from coarse_grain.smoothing import fold
 from continuum.grid import bulk_rows
 from workflow import layout
 from workflow.analysis.compare import SURFACE_MARGIN, WALL_MARGIN
-from workflow.analysis.records import RunRecord, read_json
+from workflow.records import FitRecord, RunRecord
 from workflow.analysis.units import Scales
 from workflow.errors import UserError
 
@@ -56,33 +57,18 @@ class DemData:
     phi: np.ndarray | None = None             # (nt, nz, nx) solid fraction as Q (None: not in fields.h5)
 
 
-def fold_half(x_full: np.ndarray, F: np.ndarray):
-    """Average F(..., x) and F(..., -x) onto the centres x >= 0 (mirror symmetry about the slit)."""
-    x_full = np.asarray(x_full, float)
-    if x_full.min() >= 0:
-        return x_full, F
-    xh = np.sort(np.abs(x_full[x_full > 0]))
-    lo = F.reshape(-1, F.shape[-1])
-    out = np.empty((lo.shape[0], xh.size))
-    for i, row in enumerate(lo):      # rows only (nt*nz), each np.interp is vectorised over x
-        out[i] = 0.5 * (np.interp(xh, x_full, row) + np.interp(-xh, x_full, row))
-    return xh, out.reshape(F.shape[:-1] + (xh.size,))
-
-
-def measured_band(fit: dict) -> tuple[np.ndarray, np.ndarray]:
+def measured_band(fit: FitRecord) -> tuple[np.ndarray, np.ndarray]:
     """The erf-fit widths W(z) of a fit.json that are finite and positive, as (W, z) in its
     length unit, z from the floor (fit.json heights, like the (2.1) fit's, are measured from z0)."""
-    W = np.asarray(fit.get("W") or [], float)
-    z = np.asarray(fit.get("z") or [], float)
+    W, z = fit.heights()
     ok = np.isfinite(W) & np.isfinite(z) & (W > 0) if W.size == z.size else np.zeros(0, bool)
-    return W[ok], z[ok] + float(fit.get("z0") or 0.0)
+    return W[ok], z[ok] + fit.origin
 
 
-def fit_settings(fit: dict) -> dict:
+def fit_settings(fit: FitRecord) -> dict:
     """The fit_shear_band settings a fit.json records (z0, deconvolution, the (2.1) fit's z_min),
     to fit the same run again on other windows (workflow.analysis.forecast, workflow.reference)."""
-    return {"z0": float(fit.get("z0") or 0.0), "deconvolve": bool(fit.get("deconvolved")),
-            "z_min": fit.get("band_fit_z_min")}
+    return {"z0": fit.origin, "deconvolve": bool(fit.deconvolved), "z_min": fit.band_fit_z_min}
 
 
 def surface_width(W_meas: np.ndarray, z_meas: np.ndarray, H_bed: float) -> float:
@@ -103,11 +89,11 @@ def band_fit_sane(W_top, H_fit, alpha, H_bed, W_meas, z_meas) -> tuple[bool, str
     return True, "ok"
 
 
-def load(run: Path, fit: dict | None = None, fit_source: str | None = None) -> DemData:
+def load(run: Path, fit: FitRecord | None = None, fit_source: str | None = None) -> DemData:
     """Read run.json, cg/fields.h5 and cg/fit.json of ``run`` and convert them (docs/model.md §2).
 
-    ``fit``: a fit.json content to use instead of the run's own (a W(z) fitted on other windows
-    or another run: workflow.analysis.forecast), named ``fit_source`` in errors and paths."""
+    ``fit``: a W(z) fit to use instead of the run's own (one fitted on other windows or another
+    run: workflow.analysis.forecast), named ``fit_source`` in errors and paths."""
     import h5py
 
     run = Path(run)
@@ -115,19 +101,19 @@ def load(run: Path, fit: dict | None = None, fit_source: str | None = None) -> D
     rj = RunRecord.from_json(rj_path)
     if fit is None:
         fit_path = layout.fit_file(run)
-        fit = read_json(fit_path, "W(z) fit; run `wetshear fit RUN_DIR`")
+        fit = FitRecord.from_json(fit_path)
     else:
         fit_path = Path(fit_source or "fit (given)")
     cg_path = _need(layout.cg_file(run), "coarse-grained fields; run `wetshear cg RUN_DIR`")
 
-    d_p, V, L, H, t_shear = rj.d_p, rj.V, rj.L, rj.H_bed, rj.shear_start_time
+    d_p, V, L, H, t_shear = rj.require("d_p", "V", "L", "H_bed", "shear_start_time")
     for k in ("W_top", "H", "alpha"):
-        if k not in fit or fit[k] is None or not np.isfinite(float(fit[k])):
+        if getattr(fit, k) is None or not np.isfinite(float(getattr(fit, k))):
             raise UserError(f"{fit_path}: missing or non-finite field {k!r}")
-    W_top = float(fit["W_top"])
+    W_top = float(fit.W_top)
     W_list, Wz = measured_band(fit)
-    z0 = float(fit.get("z0") or 0.0)
-    sane, why = band_fit_sane(W_top, float(fit["H"]), float(fit["alpha"]), H - z0, W_list, Wz)
+    z0 = fit.origin
+    sane, why = band_fit_sane(W_top, float(fit.H), float(fit.alpha), H - z0, W_list, Wz)
     if not sane and W_list.size < 3:
         raise UserError(f"{fit_path}: the (2.1) fit is unusable ({why}) and fewer than 3 measured W(z) values")
     # the time scale uses W_top (docs/model.md §2): the (2.1) value, or the measured W near the surface
@@ -149,7 +135,7 @@ def load(run: Path, fit: dict | None = None, fit_source: str | None = None) -> D
     except OSError as exc:
         raise UserError(f"{cg_path}: cannot read HDF5 ({exc})") from None
     if t_unit == "timestep":             # CG written without dt: convert with the run's time step
-        t_all = t_all * rj.dt
+        t_all = t_all * rj.require("dt")
     if Q_all.shape != (t_all.size, z_all.size, x_full.size):
         raise UserError(f"{cg_path}: dataset Q has shape {Q_all.shape}, expected (nt, nz, nx) = "
                         f"{(t_all.size, z_all.size, x_full.size)}")
@@ -173,14 +159,14 @@ def load(run: Path, fit: dict | None = None, fit_source: str | None = None) -> D
     rows = (z_all >= 0) & (z_all <= H + 1e-12)
     if rows.sum() < 3:
         raise UserError(f"{cg_path}: fewer than 3 CG rows inside the bed 0 <= z <= H = {H} m")
-    xh, Qh = fold_half(x_full, Q_all[keep][:, rows, :])
+    xh, Qh = fold(x_full, Q_all[keep][:, rows, :])     # mirror symmetry about the slit
     inside = xh <= L / 2 * (1 + 1e-9)         # the free cell only (the CG grid may cover the walls)
     if inside.sum() < 4:
         raise UserError(f"{cg_path}: fewer than 4 CG columns inside the cell |x| <= L/2 = {L / 2} m")
     xh, Qh = xh[inside], Qh[..., inside]
     phih = None
     if phi_all is not None and phi_all.shape == Q_all.shape:
-        phih = fold_half(x_full, phi_all[keep][:, rows, :])[1][..., inside]
+        phih = fold(x_full, phi_all[keep][:, rows, :])[1][..., inside]
     x_nd = scales.length_to_nd(xh)
     z_nd = scales.length_to_nd(z_all[rows])
 
@@ -196,11 +182,11 @@ def load(run: Path, fit: dict | None = None, fit_source: str | None = None) -> D
         raise UserError(f"{cg_path}: the initial state holds no liquid (mean Q = {Q0}); a dry run "
                         "cannot calibrate C_liq")
 
-    errs = {k: float(fit.get(f"{k}_err", float("nan")) or float("nan")) for k in ("W_top", "H", "alpha")}
+    errs = {k: fit.error(k) or float("nan") for k in ("W_top", "H", "alpha")}
     return DemData(
         scales=scales, x=x_nd, z=z_nd, t=t_nd, Q=Qh, Q0=Q0, V=scales.V_nd, Lx=Lxn, H=Hn,
-        W_top=scales.length_to_nd(W_top), z0=scales.length_to_nd(z0), band_fit_ok=sane, band_fit_note=why, H_fit=scales.length_to_nd(float(fit["H"])),
-        alpha=float(fit["alpha"]),
+        W_top=scales.length_to_nd(W_top), z0=scales.length_to_nd(z0), band_fit_ok=sane, band_fit_note=why, H_fit=scales.length_to_nd(float(fit.H)),
+        alpha=float(fit.alpha),
         fit_err={"W_top_err": errs["W_top"] / d_p, "H_err": errs["H"] / d_p, "alpha_err": errs["alpha"]},
         W_z=W_list / d_p, W_zz=Wz / d_p, t_si=t_all[keep],
         paths={"run_json": str(rj_path), "fit": str(fit_path), "cg": str(cg_path)},

@@ -29,10 +29,11 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from coarse_grain.smoothing import profile_smoothing
 from continuum.grid import bulk_rows
 from continuum import profiles as pr
 from workflow.analysis.compare import SURFACE_MARGIN, WALL_MARGIN, features, mean_relative_error, row_baseline
-from workflow.analysis.records import CalibrationRecord
+from workflow.records import CalibrationRecord, CompletionRecord
 from workflow.analysis.units import Scales
 
 # ---- the paper's numbers (docs/model.md §1, §2, §5, §6) ----------------------------------
@@ -93,21 +94,6 @@ def peak_width(x, Q, q0, eps=0.0) -> np.ndarray:
         xc = (Qt * x).sum(axis=-1) / den
         var = (Qt * (x - xc[..., None]) ** 2).sum(axis=-1) / den
     return np.where(den > 0, np.sqrt(var), np.nan)
-
-
-def kernel_matrix(x, w: float = 1.0, cut: float = 3.0, Lx: float | None = None) -> np.ndarray:
-    """(nx, nx) smoothing of a profile on the cell centres x (uniform, in [0, Lx]) by the CG
-    kernel along x: a Gaussian of std w (d_p) cut at cut w (docs/model.md §4), mirrored at the slit
-    x = 0 (symmetry) and at the wall x = Lx (the CG's mirror wall treatment), rows normalised so
-    that a uniform profile stays uniform.  Applied to the continuum before its peak width and
-    height are set against the DEM's, whose Q carries that kernel."""
-    x = np.asarray(x, float)
-    Lx = float(x[-1] + 0.5 * (x[1] - x[0])) if Lx is None else Lx
-    K = np.zeros((x.size, x.size))
-    for img in (x, -x, 2 * Lx - x):                        # the profile and its two mirror images
-        d = x[:, None] - img[None, :]
-        K += np.where(np.abs(d) <= cut * w, np.exp(-0.5 * (d / w) ** 2), 0.0)
-    return K / K.sum(axis=1, keepdims=True)
 
 
 def peak_height(Q, q0) -> np.ndarray:
@@ -193,13 +179,13 @@ def paper_scheme_rate(n_steps: int = 200) -> dict:
             "projected_wall_s": wall / n_steps * total}
 
 
-def compare_with_paper(dem, cal, complete: dict | None = None, *, heights=PAPER_HEIGHTS,
+def compare_with_paper(dem, cal, complete: CompletionRecord | None = None, *, heights=PAPER_HEIGHTS,
                        t_max: float = PAPER_T_MAX, time_paper_scheme: bool = True) -> PaperComparison:
     """Everything of the module docstring for ``dem`` (workflow.analysis.inputs.DemData) with its
-    calibration ``cal`` (workflow.analysis.records.CalibrationRecord) and DEM summary ``complete``
-    (the complete.json content, or None)."""
+    calibration ``cal`` (workflow.records.CalibrationRecord) and DEM summary ``complete``
+    (its dem/complete.json record, or None)."""
     from continuum.grid import nearest, regrid
-    from workflow.analysis.calibrate import solve_setup
+    from workflow.analysis.continuum_setup import solve_setup
     from workflow.analysis.continuum_runs import calibrated_setup
 
     sc = dem.scales
@@ -249,7 +235,7 @@ def compare_with_paper(dem, cal, complete: dict | None = None, *, heights=PAPER_
     # -- peak numbers at the last window (and their spread over the last windows)
     tail = slice(max(0, tp.size - LAST_WINDOWS), tp.size)
     Qp_last = np.stack([res_p.Q[il, r] for r in rows_p])                 # (nh, nxp)
-    Kp, Kd = kernel_matrix(res_p.x, Lx=pr.HALF_WIDTH), kernel_matrix(dem.x, Lx=dem.Lx)
+    Kp, Kd = profile_smoothing(res_p.x, hi=pr.HALF_WIDTH), profile_smoothing(dem.x, hi=dem.Lx)
     per_h, prof = {}, {}
     for i, (h, k) in enumerate(zip(hs, keys)):
         q0, eps = base[i]
@@ -309,10 +295,10 @@ def compare_with_paper(dem, cal, complete: dict | None = None, *, heights=PAPER_
             "calibrated_model_solve_s": wall_c,
             "calibrated_model_grid": [int(setup.nx), int(setup.nz)]}
     if complete:
-        w = complete.get("wall_time_s")
-        cost.update({"dem_wall_s": w, "dem_ranks": complete.get("ranks"), "dem_steps": complete.get("steps"),
-                     "dem_atoms": complete.get("atoms"),
-                     "dem_particle_steps_per_s": complete.get("particle_steps_per_s"),
+        w = complete.wall_time_s
+        cost.update({"dem_wall_s": w, "dem_ranks": complete.ranks, "dem_steps": complete.steps,
+                     "dem_atoms": complete.atoms,
+                     "dem_particle_steps_per_s": complete.particle_steps_per_s,
                      "dem_speedup_vs_paper": [PAPER_DEM_S[0] / w, PAPER_DEM_S[1] / w] if w else None})
     cost["paper_model_speedup_vs_paper"] = PAPER_CONTINUUM_S / wall_p
     if time_paper_scheme:

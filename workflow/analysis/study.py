@@ -191,7 +191,7 @@ def default_tiers(p: Problem, quick: bool, max_paper_steps: int):
 
 def dem_tier(run: Path, p: Problem) -> dict | None:
     """The DEM run itself as a tier: its cost (complete.json) or None when it has none."""
-    from workflow.analysis.records import CompletionRecord
+    from workflow.records import CompletionRecord
 
     c = layout.dem_complete(run)
     if not c.exists():

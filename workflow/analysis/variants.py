@@ -26,8 +26,9 @@ from continuum.grid import bulk_rows, regrid
 from continuum.operators import depth_operator, gravity_operator, integrate
 from workflow import layout
 from workflow.analysis import contacts
-from workflow.analysis.calibrate import fit_unit_solver
 from workflow.analysis.compare import SURFACE_MARGIN, compare_fields
+from workflow.analysis.continuum_setup import ContinuumSetup, ScaledSolution, observation_mask, scaled_time_grid
+from workflow.analysis.estimators.fitting import at_top, fit_scalar, upper_bound_retry
 from workflow.errors import UserError
 
 KAPPAS = (0.0, 0.001, 0.005, 0.025, 0.125)
@@ -45,6 +46,36 @@ def depth_profile(run: Path, dem, z_cells: np.ndarray) -> dict:
         raise UserError(f"{layout.cg_file(run)}: too few wet contacts to measure N_c(z)")
     n = np.interp(z_cells, centres[ok], nc[ok])
     return {"z_bins": centres.tolist(), "N_c": nc.tolist(), "n_rows": (n / n.mean()).tolist()}
+
+
+# ---------------------------------------------------------------------------------------
+#: the bootstrap grid of the variants' fits (estimators.fitting.BOOTSTRAP_POINTS for the estimators):
+#: the variants were measured with this finer grid, kept so that their results stay the same
+UNIT_BOOTSTRAP_POINTS = 481
+
+
+def fit_unit_solver(dem, setup: ContinuumSetup, unit_solve, *, c_lo: float, c_hi: float, n_s: int = 320,
+                    n_boot: int = 200, margin: float = SURFACE_MARGIN):
+    """Fit C of dQ/dt = C M Q given ``unit_solve(s) -> (Q (ns, nz, nx) at C = 1, info)`` on the
+    grid of ``setup``.  Returns (FitResult, forward wall s, info, upper bound used)."""
+    rows = observation_mask(dem, margin)
+    t_data = dem.t[1:]
+    if t_data.size < 1 or np.any(t_data <= 0):
+        raise UserError("calibration needs snapshots after the start of shearing (t > 0)")
+    data = (dem.Q[1:][:, rows, :] / dem.Q0).reshape(t_data.size, -1)
+    def fit_at(hi):
+        s = scaled_time_grid(t_data, c_lo, hi, n_s)
+        tf = time.perf_counter()
+        Q, info = unit_solve(s)
+        forward_wall = time.perf_counter() - tf
+        obs = regrid(Q, setup.x, setup.z, dem.x, dem.z[rows]) / dem.Q0
+        model = ScaledSolution(s=s, F=obs.reshape(s.size, -1))
+        fit = fit_scalar(lambda C: model.at(C * t_data) - data, c_lo=c_lo, c_hi=hi, n_boot=n_boot,
+                         boot_points=UNIT_BOOTSTRAP_POINTS)
+        return fit, forward_wall, info
+
+    (fit, forward_wall, info), hi = upper_bound_retry(fit_at, c_hi, lambda o, hi: at_top(o[0].C, o[0].at_bound, hi))
+    return fit, forward_wall, info, hi
 
 
 # ---------------------------------------------------------------------------------------

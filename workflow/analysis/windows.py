@@ -16,7 +16,7 @@ import numpy as np
 
 from continuum.grid import nearest
 from workflow import layout
-from workflow.analysis.records import read_json
+from workflow.records import RunRecord
 from workflow.errors import UserError
 
 #: CG windows after the initial one that a calibration needs
@@ -41,9 +41,8 @@ def run_windows(run: Path, dem) -> Windows:
 
     from coarse_grain.smoothing import window_groups
 
-    rj = read_json(layout.run_json(run), "DEM run description")
-    times = rj.get("dump_times_since_shear_start")
-    if not (isinstance(times, list) and len(times) >= 2):
+    times = RunRecord.from_json(layout.run_json(run)).dump_times_since_shear_start
+    if not (times is not None and len(times) >= 2):
         raise UserError(f"{layout.run_json(run)}: field 'dump_times_since_shear_start' missing or shorter than 2")
     times = np.asarray(times, float)
     with h5py.File(layout.cg_file(run), "r") as f:

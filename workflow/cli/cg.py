@@ -8,14 +8,13 @@
 """
 from __future__ import annotations
 
-import json
 import os
 import sys
-from pathlib import Path
 
 from workflow.atomic import dumps
 from workflow.cli.args import output_file, pair
 from workflow.errors import UserError, user_errors
+from workflow.records import CompletionRecord, RunRecord
 
 
 def add_arguments(p) -> None:
@@ -77,23 +76,19 @@ def _run_defaults(args):
         if _glob.glob(layout.bridges_glob(run)):
             bridges = layout.bridges_glob(run)
     out = args.out or str(layout.cg_file(run))
-    try:
-        rj = json.loads(layout.run_json(run).read_text())
-    except (OSError, json.JSONDecodeError) as exc:
-        raise UserError(f"{layout.run_json(run)}: unreadable ({exc})") from None
-    dt = args.dt if args.dt is not None else rj.get("dt")
+    rj = RunRecord.from_json(layout.run_json(run))
+    dt = args.dt if args.dt is not None else rj.dt
     # the DEM runner records the bridge dump's columns; None: no liquid model, no bridge volumes
-    names = rj.get("bridges_columns", "absent")
-    if names is None and args.bridges is None:
+    names = rj.bridges_columns
+    if names is None and "bridges_columns" not in rj.absent and args.bridges is None:
         bridges = None
-    elif isinstance(names, list) and args.bridge_columns is None:
+    elif names is not None and args.bridge_columns is None:
         alias = {"id_i": "idi", "id_j": "idj", "bridge_volume": "vb"}
         keys = {alias.get(n, n): k + 1 for k, n in enumerate(names)}
         args.bridge_columns = ",".join(f"{k}={keys[k]}" for k in
                                        ("xi", "yi", "zi", "xj", "yj", "zj", "idi", "idj", "vb") if k in keys)
-    heights = [float(rj[k]) for k in ("H_bed", "H") if isinstance(rj.get(k), (int, float))]
-    d_p = rj.get("d_p")
-    ztop = max(heights) + 3.0 * float(d_p) if heights and isinstance(d_p, (int, float)) else None
+    heights = [float(h) for h in (rj.H_bed, rj.H) if h is not None]
+    ztop = max(heights) + 3.0 * float(rj.d_p) if heights and rj.d_p is not None else None
     args.run_record = (run, rj)
     return atoms, bridges, out, dt, ztop
 
@@ -106,12 +101,10 @@ def _check_against_run(args, atoms: list[str], bridges: list[str] | None, cfg, s
     from workflow import layout
     from workflow.dem.dump_check import check_run_dumps, expectation
 
-    from workflow.analysis.records import CompletionRecord
-
     run, rj = args.run_record
     complete = CompletionRecord.from_json(layout.dem_complete(run)) if layout.dem_complete(run).exists() else None
     check_run_dumps(rj, complete, atoms, bridges, str(layout.dumps_dir(run)))
-    mode = (rj.get("liquid") or {}).get("mode", "off")
+    mode = rj.liquid_mode
     if mode != "off":
         absent = [c for c in (cfg.film_column, cfg.share_column) if c not in setup.liquid_columns]
         if absent:

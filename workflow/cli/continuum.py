@@ -17,7 +17,6 @@ import math
 import sys
 import warnings
 
-import numpy as np
 
 from continuum.grid import nearest
 from continuum import profiles as pr

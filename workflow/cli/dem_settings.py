@@ -79,7 +79,7 @@ def read_scored_runs(path: Path) -> list[dict]:
     """The per-run scores (field 'runs') of the dem_settings.json ``path``; UserError naming the
     file and the entry when it is not one."""
     from workflow.analysis.dem_settings import SCHEMA
-    from workflow.analysis.records import read_json
+    from workflow.records import read_json
 
     where = f"--from {path}"
     doc = read_json(path, "DEM settings written by `wetshear dem-settings ... --out FILE`")

@@ -19,7 +19,7 @@ def add_arguments(p):
 
 def run(args) -> int:
     from workflow.analysis.ensemble import NAMES, aggregate, spread_text
-    from workflow.analysis.records import read_json
+    from workflow.records import CalibrationRecord
 
     try:
         seeds = [int(s) for s in args.seeds.split(",") if s.strip()]
@@ -42,7 +42,7 @@ def run(args) -> int:
         path = layout.calibration_file(layout.run_dir(name))
         if not path.is_file():
             raise UserError(f"{path}: missing; run `wetshear calibrate {name}` first")
-        cals[name] = read_json(path, f"calibration; run `wetshear calibrate {name}`")
+        cals[name] = CalibrationRecord.from_json(path).to_json()
     ens = aggregate(cals)
     out = layout.check_inside(layout.ensemble_file(args.scene).parent) / "ensemble.json"
     out.parent.mkdir(parents=True, exist_ok=True)

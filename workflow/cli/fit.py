@@ -14,6 +14,7 @@ from pathlib import Path
 from workflow.atomic import dumps
 from workflow.cli.args import add_convention, output_file
 from workflow.errors import UserError, user_errors
+from workflow.records import FitRecord
 
 
 def add_arguments(p) -> None:
@@ -62,8 +63,7 @@ def run(args) -> int:
         cg = read_fields(src)
         fit = fit_shear_band(cg, t_min=args.t_min, t_max=args.t_max, z0=z0,
                              bed_fraction=args.bed_fraction, deconvolve=args.deconvolve, z_min=args.z_min)
-    data = fit.to_json()
-    data["source"] = str(src)
+    data = FitRecord.of(fit, src).to_json()
     if gdot is not None and not fit.band.ok and len(fit.z) < 2:  # refused before any output is written
         raise UserError(f"--gdot: the W(z) fit failed ({fit.band.reason}) and fewer than 2 heights were "
                         "measured; no shear rate to write")

@@ -60,12 +60,12 @@ def open_run(arg: str, stack: contextlib.ExitStack) -> tuple[Path, str, Path]:
 def same_cell(target, other) -> None:
     """UserError unless ``other`` has ``target``'s particles, shear velocity and fill height (the
     cell width and periodic length may differ: a cheaper cell of the same material)."""
-    from workflow.analysis.records import read_json
+    from workflow.records import RunRecord
 
-    a, b = (read_json(layout.run_json(r), "DEM run description") for r in (target, other))
+    a, b = (RunRecord.from_json(layout.run_json(r)) for r in (target, other))
     for key, what in (("d_p", "particle diameter"), ("V", "shear velocity"), ("H", "fill height")):
-        va, vb = a.get(key), b.get(key)
-        if not (isinstance(va, (int, float)) and isinstance(vb, (int, float)) and math.isclose(va, vb, rel_tol=1e-6)):
+        va, vb = getattr(a, key), getattr(b, key)
+        if va is None or vb is None or not math.isclose(va, vb, rel_tol=1e-6):
             raise UserError(f"--calibrate-on: {other.name} has {what} {key} = {vb!r}, {target.name} {va!r}; "
                             "a forecast needs the same particles, shear velocity and fill height")
 

@@ -43,7 +43,7 @@ def parse_list(text: str, what: str) -> list[float]:
 
 def run(args) -> int:
     from workflow.analysis.forecast_trade import trade
-    from workflow.analysis.records import read_json
+    from workflow.records import RunRecord
     from workflow.cli.forecast import open_run, same_cell
     from workflow.locks import acquire
     from workflow.report.forecast_figure import fig_forecast
@@ -59,7 +59,7 @@ def run(args) -> int:
     with contextlib.ExitStack() as stack:
         def opened(arg):
             run_dir, name, out_run = open_run(arg, stack)
-            seed = read_json(layout.run_json(run_dir), "DEM run description").get("seed")
+            seed = RunRecord.from_json(layout.run_json(run_dir)).seed
             return run_dir, name, seed, out_run
         targets = [opened(a) for a in args.runs]
         names = [t[1] for t in targets]

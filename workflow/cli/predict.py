@@ -54,7 +54,7 @@ def _forecast_doc(arg: str) -> dict:
     """forecast.json of a RUN argument: the file itself, a reference directory holding one, or a
     run's forecast/forecast.json (a reference directory is checked against its export.json)."""
     from workflow import layout
-    from workflow.analysis.records import read_json
+    from workflow.records import read_json
 
     p = Path(arg)
     if p.is_file():
@@ -128,7 +128,7 @@ def run(args) -> int:
         raise UserError("give RUN or --study FILE")
     if path.is_dir():
         raise UserError(f"--study {path}: is a directory, not a study.json file")
-    from workflow.analysis.records import read_json
+    from workflow.records import read_json
     study = read_json(path, "speed-accuracy study; run `wetshear study RUN`")
     from workflow.analysis.study import QUANTITIES
     if args.quantity not in QUANTITIES and "dem_settings" in study:

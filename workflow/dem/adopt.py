@@ -32,6 +32,7 @@ from workflow.dem.deck import THERMO_COLUMNS, FilmsReader, plan_chunks, stage_bo
 from workflow.dem.export import DECK_NAME, RECORD_NAME, SCHEMA, _sha256, deck_paths
 from workflow.dem.scene import _LATE_DEFAULTS, Scene
 from workflow.errors import UserError
+from workflow.records import RunRecord
 
 LOG_NAME = "log.liggghts"
 _LOOP = re.compile(r"^Loop time of (\S+) on (\d+) procs for (\d+) steps")
@@ -146,14 +147,14 @@ def read_logs(logs: list[Path]) -> dict:
     return {"thermo": table, "films": films, "ranks": ranks.pop() if ranks else None, "loop_s": loop_s}
 
 
-def _check_dumps(folder: Path, record: dict) -> None:
+def _check_dumps(folder: Path, record: RunRecord) -> None:
     """settled.txt and every atom dump run.json lists (shear and burst) must be in ``folder``."""
     paths = deck_paths()
     if not (folder / paths["settled_file"]).is_file():
         raise UserError(f"{folder / paths['settled_file']}: missing: the deck has not run its settle stage")
-    want = [folder / paths["dumps_dir"] / f"atoms.{s}.txt" for s in record["dump_steps"]]
-    if record["burst"]:
-        want += [folder / paths["burst_dir"] / f"atoms.{s}.txt" for s in record["burst"]["dump_steps"]]
+    want = [folder / paths["dumps_dir"] / f"atoms.{s}.txt" for s in record.dump_steps]
+    if record.burst:
+        want += [folder / paths["burst_dir"] / f"atoms.{s}.txt" for s in record.burst["dump_steps"]]
     missing = [p for p in want if not p.is_file()]
     if missing:
         raise UserError(f"{missing[0]}: missing ({len(missing)} of the {len(want)} atom dumps of the run are)")
@@ -222,8 +223,7 @@ def adopt(folder: Path, name: str, *, logs: list[Path] | None = None, force: boo
             if got["films"] is None:
                 raise UserError(f"{', '.join(map(str, logs))}: hold no films row (films.liggghts)")
             runner._take_films(scene, state, got["films"])
-        record = runner.run_record(scene, run, state, chunks, bounds)
-        record["scene_file"] = rec.get("scene_file")
+        record = replace(runner.run_record(scene, run, state, chunks, bounds), scene_file=rec.get("scene_file"))
         for p in sorted(src_dumps.rglob("*.txt")):
             _link_or_copy(p, rp.dumps_dir(run) / p.relative_to(src_dumps), folder)
         _link_or_copy(folder / rec["glued_file"], rp.glued_file(run), folder)
@@ -240,12 +240,12 @@ def adopt(folder: Path, name: str, *, logs: list[Path] | None = None, force: boo
         ref = float(liquid[shear][0]) if scene.liquid_mode != "off" else None
         state.update(wall_time_s=got["loop_s"], ranks=got["ranks"], liquid_reference=ref,
                      max_liquid_drift=float(np.max(np.abs(liquid[shear] - ref)) / ref) if ref else 0.0)
-        write_json(rp.run_json(run), record)
-        done = runner.completion_record(scene, state, chunks, thermo)
-        done.update(machine=None, finished_utc=time.strftime("%Y-%m-%dT%H:%M:%SZ",
-                                                             time.gmtime(log_path.stat().st_mtime)),
-                    adopted={"from": str(folder.resolve()), "deck_sha256": rec["deck_sha256"],
-                             "wall_time_note": "sum of the deck's LIGGGHTS loop times",
-                             "finished_note": "the time the deck's log was last written"})
-        write_json(rp.dem_complete(run), done)
+        write_json(rp.run_json(run), record.to_json())
+        done = replace(runner.completion_record(scene, state, chunks, thermo),
+                       machine=None, finished_utc=time.strftime("%Y-%m-%dT%H:%M:%SZ",
+                                                                time.gmtime(log_path.stat().st_mtime)),
+                       adopted={"from": str(folder.resolve()), "deck_sha256": rec["deck_sha256"],
+                                "wall_time_note": "sum of the deck's LIGGGHTS loop times",
+                                "finished_note": "the time the deck's log was last written"})
+        write_json(rp.dem_complete(run), done.to_json())
     return run

@@ -19,6 +19,7 @@ from pathlib import Path
 from coarse_grain.fields import RunExpectation
 from workflow.dem.runner import LIQUID_TOLERANCE
 from workflow.errors import UserError
+from workflow.records import RunRecord
 
 _STEP = re.compile(r"\.(\d+)\.txt(?:\.gz)?$")
 #: the total-liquid tolerance of a snapshot: the runner's drift limit with a margin for the
@@ -58,17 +59,16 @@ def check_steps(paths: list[str], expected: list[int], *, complete: bool, what: 
                         "not only at its unfinished end")
 
 
-def check_run_dumps(rj: dict, complete, atoms: list[str], bridges: list[str] | None,
+def check_run_dumps(rj: RunRecord, complete, atoms: list[str], bridges: list[str] | None,
                     where: str) -> None:
-    """The shear-stage dumps of a run against run.json (see the module docstring); ``complete``
-    its records.CompletionRecord, None while it runs."""
-    steps = rj.get("dump_steps")
+    """The shear-stage dumps of a run against its run.json record ``rj`` (see the module
+    docstring); ``complete`` its records.CompletionRecord, None while it runs."""
+    steps = rj.dump_steps
     if not isinstance(steps, list) or not steps:
         raise UserError(f"{where}: run.json has no dump_steps to check the dumps against")
     check_steps(atoms, steps, complete=complete is not None, what="atoms", where=where)
-    wet = (rj.get("liquid") or {}).get("mode", "off") != "off"
-    if wet and bridges is None:
-        raise UserError(f"{where}: the run has liquid (mode {rj['liquid']['mode']}) but no bridges dumps")
+    if rj.liquid_mode != "off" and bridges is None:
+        raise UserError(f"{where}: the run has liquid (mode {rj.liquid_mode}) but no bridges dumps")
     if bridges:
         check_steps(bridges, steps, complete=complete is not None, what="bridges", where=where)
         a = {file_step(p) for p in atoms}
@@ -77,16 +77,12 @@ def check_run_dumps(rj: dict, complete, atoms: list[str], bridges: list[str] | N
             raise UserError(f"{where}: atoms and bridges dumps at different timesteps ({_steps_text(a ^ b)})")
 
 
-def expectation(rj: dict, complete, source: str) -> RunExpectation:
+def expectation(rj: RunRecord, complete, source: str) -> RunExpectation:
     """What every snapshot of the run must hold (atom count, total liquid); ``complete`` the run's
     records.CompletionRecord (None: an unfinished run)."""
     n_atoms = complete.atoms if complete is not None else None
     total = None
-    mode = (rj.get("liquid") or {}).get("mode", "off")
-    try:
-        if mode != "off" and rj.get("Q0") is not None:
-            total = float(rj["Q0"]) * float(rj["L"]) * float(rj["L_y"]) * float(rj["H_bed"])
-    except (KeyError, TypeError, ValueError):
-        total = None
+    if rj.liquid_mode != "off" and None not in (rj.Q0, rj.L, rj.L_y, rj.H_bed):
+        total = rj.Q0 * rj.L * rj.L_y * rj.H_bed
     return RunExpectation(n_atoms=n_atoms, liquid_total=total, liquid_rtol=LIQUID_RTOL, source=source,
                           complete=complete is not None)

@@ -20,7 +20,6 @@ last two checkpoints are kept, as by the runner.  The films are computed inside 
 from __future__ import annotations
 
 import hashlib
-import json
 from dataclasses import replace
 from pathlib import Path
 

@@ -37,6 +37,7 @@ from workflow.layout import dem_complete, dem_dir, dumps_dir, plugin_library, ru
 from workflow.dem import preflight
 from workflow.dem.ranks import RateWatch
 from workflow.dem.scene import Scene
+from workflow.records import CompletionRecord, RunRecord
 
 LIQUID_TOLERANCE = 1e-9
 
@@ -358,7 +359,7 @@ def _run_chunks(scene: Scene, run: Path, state: dict, ranks: int, tools, lock, o
     for chunk in chunks[first:]:
         if chunk.stage == "shear" and chunk.first_of_stage:
             _set_films(scene, run, state)
-            write_json(run_json(run), run_record(scene, run, state, chunks, bounds))
+            write_json(run_json(run), run_record(scene, run, state, chunks, bounds).to_json())
         restart_in = rp.chunk_restart(run, chunk.index - 1) if chunk.index else None
         text = render_chunk(scene, chunk, run=run.resolve(),
                             restart_in=restart_in.resolve() if restart_in else None,
@@ -371,7 +372,7 @@ def _run_chunks(scene: Scene, run: Path, state: dict, ranks: int, tools, lock, o
         cmd = mpirun_command(mpirun, liggghts, lib, ranks, inp.resolve())
         rows = run_chunk(scene, run, chunk, state, cmd, progress, pass_fds=(lock.fd,), watch=watch)
         if chunk.stage == "shear" and chunk.first_of_stage:   # now with the films LIGGGHTS set
-            write_json(run_json(run), run_record(scene, run, state, chunks, bounds))
+            write_json(run_json(run), run_record(scene, run, state, chunks, bounds).to_json())
         with atomic_path(rp.chunk_thermo(run, chunk.index)) as tmp:
             np.savetxt(tmp, np.array(rows), fmt="%.17g", header=" ".join(THERMO_COLUMNS))
         _record_checkpoint(run, state, chunk.index)
@@ -383,8 +384,8 @@ def _run_chunks(scene: Scene, run: Path, state: dict, ranks: int, tools, lock, o
             rp.chunk_restart(run, chunk.index - 2).unlink(missing_ok=True)
     progress.close()
     thermo = merge_thermo(run, len(chunks))
-    write_json(run_json(run), run_record(scene, run, state, chunks, bounds))
-    write_json(dem_complete(run), completion_record(scene, state, chunks, thermo))
+    write_json(run_json(run), run_record(scene, run, state, chunks, bounds).to_json())
+    write_json(dem_complete(run), completion_record(scene, state, chunks, thermo).to_json())
     print(f"dem {scene.name}: complete in {state['wall_time_s']:.1f} s on {ranks} rank(s); "
           f"outputs in {dem_dir(run)}", file=out, flush=True)
 
@@ -413,12 +414,12 @@ def merge_thermo(run: Path, n_chunks: int) -> np.ndarray:
     return table
 
 
-def run_record(scene: Scene, run: Path, state: dict, chunks: list[Chunk], bounds) -> dict:
+def run_record(scene: Scene, run: Path, state: dict, chunks: list[Chunk], bounds) -> RunRecord:
     """run.json: the SI values downstream needs (see docs/scenes.md)."""
     dt = scene.timestep_s
     s0, s1 = bounds["shear"]
     dump_steps = list(range(s0, s1 + 1, scene.dump_steps))
-    return {
+    return RunRecord(**{
         "scene": scene.name, "scene_file": scene.source, "units": "SI",
         "d_p": scene.diameter_m, "density": scene.density_kg_m3,
         "particle_mass": scene.mass_kg, "V": scene.shear_velocity_m_s,
@@ -458,7 +459,7 @@ def run_record(scene: Scene, run: Path, state: dict, chunks: list[Chunk], bounds
         "thermo_columns": THERMO_COLUMNS,
         "checkpoint_steps": scene.checkpoint_steps, "seed": scene.seed,
         "burst": _burst_record(scene, run, bounds),
-    }
+    })
 
 
 def _burst_record(scene: Scene, run: Path, bounds) -> dict | None:
@@ -474,11 +475,11 @@ def _burst_record(scene: Scene, run: Path, bounds) -> dict | None:
             "dir": str(rp.burst_dumps_dir(run).relative_to(run))}
 
 
-def completion_record(scene: Scene, state: dict, chunks: list[Chunk], thermo: np.ndarray) -> dict:
+def completion_record(scene: Scene, state: dict, chunks: list[Chunk], thermo: np.ndarray) -> CompletionRecord:
     atoms = int(thermo[-1, THERMO_COLUMNS.index("atoms")])
     steps = chunks[-1].step1
     wall = state["wall_time_s"]
-    return {
+    return CompletionRecord(**{
         "scene": scene.name, "wall_time_s": wall, "ranks": state["ranks"],
         "atoms": atoms, "n_free": state.get("n_free"), "steps": steps,
         "particle_steps_per_s": atoms * steps / wall if wall > 0 else None,
@@ -486,7 +487,7 @@ def completion_record(scene: Scene, state: dict, chunks: list[Chunk], thermo: np
         "liquid_drift_max_rel": state.get("max_liquid_drift"),
         "finished_utc": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
         "seed": scene.seed, "machine": machine_record(), "code": state.get("code"),
-    }
+    })
 
 
 def machine_record() -> dict:

@@ -22,7 +22,7 @@ import time
 from pathlib import Path
 
 from workflow import layout
-from workflow.analysis.records import read_json
+from workflow.records import BY_FILE, read_json
 from workflow.atomic import dumps, sha256_file
 from workflow.errors import UserError
 from workflow.reference import provenance
@@ -109,7 +109,7 @@ def export_run(run: Path, dest: Path, *, limit_bytes: int = LIMIT_BYTES, force: 
     if dest.resolve().is_relative_to(run.resolve()):
         raise UserError(f"{dest}: inside the run {run}; export somewhere else")
     port = portable_paths(run)
-    records = {name: read_json(p, name) for name, p in src.items() if name.endswith(".json")}
+    records = {name: BY_FILE[name].from_json(p).to_json() for name, p in src.items() if name.endswith(".json")}
     optional = {name: read_json(p, name) for name, p in layout.reference_optional_files(run).items() if p.exists()}
     dest.parent.mkdir(parents=True, exist_ok=True)
     tmp = Path(tempfile.mkdtemp(prefix=f".{dest.name}.", dir=dest.parent))

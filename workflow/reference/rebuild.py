@@ -11,13 +11,13 @@ the paper" section whenever the shipped metrics have one.
 """
 from __future__ import annotations
 
-import json
 import tempfile
 import time
 from pathlib import Path
 
 from workflow import layout
 from workflow.atomic import write_json
+from workflow.records import MetricsRecord
 from workflow.reference.rederive import stage_reference
 
 
@@ -54,7 +54,7 @@ def rebuild_report(ref: Path, out_run: Path, *, study: bool = True, variants: bo
         t0 = time.perf_counter()
         rdir = layout.report_dir(out_run)
         shipped = ref / "metrics.json"
-        paper = True if shipped.exists() and "paper_comparison" in json.loads(shipped.read_text()) else None
+        paper = True if shipped.exists() and MetricsRecord.from_json(shipped).paper_comparison is not None else None
         index = build_report(run, out_dir=rdir, paper=paper)
         walls["report"] = time.perf_counter() - t0
     walls["total"] = time.perf_counter() - t_all

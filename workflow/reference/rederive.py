@@ -14,7 +14,7 @@ import shutil
 from pathlib import Path
 
 from workflow import layout
-from workflow.analysis.records import CalibrationRecord
+from workflow.records import CalibrationRecord, FitRecord
 from workflow.errors import UserError
 
 #: compared number -> relative tolerance (the report shows W_top, H, alpha, C* with 4
@@ -70,8 +70,8 @@ def rederive_fit(run: Path, fit_ref: dict) -> dict:
     from workflow.atomic import write_json
 
     cg = read_fields(layout.cg_file(run))
-    fit = fit_shear_band(cg, **fit_settings(fit_ref)).to_json()
-    fit["source"] = str(layout.cg_file(run))
+    settings = fit_settings(FitRecord.from_dict(fit_ref, "the reference fit.json"))
+    fit = FitRecord.of(fit_shear_band(cg, **settings), layout.cg_file(run)).to_json()
     write_json(layout.fit_file(run), fit)
     return fit
 

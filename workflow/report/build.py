@@ -17,9 +17,10 @@ from workflow import layout
 from continuum.grid import regrid
 from workflow.analysis.compare import compare_fields
 from workflow.analysis.continuum_runs import load_calibration, read_calibrated
-from workflow.analysis.inputs import load, read_json
+from workflow.analysis.inputs import load
 from workflow.atomic import dumps
 from workflow.errors import UserError
+from workflow.records import CompletionRecord, MetricsRecord, read_json
 from workflow.report import figures as F
 from workflow.report.html import render_html
 from workflow.report.metrics import build_metrics
@@ -90,7 +91,8 @@ def build_report(run: Path, *, out_dir: Path | None = None, paper: bool | None =
     figs = _figures(rdir, dem, cal, cmp, Qc_dem, cont, study, variants)
     from workflow.report.paper_section import paper_section, wanted
     cj = layout.dem_complete(run)
-    extra = (paper_section(dem, load_calibration(run), rdir, read_json(cj, "DEM run summary") if cj.exists() else None)
+    complete = CompletionRecord.from_json(cj) if cj.exists() else None
+    extra = (paper_section(dem, load_calibration(run), rdir, complete)
              if wanted(dem, paper) else None)
     figs += extra.figs if extra else []
     from workflow.analysis.ensemble import load_ensemble
@@ -109,8 +111,7 @@ def build_report(run: Path, *, out_dir: Path | None = None, paper: bool | None =
     metrics = build_metrics(run, dem, cal, cmp, cont, times, study, variants)
     metrics["C_liq_estimators"] = cliq.metrics
     from workflow.report.lead import lead                      # what the run shows, in words
-    head = lead(metrics, cmp, study, load_ensemble(layout.runs_root(), run.name),
-                read_json(cj, "DEM run summary") if cj.exists() else None,
+    head = lead(metrics, cmp, study, load_ensemble(layout.runs_root(), run.name), complete,
                 forecast=fc.metrics["recommendation"] if fc else None)
     metrics["headline"] = head.headline
     if extra:
@@ -119,6 +120,7 @@ def build_report(run: Path, *, out_dir: Path | None = None, paper: bool | None =
         metrics["forecast"] = fc.metrics
         # the C_liq to use for prediction, beside the run's own whole-run fit ("C_liq")
         metrics["C_liq_prediction"] = fc.metrics["recommendation"]
+    metrics = MetricsRecord.from_dict(metrics, rdir / layout.METRICS_NAME).to_json()   # checked by its record
     with report_file(rdir / layout.METRICS_NAME) as tmp:
         tmp.write_text(dumps(metrics, indent=2) + "\n")  # NaN/inf -> null
     page = render_html(run, metrics, cal, study, variants, figs,

@@ -76,7 +76,7 @@ def xc_vs_C_t72(dem, t_shear_s: float = 200.0, Cs=None) -> dict:
     paper_comparison) against C* (paper convention) at 0.45 H and 0.675 H: the full model (3.1),
     fast scheme, 60 x 24 cells, this run's W(z), uniform Q0, threshold Q0 (docs/model.md eq. (4.1)).  One
     solve at C = 1 on the scaled times C t (Q(t; C) = Q(C t; 1), only C gdot enters)."""
-    from workflow.analysis.calibrate import build_setup, solve_setup
+    from workflow.analysis.continuum_setup import build_setup, solve_setup
     from workflow.analysis.compare import default_heights, features, height_key, nearest_rows
 
     Cs = np.geomspace(1e-3, 10.0, 13) if Cs is None else np.asarray(Cs, float)

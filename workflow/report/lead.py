@@ -12,6 +12,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
+from workflow.records import CompletionRecord
 from workflow.report.numbers import num, numbers_in, pct, pm
 
 TOLERANCE = 0.05        # the study's tier: within 5 % of the finest continuum model in x_c
@@ -49,7 +50,7 @@ def cheapest_tier(study: dict | None) -> dict | None:
     return {"tier": d["tier"], "wall_s": d["wall_s"], "error": d.get("error")} if d.get("tier") else None
 
 
-def lead(m: dict, cmp: dict, study: dict | None, ensemble: dict | None, complete: dict | None,
+def lead(m: dict, cmp: dict, study: dict | None, ensemble: dict | None, complete: CompletionRecord | None,
          forecast: dict | None = None) -> Lead:
     """The lead paragraph (HTML) and its numbers, from metrics.json ``m``, compare_fields ``cmp``,
     the study, the seed ensemble (or None), dem/complete.json (or None) and the forecast trade's
@@ -117,12 +118,12 @@ def lead(m: dict, cmp: dict, study: dict | None, ensemble: dict | None, complete
                      "\"How much DEM is enough\").")
         hl["C_liq_forecast"] = forecast
     walls = m.get("stage_wall_s") or {}
-    dem_s = (complete or {}).get("wall_time_s", walls.get("dem"))
+    dem_s = complete.wall_time_s if complete else walls.get("dem")
     cont_s = walls.get("continuum")
     cost = []
     if _finite(dem_s):
-        ranks = (complete or {}).get("ranks")
-        rate = (complete or {}).get("particle_steps_per_s")
+        ranks = complete.ranks if complete else None
+        rate = complete.particle_steps_per_s if complete else None
         cost.append(f"the DEM took <b>{num(dem_s, 's')}</b>"
                     + (f" on {num(ranks)} rank{'s' if ranks != 1 else ''}" if _finite(ranks) else "")
                     + (f" ({num(rate)} particle-steps/s)" if _finite(rate) else ""))

@@ -14,7 +14,7 @@ import numpy as np
 from workflow import layout
 from workflow.atomic import json_safe
 from workflow.analysis.compare import height_key
-from workflow.analysis.inputs import read_json
+from workflow.records import CompletionRecord
 from workflow.report.timings import StageTimes
 
 
@@ -23,8 +23,8 @@ def liquid_drift(run: Path) -> float | None:
     c = layout.dem_complete(run)
     if not c.exists():
         return None
-    v = read_json(c, "DEM run summary").get("liquid_drift_max_rel")
-    return float(v) if isinstance(v, (int, float)) and not isinstance(v, bool) else None
+    v = CompletionRecord.from_json(c).liquid_drift_max_rel
+    return None if v is None else float(v)
 
 
 def peclet_at_peaks(cont: dict) -> dict:

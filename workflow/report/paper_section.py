@@ -15,6 +15,7 @@ from pathlib import Path
 import numpy as np
 
 from workflow.analysis import paper_comparison as pc
+from workflow.records import CompletionRecord
 from workflow.report.figures import save_figure
 from workflow.report.numbers import num, numbers_in
 
@@ -177,7 +178,7 @@ def section_html(m: dict) -> str:
     return "\n".join(parts)
 
 
-def paper_section(dem, cal, rdir: Path, complete: dict | None) -> Section:
+def paper_section(dem, cal, rdir: Path, complete: CompletionRecord | None) -> Section:
     """Compute the comparison, write its figures into ``rdir`` and return the Section."""
     from workflow.atomic import json_safe
 

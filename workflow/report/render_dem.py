@@ -20,7 +20,6 @@ All lengths and velocities are the dump's (SI: m, m/s).
 """
 from __future__ import annotations
 
-import json
 import math
 import os
 import time
@@ -32,6 +31,7 @@ import numpy as np
 from workflow import layout
 from workflow.atomic import atomic_path
 from workflow.errors import UserError, user_errors
+from workflow.records import RunRecord
 
 HIDE_ENV = "WETSHEAR_NO_OVITO"       # set (non-empty) to behave as if OVITO were not installed
 INSTALL_HINT = ("OVITO's Python module is not installed: run `make viz` "
@@ -87,21 +87,16 @@ class Dump:
     bridges: Path | None      # None when the run has no bridges dump at this step
 
 
-def run_info(run: Path) -> dict:
-    p = layout.run_json(run)
-    if not p.exists():
-        raise UserError(f"{p}: missing (not a DEM run directory; run `wetshear dem run SCENE`)")
-    try:
-        return json.loads(p.read_text())
-    except ValueError as exc:
-        raise UserError(f"{p}: not valid JSON ({exc})") from None
+def run_info(run: Path) -> RunRecord:
+    """The run.json record of ``run``."""
+    return RunRecord.from_json(layout.run_json(run))
 
 
-def main_dumps(run: Path, info: dict | None = None) -> list[Dump]:
+def main_dumps(run: Path, info: RunRecord | None = None) -> list[Dump]:
     """The main (not burst) dumps of ``run`` from the shear start on that exist on disk, in order."""
     info = info or run_info(run)
-    steps = info.get("dump_steps")
-    times = info.get("dump_times_since_shear_start")
+    steps = info.dump_steps
+    times = info.dump_times_since_shear_start
     if not steps or not times or len(steps) != len(times):
         raise UserError(f"{layout.run_json(run)}: field 'dump_steps'/'dump_times_since_shear_start' "
                         f"missing or of different lengths")
@@ -176,18 +171,18 @@ def bridge_width(volume_m3: np.ndarray) -> np.ndarray:
 
 # ---- the OVITO scene ------------------------------------------------------------------------
 
-def _colours(info: dict):
+def _colours(info: RunRecord):
     """(v_y Normalize in mm/s, v_y colormap, V_b Normalize in nL, V_b colormap)."""
     import matplotlib
     from matplotlib.colors import Normalize
 
-    half = 500.0 * float(info["V"])                         # V/2 in mm/s
-    vmax_nl = float(info.get("liquid", {}).get("max_bridge_volume") or 0.0) / NL
+    half = 500.0 * float(info.require("V"))                            # V/2 in mm/s
+    vmax_nl = float((info.liquid or {}).get("max_bridge_volume") or 0.0) / NL
     return (Normalize(-half, half), matplotlib.colormaps[VY_CMAP],
             Normalize(0.0, vmax_nl if vmax_nl > 0 else 1.0), matplotlib.colormaps[VB_CMAP])
 
 
-def _pipeline(dumps: list[Dump], info: dict):
+def _pipeline(dumps: list[Dump], info: RunRecord):
     """OVITO pipeline over the atoms dumps (one animation frame each) that adds the wet bridges
     as bonds and sets the particle and bond colours of the module docstring."""
     from ovito.io import import_file
@@ -262,7 +257,7 @@ def _render_rgb(vp, frame: int, size, ao: bool = False) -> np.ndarray:
     return rgb[max(rows[0] - pad, 0):rows[-1] + pad + 1, max(cols[0] - pad, 0):cols[-1] + pad + 1]
 
 
-def _compose(rgb: np.ndarray, info: dict, dump: Dump, n_bridges: int, title: str | None = None,
+def _compose(rgb: np.ndarray, info: RunRecord, dump: Dump, n_bridges: int, title: str | None = None,
              dpi: int = COMPOSE_DPI) -> np.ndarray:
     """The rendering with a title and the two colour bars with units, as an (h, w, 3) uint8 image."""
     import matplotlib
@@ -277,7 +272,7 @@ def _compose(rgb: np.ndarray, info: dict, dump: Dump, n_bridges: int, title: str
     ax = fig.add_axes([0.0, 1.25 / H, 1.0, img_h / H])
     ax.imshow(rgb, interpolation="antialiased")          # aspect kept: white bands fill the rest
     ax.set_axis_off()
-    head = title or f"{info.get('scene', '')}: t = {dump.t_s:.1f} s of shear (step {dump.step})"
+    head = title or f"{info.scene or ''}: t = {dump.t_s:.1f} s of shear (step {dump.step})"
     fig.text(0.5, 1 - 0.08 / H, f"{head}, {n_bridges} wet bridges", ha="center", va="top", fontsize=11)
     for x0, norm, cmap, label in (
             (0.06, vy_norm, vy_cmap, r"free particles: $v_y$ (mm/s)"),

@@ -15,7 +15,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from workflow import layout
-from workflow.analysis.inputs import read_json
+from workflow.records import CompletionRecord
 
 #: the pipeline's stages in order (docs/workflow.md); each has a `wetshear` command of the same name
 STAGES = ("dem", "cg", "fit", "calibrate", "continuum", "study", "variants", "report")
@@ -66,9 +66,7 @@ def stage_walls(run: Path, cal: dict, cont: dict, study: dict | None) -> StageTi
     out = times.walls
     c = layout.dem_complete(run)
     if "dem" not in out and c.exists():
-        w = read_json(c, "DEM run summary").get("wall_time_s")
-        if w is not None:
-            out["dem"] = float(w)
+        out["dem"] = float(CompletionRecord.from_json(c).wall_time_s)
     out.setdefault("calibrate", float(cal.get("wall_s", float("nan"))))
     out.setdefault("continuum", float(sum(cont["attrs"]["wall_s"].values())))
     if study is not None:

@@ -20,7 +20,7 @@ import numpy as np
 
 from workflow import layout
 from workflow.analysis.estimators import NAMES
-from workflow.analysis.records import read_json
+from workflow.records import CalibrationRecord, FitRecord, RunRecord
 
 #: the heights (d_p above the plate) of the paper's W(z) comparison (docs/model.md §5)
 W_HEIGHTS_DP = (3.6, 5.4)
@@ -35,11 +35,10 @@ SCORES = ("W_top", "alpha", "W_z3.6", "W_z5.4", "C_liq_field", "C_liq_field_earl
 C_SCORES = tuple(k for k in SCORES if k.startswith("C_liq"))
 
 
-def w_at_heights(fit: dict, d_p: float) -> dict[str, float]:
+def w_at_heights(fit: FitRecord, d_p: float) -> dict[str, float]:
     """W(z)/d_p of the erf fits at W_HEIGHTS_DP (linear between the fitted rows; NaN outside)."""
-    z = np.asarray(fit.get("z") or [], float)
-    W = np.asarray(fit.get("W") or [], float)
-    z0 = float(fit.get("z0") or 0.0)
+    W, z = fit.heights()
+    z0 = fit.origin
     ok = np.isfinite(z) & np.isfinite(W)
     out = {}
     for h in W_HEIGHTS_DP:
@@ -49,13 +48,13 @@ def w_at_heights(fit: dict, d_p: float) -> dict[str, float]:
     return out
 
 
-def early_until(run: Path, rj: dict) -> float:
+def early_until(run: Path, rj: RunRecord) -> float:
     """The early window's length, s of shear: the first quarter, or the first MIN_WINDOWS CG
     windows where a quarter holds fewer (a short run or long windows; the length used is recorded)."""
     from workflow.analysis.inputs import load
     from workflow.analysis.windows import MIN_WINDOWS, run_windows
 
-    quarter = EARLY_FRACTION * float(rj["dump_times_since_shear_start"][-1])
+    quarter = EARLY_FRACTION * float(rj.require("dump_times_since_shear_start")[-1])
     win = run_windows(run, load(run))
     if win.end_s.size <= MIN_WINDOWS:
         return quarter
@@ -73,11 +72,11 @@ def run_scores(run: Path) -> dict:
 
     run = Path(run)
     base = score_run(run)
-    rj = read_json(layout.run_json(run), "DEM run description")
-    cal = read_json(layout.calibration_file(run), "calibration")
-    fit = read_json(layout.fit_file(run), "W(z) fit")
-    d_p = float(rj["d_p"])
-    mig = cal.get("migration") or {}
+    rj = RunRecord.from_json(layout.run_json(run))
+    cal = CalibrationRecord.from_json(layout.calibration_file(run))
+    fit = FitRecord.from_json(layout.fit_file(run))
+    d_p = float(rj.require("d_p"))
+    mig = cal.migration
     out = {"run": run.name, "seed": base["seed"], "W_top": base.get("W_top"), "alpha": base.get("alpha"),
            **w_at_heights(fit, d_p), "drain_late": base.get("drain_late"),
            "band_solid_fraction_change": mig.get("solid_fraction_change"),
@@ -85,20 +84,20 @@ def run_scores(run: Path) -> dict:
            "bridge_volume_dp3": base.get("bridge_volume_dp3"),
            "wet_contacts_per_particle": base.get("wet_contacts_per_particle"),
            "direction": mig.get("direction"), "saturation_direction": mig.get("saturation_direction"),
-           "C_liq_resolved": cal.get("C_liq_resolved"),
+           "C_liq_resolved": cal.C_liq_resolved,
            "band_fit_ok": base.get("band_fit_ok"), "unresolved": {}}
-    ests = cal.get("estimators") or {}
+    ests = cal.estimators
     for name in ESTIMATORS:
         est = ests.get(name) or {}
         c = est.get("C_liq")
         at_bound = bool((est.get("fit") or {}).get("at_bound"))
         key = f"C_liq_{name}"
-        if _resolved(c, at_bound) and (name != "field" or cal.get("C_liq_resolved") is not False):
+        if _resolved(c, at_bound) and (name != "field" or cal.C_liq_resolved is not False):
             out[key] = float(c)
         else:
             out[key] = None
             out["unresolved"][key] = (f"C_liq* = {c}" + (" at the search bound" if at_bound else "")
-                                      + (f"; {cal.get('C_liq_note')}" if cal.get("C_liq_note") else ""))
+                                      + (f"; {cal.C_liq_note}" if cal.C_liq_note else ""))
     early = calibrate_until(run, early_until(run, rj), estimator="field", n_boot=0)
     out["C_liq_field_early"] = early.C_liq if early.resolved else None
     out["early_until_s"] = early.T_s

@@ -9,7 +9,7 @@ fit redone with W(z) scaled by 1.1 and 0.9 (the continuum's gdot follows W).
 """
 from __future__ import annotations
 
-from workflow.analysis.calibrate import observation_mask
+from workflow.analysis.continuum_setup import observation_mask
 from workflow.analysis.estimators.fitting import fit_scalar, near
 from workflow.analysis.estimators.result import EstimatorResult, relative_change
 

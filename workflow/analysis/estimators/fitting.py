@@ -8,7 +8,8 @@ the scan's three best points).  Uncertainty = the larger of (a) the Gauss-Newton
 sqrt(s^2 / J^T J), J = dr/dC, s^2 the residual variance (smooth objectives only) and (b) the
 standard deviation of the estimates over ``n_boot`` bootstrap resamples of the snapshots
 (each refitted on a fine grid, parabola-refined), which also covers noise correlated inside
-one snapshot.  The same scheme as workflow.analysis.calibrate.fit_c_liq, for any residual.
+one snapshot.  The one fit engine of every C_liq in the project: the estimators' (and so the
+calibration's) and the variants' (workflow.analysis.variants.fit_unit_solver).
 """
 from __future__ import annotations
 
@@ -17,7 +18,7 @@ from collections.abc import Callable
 
 import numpy as np
 
-from workflow.analysis.records import FitResult
+from workflow.records import FitResult
 
 #: log-spaced values of the first scan over [c_lo, c_hi]
 SCAN_POINTS = 241
@@ -28,6 +29,8 @@ BOUND_FACTOR = 1.02
 #: the bootstrap's fine grid: C / span .. C * span in this many log-spaced values (smooth objectives)
 BOOTSTRAP_SPAN = 3.0
 BOOTSTRAP_POINTS = 161
+#: the Gauss-Newton error's central difference dr/dC takes steps of this fraction of C
+JACOBIAN_STEP = 1e-4
 #: a fit at the top of its range is retried with the range widened by this factor, at most this
 #: many times in all (upper_bound_retry)
 WIDEN_FACTOR = 10.0
@@ -74,7 +77,8 @@ def _parabola(obj: np.ndarray, lgrid: np.ndarray, k: np.ndarray) -> np.ndarray:
 
 
 def fit_scalar(residual: Callable, *, c_lo: float, c_hi: float, n_grid: int = SCAN_POINTS, n_boot: int = 200,
-               smooth: bool = True, seed: int = 0, boot_span: float = BOOTSTRAP_SPAN) -> FitResult:
+               smooth: bool = True, seed: int = 0, boot_span: float = BOOTSTRAP_SPAN,
+               boot_points: int = BOOTSTRAP_POINTS) -> FitResult:
     """Least-squares C of ``residual`` (see the module docstring)."""
     from scipy.optimize import minimize_scalar
 
@@ -97,7 +101,7 @@ def fit_scalar(residual: Callable, *, c_lo: float, c_hi: float, n_grid: int = SC
     n = r0.size
     err_j = float("nan")
     if smooth:
-        h = 1e-4 * C
+        h = JACOBIAN_STEP * C
         J = ((residual(C + h) - residual(C - h)) / (2 * h)).ravel()
         s2 = float(r0 @ r0) / max(n - 1, 1)
         jj = float(J @ J)
@@ -105,7 +109,7 @@ def fit_scalar(residual: Callable, *, c_lo: float, c_hi: float, n_grid: int = SC
     err_b = float("nan")
     if nt >= 3 and n_boot > 0:
         if smooth:          # a fine grid around C (the objective is smooth and well-behaved)
-            fine = C * np.geomspace(1 / boot_span, boot_span, BOOTSTRAP_POINTS)
+            fine = C * np.geomspace(1 / boot_span, boot_span, boot_points)
             fine = fine[(fine >= c_lo) & (fine <= c_hi)]
             Sf = sse_table(residual, fine)
         else:               # the whole scan: an ill-conditioned objective may jump far

@@ -36,6 +36,7 @@ from coarse_grain.smoothing import fold_matrix
 from workflow import layout
 from workflow.analysis.estimators.result import EstimatorResult, Unavailable, relative_change
 from workflow.errors import UserError
+from workflow.records import RunRecord
 
 SCALES = (1.1, 0.9)
 
@@ -73,8 +74,8 @@ def cg_shear_rate(dem):
     return sc.length_to_nd(np.asarray(raw["z_m"], float)), sc.length_to_nd(xh), g
 
 
-def free_types(run_json: dict) -> tuple[int, ...]:
-    types = (run_json.get("geometry") or {}).get("types") or {}
+def free_types(run_json: RunRecord) -> tuple[int, ...]:
+    types = (run_json.geometry or {}).get("types") or {}
     free = tuple(int(k) for k, v in types.items() if str(v).startswith("free"))
     return free or (1,)
 
@@ -83,20 +84,20 @@ def estimate(ctx) -> EstimatorResult:
     from scipy.interpolate import RegularGridInterpolator
 
     dem, setup = ctx.dem, ctx.setup
-    atoms, bridges = burst_paths(ctx.run_dir)
     rj = ctx.run_json
+    if rj is None:
+        raise Unavailable("needs the run folder (its run.json and burst dumps)")
+    atoms, bridges = burst_paths(ctx.run_dir)
     # the burst dumps are the run's: every timestep run.json's burst lists, no other (a missing
     # or stray snapshot changes the hop rate; workflow/dem/dump_check.py)
-    burst = rj.get("burst") or {}
+    burst = rj.burst or {}
     if isinstance(burst.get("dump_steps"), list):
         from workflow.dem.dump_check import check_steps
         where = str(layout.burst_dumps_dir(ctx.run_dir))
         check_steps(atoms, burst["dump_steps"], complete=True, what="burst atoms", where=where)
         check_steps(bridges, burst["dump_steps"], complete=True, what="burst bridges", where=where)
-    dt = rj.get("dt")
-    if not isinstance(dt, (int, float)) or not dt > 0:
-        raise UserError(f"{layout.run_json(ctx.run_dir)}: field 'dt' must be a positive number, got {dt!r}")
-    names = rj.get("bridges_columns")
+    dt = rj.require("dt")                   # > 0: checked by the record
+    names = rj.bridges_columns
     from coarse_grain.bridges import BridgeColumns
     cols = None
     if isinstance(names, list):

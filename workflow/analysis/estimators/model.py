@@ -21,7 +21,7 @@ old comparison) the prediction is the continuum field bilinearly regridded on th
 at the window centre times.
 
 Q(t; C) = Q(C t; 1) for the time-independent gdot, so one solve at C = 1 on a grid of scaled
-times s serves every C (linear interpolation in s, workflow.analysis.calibrate.ScaledSolution);
+times s serves every C (linear interpolation in s, workflow.analysis.continuum_setup.ScaledSolution);
 the kernel and the fold are linear and are applied once to that unit solution.
 """
 from __future__ import annotations
@@ -34,9 +34,11 @@ import numpy as np
 
 from coarse_grain.smoothing import Axis, apply, axis_matrix, half_cell_x_matrix, window_groups
 from continuum.grid import bulk_rows, interp_matrix, nearest
-from workflow.analysis.calibrate import ScaledSolution, scaled_time_grid, solve_setup
+from workflow.analysis.continuum_setup import ScaledSolution, scaled_time_grid, solve_setup
 from workflow.analysis.estimators.result import C_RANGE_DEFAULT
+from workflow import layout
 from workflow.errors import UserError
+from workflow.records import RunRecord
 
 
 
@@ -80,7 +82,7 @@ def read_kernel(dem) -> CGKernel | None:
         raise UserError(f"{path}: unreadable kernel attributes ({exc})") from None
 
 
-def window_subtimes(dem, run_json: dict, kernel: CGKernel | None) -> tuple[list[np.ndarray], str]:
+def window_subtimes(dem, run_json: RunRecord | None, kernel: CGKernel | None) -> tuple[list[np.ndarray], str]:
     """Times since the start of shearing (non-dimensional, >= 0) of the dumps in each kept CG
     window of ``dem`` (window 0 = the initial state), and how they were found.
 
@@ -90,9 +92,9 @@ def window_subtimes(dem, run_json: dict, kernel: CGKernel | None) -> tuple[list[
     import h5py
 
     fallback = [np.array([t]) for t in dem.t], "window centre times (no dump list to average over)"
-    steps = run_json.get("dump_steps")
-    dt = run_json.get("dt")
-    if kernel is None or not isinstance(steps, list) or not steps or not isinstance(dt, (int, float)):
+    steps = run_json.dump_steps if run_json is not None else None
+    dt = run_json.dt if run_json is not None else None
+    if kernel is None or not steps or dt is None:
         return fallback
     with h5py.File(dem.paths["cg"], "r") as f:
         centre = f["step"][()] if "step" in f else None
@@ -198,7 +200,7 @@ class Context:
     kernel: CGKernel | None
     subtimes: list
     subtimes_note: str
-    run_json: dict
+    run_json: RunRecord | None      # None: fields given without their run folder
     c_lo: float = C_RANGE_DEFAULT[0]
     c_hi: float = 1e2
     n_s: int = 320
@@ -264,13 +266,9 @@ def build_context(dem, run_dir, setup, *, smooth: bool = True, c_lo: float = C_R
     regridded, i.e. coarse-grained twice once the prediction is smoothed)."""
     if smooth_initial not in ("level", "dem"):
         raise UserError(f"smooth_initial must be 'level' or 'dem', got {smooth_initial!r}")
-    from workflow import layout
-
-    from workflow.analysis.records import read_json
-
     # a run's own run.json, read or refused (never silently empty: the window subtimes come from it);
     # without a run folder (fields given directly) the windows are taken at their centres
-    rj = read_json(layout.run_json(run_dir), "DEM run description") if run_dir is not None else {}
+    rj = RunRecord.from_json(layout.run_json(run_dir)) if run_dir is not None else None
     kernel = read_kernel(dem)
     note = ""
     if smooth and kernel is None:
