@@ -8,7 +8,7 @@
 RUNS_ROOT   ?= $(or $(WETSHEAR_RUNS),runs)
 # every command of the recipes takes its runs root from WETSHEAR_RUNS (workflow/layout.py runs_root):
 # make's RUNS_ROOT is that root, or `make validate RUNS_ROOT=x` would run the DEM into runs/ and the rest into x
-export WETSHEAR_RUNS := $(RUNS_ROOT)
+export WETSHEAR_RUNS := $(abspath $(RUNS_ROOT))
 comma       := ,
 # The make variables that reach shell recipes are checked here, once, on their unexpanded text
 # and with make's own text functions (no shell sees them first): scene names against the CLI's

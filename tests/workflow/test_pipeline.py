@@ -243,3 +243,13 @@ def test_make_refuses_unsafe_variables_before_any_shell(tmp_path, var):
     assert r.returncode == 2, r.stdout[-500:] + r.stderr[-500:]
     assert len(r.stderr.strip().splitlines()) == 1 and "***" in r.stderr, r.stderr
     assert not flag.exists()
+
+
+def test_every_recipe_runs_in_makes_runs_root(tmp_path):
+    """`make ... RUNS_ROOT=x` is the runs root of every command a recipe runs (WETSHEAR_RUNS,
+    workflow/layout.py): the DEM stage, which names its run by scene, wrote into runs/ before."""
+    show = ["--eval", 'show-runs: ; @echo "$$WETSHEAR_RUNS"', "show-runs"]
+    given = make([*show, f"RUNS_ROOT={tmp_path / 'mine'}"], tmp_path / "env")
+    assert given.stdout.strip() == str(tmp_path / "mine"), given.stderr
+    from_env = make(show, tmp_path / "env")                  # no RUNS_ROOT: $WETSHEAR_RUNS itself
+    assert from_env.stdout.strip() == str(tmp_path / "env"), from_env.stderr
