@@ -42,6 +42,7 @@ STUDY_FLAGS ?=
 # "How much DEM is enough"): paper72's first 20 s forecast x_c better than its whole run on both seeds
 # and cross-seed (validation/paper72/forecast.json); on the demo cell the two forecast alike.
 CAL_FLAGS_paper72 := --calibrate-until 20
+CAL_FLAGS_paper72_poly := --calibrate-until 20     # paper72's analysis, for the comparison of the two beds
 CAL_FLAGS   ?= $(CAL_FLAGS_$(SCENE))
 CG_FLAGS    ?=
 
