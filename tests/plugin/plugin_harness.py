@@ -136,7 +136,13 @@ class Result:
         return {k: np.array(v) for k, v in data.items()}
 
 
-def run(script: str, workdir: Path, np_: int = 1, timeout: float = 60.0, files: dict | None = None) -> Result:
+#: a run killed after this many seconds has hung: a guard, not a speed test (4 ranks oversubscribed
+#: on 2 busy cores took 22 s per 1000 steps of the stirred scene, 2026-12-22, and a 120 s limit
+#: killed a healthy run)
+HANG_S = 900.0
+
+
+def run(script: str, workdir: Path, np_: int = 1, timeout: float = HANG_S, files: dict | None = None) -> Result:
     """Run `script` with the plugin on `np_` ranks in `workdir`; never raises on failure."""
     assert PLUGIN.exists(), f"{PLUGIN} missing: run `make plugin`"
     workdir.mkdir(parents=True, exist_ok=True)

@@ -34,7 +34,7 @@ def run_stirred(np_, tmp_path_factory):
     if np_ in _CACHE:
         return _CACHE[np_]
     wd = tmp_path_factory.mktemp(f"stirred_np{np_}")
-    res = H.run(script(), wd, np_=np_, timeout=120)
+    res = H.run(script(), wd, np_=np_)
     assert res.returncode == 0, res.output[-3000:]
     atoms = H.read_dump_custom(wd / "atoms.dump")
     pairs = dict(H.read_dump_local(wd / "pairs.dump"))

@@ -31,7 +31,7 @@ def script(trim: int) -> str:
 
 def run(trim, np_, tmp_path):
     wd = tmp_path / f"trim{trim}_np{np_}"
-    res = H.run(script(trim), wd, np_=np_, timeout=120)
+    res = H.run(script(trim), wd, np_=np_)
     assert res.returncode == 0, res.output[-3000:]
     builds = [int(v) for v in re.findall(r"Neighbor list builds = (\d+)", res.log)]
     listed = [int(v) for v in re.findall(r"Total # of neighbors = (\d+)", res.log)]

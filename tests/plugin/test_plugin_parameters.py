@@ -56,14 +56,14 @@ def test_bad_parameter_stops_with_its_name(tmp_path, change, message):
             props.pop(k)
         else:
             props[k] = v
-    res = H.run(script(props), tmp_path, timeout=30)
+    res = H.run(script(props), tmp_path)
     assert res.returncode != 0
     assert message in res.output, res.output[-2000:]
 
 
 def test_good_parameters_run(tmp_path):
     props = dict(GOOD, minBridgeVolume="scalar 0", distributionCoefficient="scalar 0.5")
-    res = H.run(script(props), tmp_path, timeout=30)
+    res = H.run(script(props), tmp_path)
     assert res.returncode == 0, res.output[-2000:]
 
 
@@ -71,7 +71,7 @@ def test_user_film_fix_without_ghost_communication_is_refused(tmp_path):
     """Both copies of a pair must see the same films: the film fix must reach the ghosts."""
     fix = "fix liquidFilmVolume all property/atom liquidFilmVolume scalar yes no no 0\n"
     text = script(GOOD).replace("pair_style gran", fix + "pair_style gran", 1)
-    res = H.run(text, tmp_path, timeout=30)
+    res = H.run(text, tmp_path)
     assert res.returncode != 0
     assert "fix liquidFilmVolume must communicate to ghosts" in res.output, res.output[-2000:]
 
@@ -80,7 +80,7 @@ def test_user_film_fix_with_ghost_communication_is_used(tmp_path):
     fix = "fix liquidFilmVolume all property/atom liquidFilmVolume scalar yes yes no 3e-11\n"
     text = script(GOOD).replace("pair_style gran", fix + "pair_style gran", 1)
     text += "compute f all reduce sum f_liquidFilmVolume\nthermo_style custom step c_f\nrun 0\n"
-    res = H.run(text, tmp_path, timeout=30)
+    res = H.run(text, tmp_path)
     assert res.returncode == 0, res.output[-2000:]
     assert res.thermo()["f"][-1] == pytest.approx(3e-11, rel=1e-12)  # LIGGGHTS drops "c_"
 
@@ -94,7 +94,7 @@ def test_wall_type_beyond_the_per_type_parameters_is_refused(tmp_path):
             "fix wall all wall/gran model hooke/stiffness tangential history cohesion liquid/migration "
             "mesh n_meshes 1 meshes plane\n")
     text = script(GOOD).replace("timestep 1e-6", wall + "timestep 1e-6", 1)
-    res = H.run(text, tmp_path, files={"plane.stl": stl}, timeout=30)
+    res = H.run(text, tmp_path, files={"plane.stl": stl})
     assert res.returncode != 0
     assert "ERROR" in res.output and "atom type" in res.output, res.output[-2000:]
     assert "Loop time" not in res.output, res.output[-2000:]

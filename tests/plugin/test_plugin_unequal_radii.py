@@ -347,7 +347,7 @@ def run_bed(np_, trim, tmp_path_factory):
     key = (np_, trim)
     if key not in _BED:
         wd = tmp_path_factory.mktemp(f"polybed_np{np_}_trim{trim}")
-        res = H.run(bed_script(trim), wd, np_=np_, timeout=120)
+        res = H.run(bed_script(trim), wd, np_=np_)
         assert res.returncode == 0, res.output[-3000:]
         _BED[key] = (H.read_dump_custom(wd / "atoms.dump"), dict(H.read_dump_local(wd / "pairs.dump")), res)
     return _BED[key]

@@ -38,7 +38,7 @@ def test_zero_liquid_is_bit_identical_to_no_cohesion(tmp_path, np_):
     out = {}
     for coh in (False, True):
         wd = tmp_path / ("wet" if coh else "dry")
-        res = H.run(script(coh, np_), wd, np_=np_, timeout=60)
+        res = H.run(script(coh, np_), wd, np_=np_)
         assert res.returncode == 0, res.output[-3000:]
         out[coh] = H.read_dump_custom(wd / "final.dump")[0]
     (_, cols, dry), (_, _, wet) = out[False], out[True]
