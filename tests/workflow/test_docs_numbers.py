@@ -40,6 +40,15 @@ def test_the_pages_mark_their_numbers():
     assert len(marks()) >= 20          # the README's paper72 results at least
 
 
+def test_the_quoted_files_match_their_manifests():
+    """Shipped data are checked against their SHA-256 before their numbers are believed."""
+    from workflow.reference.verify import verify
+    for folder in sorted({f.split("/")[0] for _, f, *_ in marks()}):
+        man = verify(ROOT / "validation" / folder)
+        names = {e["name"] for e in man["files"]}
+        assert {f.split("/", 1)[1] for _, f, *_ in marks() if f.startswith(folder + "/")} <= names, folder
+
+
 @pytest.mark.parametrize("page,file,path,scale,text", marks(),
                          ids=[f"{p.name}:{f}:{k}" for p, f, k, *_ in marks()])
 def test_a_marked_number_is_the_shipped_one(page, file, path, scale, text):
