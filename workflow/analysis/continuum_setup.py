@@ -147,7 +147,6 @@ def scaled_time_grid(t_data, c_lo: float, c_hi: float, n: int = 320) -> np.ndarr
                                               c_hi * tpos.max() * TIME_GRID_MARGINS[1], n)])
 
 
-
 def observation_mask(dem, margin: float = SURFACE_MARGIN) -> np.ndarray:
     """Rows of the DEM grid used in the fit: ``margin`` (d_p) away from the plate and the surface."""
     rows = bulk_rows(dem.z, dem.H, margin)

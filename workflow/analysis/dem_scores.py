@@ -38,14 +38,6 @@ LATE_FRACTION = 0.75        # "late" = CG windows centred in the last quarter of
 BULK_MARGIN_DP = 1.0        # bulk rows: 1 d_p from the plate and from the surface
 
 
-def _num(record, key: str) -> float:
-    """Field ``key`` of a run-file record as a float; UserError naming its file when it is null."""
-    v = getattr(record, key)
-    if v is None:
-        raise UserError(f"{record.path}: field {key!r} must be a number, got null")
-    return float(v)
-
-
 # --- pure measurements -------------------------------------------------------------------------
 def band_centre_liquid(Q: np.ndarray, x: np.ndarray, z: np.ndarray, W: np.ndarray, Q0: float,
                        rows: np.ndarray) -> np.ndarray:
@@ -89,8 +81,8 @@ def fit_scores(run: Path, d_p: float, H_bed: float | None = None) -> dict:
                                                                "band_fit_ok false)"}
     if ok:                             # a failed fit may hold nulls: no number to check
         for key, scale in (("W_top", d_p), ("H", d_p), ("alpha", 1.0)):
-            out[key] = _num(fit, key) / scale
-            out[key + "_err"] = _num(fit, key + "_err") / scale
+            out[key] = float(fit.require(key)) / scale
+            out[key + "_err"] = float(fit.require(key + "_err")) / scale
     W_list, z_list = measured_band(fit)
     if ok and H_bed is not None:
         z0 = fit.origin
@@ -112,7 +104,8 @@ def calibration_scores(run: Path) -> dict:
     as ``C_liq``, each entry NAME of "estimators" (workflow.analysis.estimators) as
     ``C_liq_NAME``; ``convention`` the shear-rate convention they are in."""
     cal = CalibrationRecord.from_json(layout.calibration_file(run))
-    out = {"convention": cal.convention, "C_liq": _num(cal, "C_liq"), "C_liq_err": _num(cal, "C_liq_err")}
+    out = {"convention": cal.convention, "C_liq": float(cal.require("C_liq")),
+           "C_liq_err": float(cal.require("C_liq_err"))}
     for name, est in cal.estimators.items():
         if isinstance(est, dict) and "C_liq" in est:
             out[f"C_liq_{name}"] = float(est["C_liq"])
@@ -226,7 +219,7 @@ def score_run(run: Path, bridge_stride: int = 1) -> dict:
     out.update(bridge_scores(run, rj, bridge_stride))
     steps = complete.require("steps")
     ps = float(complete.atoms) * float(steps)
-    out.update({"liquid_drift_max_rel": _num(complete, "liquid_drift_max_rel"),
+    out.update({"liquid_drift_max_rel": float(complete.require("liquid_drift_max_rel")),
                 "wall_s": float(complete.wall_time_s), "particle_steps": ps,
                 "particle_steps_per_s": float(complete.require("particle_steps_per_s")),
                 "atoms": int(complete.atoms), "steps": int(steps),

@@ -111,7 +111,7 @@ class Record:
             if getattr(self, n) is None:
                 if n in self.absent or self.path is None:
                     raise UserError(f"{self.path}: missing field {n!r}")
-                want = " or ".join(_NAMES.get(_base(t), str(t)) for t in _options(self._hints()[n]) if t is not type(None))
+                want = _wanted(t for t in _options(self._hints()[n]) if t is not type(None))
                 raise UserError(f"{self.path}: field {n!r} must be {want}, got None")
         vals = tuple(getattr(self, n) for n in names)
         return vals[0] if len(vals) == 1 else vals
@@ -148,9 +148,13 @@ def _check(v, hint, path: Path, name: str):
             if _base(t) is float and not math.isfinite(v):
                 raise UserError(f"{path}: field {name!r} is not finite")
             return v
-    want = " or ".join(_NAMES.get(_base(t), "null" if t is type(None) else
-                                  getattr(t, "__name__", str(t))) for t in opts)
-    raise UserError(f"{path}: field {name!r} must be {want}, got {v!r}"[:300])
+    raise UserError(f"{path}: field {name!r} must be {_wanted(opts)}, got {v!r}"[:300])
+
+
+def _wanted(types) -> str:
+    """'a number or null': what a field of these types holds, for an error message."""
+    return " or ".join(_NAMES.get(_base(t), "null" if t is type(None) else getattr(t, "__name__", str(t)))
+                       for t in types)
 
 
 def _plain(v):

@@ -31,8 +31,3 @@ class CompletionRecord(Record):
     machine: dict | None = None
     code: dict | None = None
     adopted: dict | None = None        # `wetshear dem adopt`: the deck folder it took the run from
-
-    @property
-    def particle_steps(self) -> float:
-        """atoms x steps of the whole run."""
-        return float(self.atoms) * float(self.steps or 0)

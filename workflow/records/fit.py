@@ -67,8 +67,3 @@ class FitRecord(Record):
     def heights(self) -> tuple[np.ndarray, np.ndarray]:
         """(W, z) of the erf fits as float arrays (null: NaN; absent: empty)."""
         return np.asarray(self.W or [], float), np.asarray(self.z or [], float)
-
-    def params(self) -> dict:
-        """{"W_top", "H", "alpha"} of the (2.1) fit (NaN where the fit gave none)."""
-        nan = float("nan")
-        return {k: nan if getattr(self, k) is None else float(getattr(self, k)) for k in ("W_top", "H", "alpha")}
