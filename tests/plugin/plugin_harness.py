@@ -69,6 +69,18 @@ neigh_modify delay 0
 
 
 
+def liquid_dumps(cols: str) -> str:
+    """Every 500 steps: pairs.dump (id_i id_j V_b of compute pair/gran/local) and atoms.dump
+    (the atom columns ``cols``, the id as an integer, the rest to 17 digits); thermo every 1000."""
+    fmt = " ".join(["%d"] + ["%.17g"] * (len(cols.split()) - 1))
+    return f"""compute pl all pair/gran/local id history
+dump dl all local 500 pairs.dump c_pl[1] c_pl[2] c_pl[4]
+dump_modify dl format "%.17g %.17g %.17g"
+dump da all custom 500 atoms.dump {cols}
+dump_modify da format "{fmt}"
+thermo 1000"""
+
+
 def stirred_script(kicks: int, film: float, vmax: float = 4e-11, trim=None, extra_atom_cols: str = "") -> str:
     """343 wet 2 mm particles (phi ~ 0.3) in a fully periodic 16 mm box, kicked every 1000 steps
     with a deterministic, position-dependent velocity field (so the input is independent of the
@@ -78,7 +90,6 @@ def stirred_script(kicks: int, film: float, vmax: float = 4e-11, trim=None, extr
     ruptured, then `extra_atom_cols`)."""
     cols = "id f_liquidFilmVolume f_liquidBridgeShare f_liquidLost f_liquidBridgeEvents[1] f_liquidBridgeEvents[2]"
     cols = (cols + " " + extra_atom_cols).strip()
-    fmt = " ".join(["%d"] + ["%.17g"] * (len(cols.split()) - 1))
     return (header(box=0.008, boundary="p p p") + materials() + liquid(vmax=vmax, trim=trim) + f"""
 pair_style gran model hertz tangential history cohesion liquid/migration
 pair_coeff * *
@@ -90,12 +101,7 @@ fix integr all nve/sphere
 run 0
 set group all property/atom liquidFilmVolume {film}
 variable L equal 0.016
-compute pl all pair/gran/local id history
-dump dl all local 500 pairs.dump c_pl[1] c_pl[2] c_pl[4]
-dump_modify dl format "%.17g %.17g %.17g"
-dump da all custom 500 atoms.dump {cols}
-dump_modify da format "{fmt}"
-thermo 1000
+{liquid_dumps(cols)}
 """ + stir(kicks))
 
 @dataclass

@@ -315,7 +315,6 @@ def bed_script(trim=None):
     shear-like velocity field while fix deform compresses the box (about 17 % in length)."""
     cols = ("id radius f_liquidFilmVolume f_liquidBridgeShare f_liquidLost "
             "f_liquidBridgeEvents[1] f_liquidBridgeEvents[2] x y z vx vy vz")
-    fmt = " ".join(["%d"] + ["%.17g"] * (len(cols.split()) - 1))
     return (H.header(box=0.00875, boundary="p p p") + H.materials() +
             H.liquid(vmax=4e-11, trim=trim) + f"""
 pair_style gran model hertz tangential history cohesion liquid/migration
@@ -330,12 +329,7 @@ fix dfm all deform 1 x erate -8 y erate -8 z erate -8 remap x
 run 0
 variable f atom 2e-11*(v_d/0.0018)^3
 set group all property/atom liquidFilmVolume v_f
-compute pl all pair/gran/local id history
-dump dl all local 500 pairs.dump c_pl[1] c_pl[2] c_pl[4]
-dump_modify dl format "%.17g %.17g %.17g"
-dump da all custom 500 atoms.dump {cols}
-dump_modify da format "{fmt}"
-thermo 1000
+{H.liquid_dumps(cols)}
 variable L equal lx
 """ + H.stir(KICKS))
 
