@@ -26,7 +26,14 @@ CohesionModel<COHESION_LIQUID_MIGRATION>::CohesionModel(LAMMPS *lmp, IContactHis
   history_offset = hsetup->add_history_value("liquidBridgeVolume", "0");
 }
 
-void CohesionModel<COHESION_LIQUID_MIGRATION>::registerSettings(Settings &) {}
+void CohesionModel<COHESION_LIQUID_MIGRATION>::registerSettings(Settings &settings)
+{
+  // on/off keywords after the model names of pair_style gran / fix wall/gran (docs/plugin.md
+  // "Parameters"); LIGGGHTS writes the parsed value into the target at once
+  settings.registerOnOff("stopOnLostLiquid", params.stopOnLost, false);
+  // the wall instance keeps no pair list to trim: the keyword is not accepted there
+  if (!is_wall_model) settings.registerOnOff("trimDryPairs", params.trimDryPairs, true);
+}
 
 void CohesionModel<COHESION_LIQUID_MIGRATION>::postSettings(IContactHistorySetup *, ContactModelBase *)
 {

@@ -3,7 +3,8 @@
  *
  * Physics: docs/model.md §3 (docs/plugin.md is the user reference and lists which file
  * holds which rule).  This class only wires the units into LIGGGHTS' contact-model hooks:
- *   liquid_parameters.h    the fix property/global parameters, per-type-pair tables, type check
+ *   liquid_parameters.h    the parameters (fix property/global, two on/off keywords), per-type-pair
+ *                          tables, type check
  *   bridge_law.h           Willett's force and Lian's rupture distance (3.2), pure functions
  *   bridge_force.h         the bridge force into LIGGGHTS' force accumulators
  *   bridge_life_cycle.h    pair bridges: formation on contact (3.1), rupture and redistribution
@@ -53,7 +54,7 @@ private:
 
   int history_offset;
   bool is_wall_model;                   // instance of a fix wall/gran (else of the pair style)
-  wetshear::LiquidParameters params;    // read at every init
+  wetshear::LiquidParameters params;    // keywords at pair_style, the rest at every init
   wetshear::LiquidExchange liquid;      // per-particle state and its communication
   wetshear::PairBridgeLifeCycle pairs;  // pass state of the pair loop (pair instance only)
   wetshear::WallBridges walls;          // wall instance only

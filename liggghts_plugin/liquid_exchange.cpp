@@ -126,7 +126,7 @@ void LiquidExchange::checkLost(const double *seen, bool stop_on_lost)
     MPI_Allreduce(&nlost, &nlost_all, 1, MPI_INT, MPI_SUM, world);
     if (nlost_all > 0)
       fail_all(error, FLERR, "liquid/migration: %d particle(s) lost bridge liquid at step " BIGINT_FORMAT
-               " (wet pair left the neighbour list before rupture; stopOnLostLiquid = 1)", nlost_all, update->ntimestep);
+               " (wet pair left the neighbour list before rupture; stopOnLostLiquid on)", nlost_all, update->ntimestep);
   }
 }
 

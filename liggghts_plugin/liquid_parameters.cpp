@@ -72,12 +72,13 @@ void read_liquid_parameters(LAMMPS *lmp, LiquidParameters &p)
     invalid("minBridgeVolume", p.minBridgeVolume, "must be >= 0 and < maxBridgeVolume");
   p.chi = scalar("distributionCoefficient", false, 1.);
   if (!(p.chi >= 0. && p.chi <= 1.)) invalid("distributionCoefficient", p.chi, "must be in [0, 1]");
-  const double stop = scalar("stopOnLostLiquid", false, 0.);
-  if (!(stop == 0. || stop == 1.)) invalid("stopOnLostLiquid", stop, "must be 0 or 1");
-  p.stopOnLost = (stop == 1.);
-  const double trim = scalar("trimDryPairs", false, 1.);
-  if (!(trim == 0. || trim == 1.)) invalid("trimDryPairs", trim, "must be 0 or 1");
-  p.trimDryPairs = (trim == 1.);
+  // the on/off flags are keywords of the pair style since 2026-12 (registerSettings); a deck
+  // that still sets them as fix property/global would silently get the defaults
+  for (const char *flag : {"stopOnLostLiquid", "trimDryPairs"})
+    if (modify->find_fix_property(flag, "property/global", "scalar", 0, 0, CALLER, false))
+      fail_all(error, FLERR, "liquid/migration: %s is a keyword of pair_style gran (and fix wall/gran), "
+               "not a fix property/global: write `cohesion liquid/migration %s on` (or off) and remove the "
+               "fix property/global %s", flag, flag, flag);
 
   const int ntypes = lmp->atom->ntypes;
   Fix *fa = modify->find_fix_property("contactAngle", "property/global", "peratomtype", 0, 0, CALLER, false);

@@ -1,7 +1,9 @@
 // SPDX-License-Identifier: GPL-2.0-or-later
 /* wetshear: the parameters of the liquid/migration model (docs/plugin.md, "LIGGGHTS syntax"),
- * read from the fix property/global values at every init, checked with a one-line error that
- * names the property, and tabulated per atom-type pair for the bridge law (bridge_law.h). */
+ * the physical ones read from the fix property/global values at every init, checked with a
+ * one-line error that names the property, and tabulated per atom-type pair for the bridge law
+ * (bridge_law.h); the two on/off flags are pair-style keywords, parsed by LIGGGHTS' Settings
+ * (CohesionModel::registerSettings) before the first init. */
 #ifndef WETSHEAR_LIQUID_PARAMETERS_H
 #define WETSHEAR_LIQUID_PARAMETERS_H
 
@@ -19,8 +21,8 @@ struct LiquidParameters {
   double maxBridgeVolume = 0.;  // V_max, m^3
   double minBridgeVolume = 0.;  // V_min, m^3
   double chi = 1.;              // distribution coefficient of ruptured liquid (docs/model.md §3.3)
-  bool stopOnLost = false;      // stop the run at the first lost liquid
-  bool trimDryPairs = true;     // drop dry far pairs from the pair list at each build (dry_pair_compaction.h)
+  bool stopOnLost = false;      // keyword stopOnLostLiquid: stop the run at the first lost liquid
+  bool trimDryPairs = true;     // keyword trimDryPairs (pair style only): drop dry far pairs from the pair list at each build (dry_pair_compaction.h)
   std::vector<double> contactAngle;  // theta per atom type (radians), index 1..ntypes
 
   // per type pair [a * ntab + b], a, b in 1..ntypes: every type a run can use (checkTypes)

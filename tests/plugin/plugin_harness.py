@@ -38,17 +38,27 @@ def materials(E=5e6, e=0.9):
     return MATERIALS.format(E=E, e=e)
 
 
-def liquid(gamma=0.072, theta=20.0, vmax=8e-11, vmin=None, chi=None, stop_on_lost=None, trim=None):
+def liquid(gamma=0.072, theta=20.0, vmax=8e-11, vmin=None, chi=None):
+    """The model's fix property/global parameters (the required three, vmin and chi if given)."""
     s = LIQUID.format(gamma=gamma, theta=theta, vmax=vmax)
     if vmin is not None:
         s += f"fix l4 all property/global minBridgeVolume scalar {vmin}\n"
     if chi is not None:
         s += f"fix l5 all property/global distributionCoefficient scalar {chi}\n"
-    if stop_on_lost is not None:
-        s += f"fix l6 all property/global stopOnLostLiquid scalar {stop_on_lost}\n"
-    if trim is not None:
-        s += f"fix l7 all property/global trimDryPairs scalar {trim}\n"
     return s
+
+
+#: the model's on/off keywords (docs/plugin.md "Parameters") by their harness argument
+ON_OFF = {"stop_on_lost": "stopOnLostLiquid", "trim": "trimDryPairs"}
+
+
+def cohesion(**flags) -> str:
+    """`cohesion liquid/migration` with the on/off keywords given (1/True: on, 0/False: off;
+    None or absent: the plugin's default), for the end of a pair_style gran line."""
+    unknown = set(flags) - set(ON_OFF)
+    assert not unknown, f"no such keyword: {sorted(unknown)}"
+    words = [f"{ON_OFF[k]} {'on' if v else 'off'}" for k, v in flags.items() if v is not None]
+    return " ".join(["cohesion liquid/migration", *words])
 
 
 def header(box=0.01, boundary="f f f", processors=None, skin=0.0002):
@@ -90,8 +100,8 @@ def stirred_script(kicks: int, film: float, vmax: float = 4e-11, trim=None, extr
     ruptured, then `extra_atom_cols`)."""
     cols = "id f_liquidFilmVolume f_liquidBridgeShare f_liquidLost f_liquidBridgeEvents[1] f_liquidBridgeEvents[2]"
     cols = (cols + " " + extra_atom_cols).strip()
-    return (header(box=0.008, boundary="p p p") + materials() + liquid(vmax=vmax, trim=trim) + f"""
-pair_style gran model hertz tangential history cohesion liquid/migration
+    return (header(box=0.008, boundary="p p p") + materials() + liquid(vmax=vmax) + f"""
+pair_style gran model hertz tangential history {cohesion(trim=trim)}
 pair_coeff * *
 timestep 5e-6
 lattice sc 0.00228

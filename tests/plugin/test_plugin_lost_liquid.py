@@ -20,8 +20,8 @@ R, VMAX = 1e-3, 8e-11
 
 def script(stop=None, speed=50.0):
     d = 2 * R - 1e-6
-    return (H.header(skin=0.0002) + H.materials() + H.liquid(vmax=VMAX, stop_on_lost=stop) + f"""
-pair_style gran model hertz tangential history cohesion liquid/migration
+    return (H.header(skin=0.0002) + H.materials() + H.liquid(vmax=VMAX) + f"""
+pair_style gran model hertz tangential history {H.cohesion(stop_on_lost=stop)}
 pair_coeff * *
 timestep 1e-6
 create_atoms 1 single {-d / 2} 0 0

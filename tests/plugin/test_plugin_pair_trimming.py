@@ -7,7 +7,7 @@ farther apart than r_i + r_j + skin, which cannot touch before the next build.  
 wet, stirred, periodic assembly with a rebuild every few tens of steps and thousands of
 bridge formations and ruptures, on 1 and 2 ranks:
 - trimming changes nothing: positions, velocities, films, shares, lost liquid and event
-  counts are identical to the last digit with trimDryPairs 1 and 0;
+  counts are identical to the last digit with trimDryPairs on and off;
 - it does trim: LIGGGHTS' end-of-run neighbour count (the pair list's size) drops, while
   compute pair/gran/local sees exactly the same bridges.
 """
@@ -46,7 +46,7 @@ def test_trimming_changes_nothing_but_the_list(np_, tmp_path):
 
     assert [s for s, _, _ in atoms_on] == [s for s, _, _ in atoms_off]
     for (step, cols, on), (_, _, off) in zip(atoms_on, atoms_off):
-        assert np.array_equal(on, off), f"step {step}: state differs with trimDryPairs 1 vs 0"
+        assert np.array_equal(on, off), f"step {step}: state differs with trimDryPairs on vs off"
     last = atoms_on[-1][2]
     assert last[:, cols.index("f_liquidBridgeEvents[2]")].sum() > 500  # ruptures happened
     assert last[:, cols.index("f_liquidLost")].sum() == 0.0

@@ -40,8 +40,6 @@ CASES = [
     ({"minBridgeVolume": "scalar 1e-10"}, "invalid minBridgeVolume = 1e-10"),
     ({"distributionCoefficient": "scalar 1.5"}, "invalid distributionCoefficient = 1.5"),
     ({"distributionCoefficient": "scalar -0.1"}, "invalid distributionCoefficient = -0.1"),
-    ({"stopOnLostLiquid": "scalar 2"}, "invalid stopOnLostLiquid = 2"),
-    ({"trimDryPairs": "scalar 0.5"}, "invalid trimDryPairs = 0.5"),
     ({"surfaceTension": None}, "missing fix property/global surfaceTension"),
     ({"contactAngle": None}, "missing fix property/global contactAngle"),
     ({"maxBridgeVolume": None}, "missing fix property/global maxBridgeVolume"),
@@ -98,3 +96,56 @@ def test_wall_type_beyond_the_per_type_parameters_is_refused(tmp_path):
     assert res.returncode != 0
     assert "ERROR" in res.output and "atom type" in res.output, res.output[-2000:]
     assert "Loop time" not in res.output, res.output[-2000:]
+
+
+# The on/off flags are keywords after the model names (CohesionModel::registerSettings),
+# parsed by LIGGGHTS' Settings: its messages name the keyword and the value.
+KEYWORD_CASES = [
+    ("cohesion liquid/migration stopOnLostLiquid 2",
+     "while parsing 'stopOnLostLiquid' argument: unknown option or wrong keyword order: '2'"),
+    ("cohesion liquid/migration trimDryPairs 0",
+     "while parsing 'trimDryPairs' argument: unknown option or wrong keyword order: '0'"),
+    ("cohesion liquid/migration stopOnLost on", "Unknown argument or wrong keyword order: 'stopOnLost'"),
+]
+
+
+@pytest.mark.parametrize("words,message", KEYWORD_CASES, ids=["stop-value", "trim-value", "misspelt"])
+def test_bad_keyword_stops_with_its_name(tmp_path, words, message):
+    res = H.run(script(GOOD).replace("cohesion liquid/migration", words, 1), tmp_path)
+    assert res.returncode != 0
+    assert message in res.output, res.output[-2000:]
+    assert "Loop time" not in res.output
+
+
+def test_the_keywords_are_accepted_in_any_order(tmp_path):
+    for k, words in enumerate(["stopOnLostLiquid on trimDryPairs off", "trimDryPairs on stopOnLostLiquid off"]):
+        res = H.run(script(GOOD).replace("cohesion liquid/migration", "cohesion liquid/migration " + words, 1),
+                    tmp_path / str(k))
+        assert res.returncode == 0 and "Loop time" in res.output, res.output[-2000:]
+
+
+@pytest.mark.parametrize("flag", ["stopOnLostLiquid", "trimDryPairs"])
+def test_a_flag_left_as_fix_property_global_is_refused(tmp_path, flag):
+    """Before the keywords, the flags were fix property/global scalars: a deck that still sets
+    one must not silently run with the default."""
+    text = script(GOOD).replace("pair_style gran", f"fix old all property/global {flag} scalar 1\npair_style gran", 1)
+    res = H.run(text, tmp_path)
+    assert res.returncode != 0
+    assert f"{flag} is a keyword of pair_style gran" in res.output, res.output[-2000:]
+    assert "Loop time" not in res.output
+
+
+WALL = ("fix wall all wall/gran model hooke/stiffness tangential history cohesion liquid/migration "
+        "primitive type 1 zplane -0.005 {words}\n")
+
+
+def test_a_wall_takes_stop_on_lost_but_has_no_pair_list_to_trim(tmp_path):
+    def run(words, name):
+        text = script(GOOD).replace("timestep 1e-6", WALL.format(words=words) + "timestep 1e-6", 1)
+        return H.run(text.replace("neighbor 0.0002 bin", "neighbor 0.0006 bin"), tmp_path / name)
+
+    res = run("stopOnLostLiquid on", "stop")
+    assert res.returncode == 0 and "Loop time" in res.output, res.output[-2000:]
+    res = run("trimDryPairs off", "trim")
+    assert res.returncode != 0
+    assert "Unknown argument or wrong keyword order: 'trimDryPairs'" in res.output, res.output[-2000:]

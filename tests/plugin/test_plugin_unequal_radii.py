@@ -51,8 +51,8 @@ def pair_script(radii, films, vmax, np_, far_big=False):
     if far_big:
         sets = f"set atom 1 diameter {2 * R_BIG} density 2500\n" + sets
     return (H.header(processors="2 1 1" if np_ == 2 else None) + H.materials() +
-            H.liquid(gamma=GAMMA, theta=THETA_DEG, vmax=vmax, stop_on_lost=1) + f"""
-pair_style gran model hertz tangential history cohesion liquid/migration
+            H.liquid(gamma=GAMMA, theta=THETA_DEG, vmax=vmax) + f"""
+pair_style gran model hertz tangential history {H.cohesion(stop_on_lost=1)}
 pair_coeff * *
 timestep {DT}
 {far}create_atoms 1 single -{r1 + g0} 0 0
@@ -195,7 +195,7 @@ def test_capped_formation_and_rupture_shares_for_unequal_radii(tmp_path, np_, fi
 def test_vmax_bridge_between_smallest_particles_ruptures_in_range(tmp_path):
     """The tightest pair for the cut-off: two particles of the smallest radius with a V_max
     bridge, next to a big particle created first (so its radius is the first one LIGGGHTS
-    sees).  With stopOnLostLiquid = 1 the run would stop if the pair left the evaluated range
+    sees).  With stopOnLostLiquid on the run would stop if the pair left the evaluated range
     (cdf - 1) 2 r_min before its rupture at s_c(V_max)."""
     vmax = 8e-11
     radii = (R_SMALL, R_SMALL)
@@ -228,8 +228,8 @@ def three_script(films, np_):
     xc = xb + (R_BIG + R_SMALL - OVL)
     sets = "\n".join(f"set atom {k + 1} property/atom liquidFilmVolume {f}" for k, f in enumerate(films))
     return (H.header(processors="2 1 1" if np_ == 2 else None) + H.materials() +
-            H.liquid(vmax=8e-11, stop_on_lost=1) + f"""
-pair_style gran model hertz tangential history cohesion liquid/migration
+            H.liquid(vmax=8e-11) + f"""
+pair_style gran model hertz tangential history {H.cohesion(stop_on_lost=1)}
 pair_coeff * *
 timestep 1e-6
 create_atoms 1 single {xa} 0 0
@@ -316,8 +316,8 @@ def bed_script(trim=None):
     cols = ("id radius f_liquidFilmVolume f_liquidBridgeShare f_liquidLost "
             "f_liquidBridgeEvents[1] f_liquidBridgeEvents[2] x y z vx vy vz")
     return (H.header(box=0.00875, boundary="p p p") + H.materials() +
-            H.liquid(vmax=4e-11, trim=trim) + f"""
-pair_style gran model hertz tangential history cohesion liquid/migration
+            H.liquid(vmax=4e-11) + f"""
+pair_style gran model hertz tangential history {H.cohesion(trim=trim)}
 pair_coeff * *
 timestep 3e-6
 lattice sc 0.0025
@@ -392,12 +392,12 @@ def test_polydisperse_bed_same_totals_on_two_ranks(tmp_path_factory):
 
 def test_polydisperse_bed_trimming_changes_nothing(tmp_path_factory):
     """The dry pairs dropped at each build are the ones beyond r_i + r_j + skin of their own
-    radii: with unequal radii the state stays identical to the last digit to trimDryPairs 0."""
+    radii: with unequal radii the state stays identical to the last digit to trimDryPairs off."""
     on, _, res_on = run_bed(1, None, tmp_path_factory)
     off, _, res_off = run_bed(1, 0, tmp_path_factory)
     assert [s for s, _, _ in on] == [s for s, _, _ in off]
     for (step, _, a), (_, _, b) in zip(on, off):
-        assert np.array_equal(a, b), f"step {step}: state differs with trimDryPairs 1 vs 0"
+        assert np.array_equal(a, b), f"step {step}: state differs with trimDryPairs on vs off"
     listed_on = [int(v) for v in re.findall(r"Total # of neighbors = (\d+)", res_on.log)]
     listed_off = [int(v) for v in re.findall(r"Total # of neighbors = (\d+)", res_off.log)]
     assert sum(listed_on) < sum(listed_off)  # it did trim

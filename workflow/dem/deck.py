@@ -250,7 +250,8 @@ def model_values(scene: Scene) -> dict[str, object]:
         "scene": scene.name, "d_p": d, "r_p": scene.radius_m, "density": scene.density_kg_m3,
         "Ly": scene.periodic_length_m, "dt": scene.timestep_s, "g": scene.gravity_m_s2,
         "normal": normal, "skin": 0.25 * d,
-        "cohesion": "" if scene.liquid_mode == "off" else "cohesion liquid/migration",
+        # a scene run stops at the first wet pair lost from the neighbour list (docs/plugin.md)
+        "cohesion": "" if scene.liquid_mode == "off" else "cohesion liquid/migration stopOnLostLiquid on",
         "kn9": _pairs(kn), "kt9": _pairs(kn * scene.tangential_stiffness_ratio),
         "gn9": _pairs(scene.gamman_per_s), "gt9": _pairs(0.0),
         "mu9": _pairs(scene.friction), "E3": _per_type(scene.youngs_modulus_Pa),
