@@ -61,19 +61,21 @@ test: setup viz
 demo: setup viz
 	$(MAKE) validate SCENE=demo
 
+# Each benchmark prints its ratios and writes its record (benchmarks/record.py) into BENCH_DIR.
+BENCH_DIR ?= $(RUNS_ROOT)/bench
 bench: bench-continuum bench-cg bench-plugin bench-sweep
 
 bench-continuum: setup
-	$(PY) benchmarks/bench_continuum.py
+	$(PY) benchmarks/bench_continuum.py --json $(BENCH_DIR)/continuum.json
 
 bench-cg: setup
-	$(PY) benchmarks/bench_cg.py
+	$(PY) benchmarks/bench_cg.py --json $(BENCH_DIR)/cg.json
 
 bench-plugin: setup
-	$(PY) benchmarks/bench_plugin.py
+	$(PY) benchmarks/bench_plugin.py --json $(BENCH_DIR)/plugin.json
 
 bench-sweep: setup
-	$(PY) benchmarks/bench_sweep.py
+	$(PY) benchmarks/bench_sweep.py --json $(BENCH_DIR)/sweep.json
 
 clean:
 	rm -rf runs liggghts_plugin/build $(STAMP)

@@ -100,7 +100,11 @@ def time_reading(atoms, bridges):
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="only the target case")
+    ap.add_argument("--json", type=Path, help="also write the results here (benchmarks/record.py)")
     args = ap.parse_args(argv)
+    from record import BenchRecord
+    rec = BenchRecord("cg")
+    out = rec.results
     print(f"machine: {os.cpu_count()} cores (shared; numbers are noisy); CPU time of one process with one BLAS "
           "thread (= per core), best of 3")
     A = np.random.default_rng(0).random((600, 600))
@@ -118,19 +122,29 @@ def main(argv=None) -> int:
           f"{1e4 / t:,.0f} particles/s; {(1e4 + 3 * 2e4) / t:,.0f} kernel points/s; |int Q - liquid|/liquid = {rel:.1e}")
     tr = time_reading(atoms, bridges)
     print(f"reading the same snapshot from text dumps (atoms + bridges): {tr:.3f} s")
+    out.update(dgemm_gflops=gf, target={"atoms": 10_000, "bridges": 20_000, "grid": [400, 100], "cpu_s": t,
+                                       "target_cpu_s": 0.2, "liquid_rel_error": rel,
+                                       "particles_per_s": 1e4 / t, "kernel_points_per_s": (1e4 + 3 * 2e4) / t},
+               reading_cpu_s=tr)
     if args.quick:
+        rec.write(args.json)
         return 0
+    out["scaling_n"] = []
+    out["scaling_grid"] = []
     print("\nscaling with N (bridges = 2 N, grid 400 x 100):")
     print(f"{'N':>8} {'time/s':>8} {'t/t(1e4)':>9} {'particles/s':>12}")
     for n in (2_500, 5_000, 10_000, 20_000, 40_000):
         a, b = scene(n, 2 * n, seed=1)
         tn, _ = time_snapshot(a, b, 400, 100)
         print(f"{n:>8} {tn:8.3f} {tn / t:9.2f} {n / tn:12,.0f}")
+        out["scaling_n"].append({"atoms": n, "cpu_s": tn, "over_target": tn / t})
     print("\nscaling with the grid (N = 1e4, 2e4 bridges):")
     print(f"{'grid':>10} {'cells':>8} {'time/s':>8} {'t/t(400x100)':>13}")
     for nx, nz in ((100, 25), (200, 50), (400, 100), (800, 200)):
         tg, _ = time_snapshot(atoms, bridges, nx, nz)
         print(f"{f'{nx}x{nz}':>10} {nx * nz:>8} {tg:8.3f} {tg / t:13.2f}")
+        out["scaling_grid"].append({"grid": [nx, nz], "cpu_s": tg, "over_target": tg / t})
+    rec.write(args.json)
     return 0
 
 

@@ -15,7 +15,6 @@ Prints a table and the ratios (b)/(a), (b)/(c) and 2-rank speed-ups measured in 
 from __future__ import annotations
 
 import argparse
-import json
 import os
 import re
 import resource
@@ -159,6 +158,8 @@ def main(argv=None) -> int:
     ap.add_argument("--json", type=Path, help="also write the results here")
     ap.add_argument("--keep", type=Path, help="work directory to keep (default: a temporary one)")
     args = ap.parse_args(argv)
+    from record import BenchRecord
+    rec = BenchRecord("plugin")
     if not PLUGIN.exists():
         sys.exit(f"bench_plugin: {PLUGIN} missing: run `make plugin`")
     if args.particles < 100 or args.steps < 100:
@@ -199,10 +200,14 @@ def main(argv=None) -> int:
               f"liquid/migration speed / washino = {rate[('liquid/migration', np_)] / rate[('washino', np_)]:.2f} (target > 1)")
     print(f"1 rank, CPU time: cost liquid/migration / dry = {cpu1['dry'] / cpu1['liquid/migration']:.2f}; "
           f"liquid/migration speed / washino = {cpu1['liquid/migration'] / cpu1['washino']:.2f}")
-    if args.json:
-        tmp = args.json.with_suffix(args.json.suffix + ".tmp")
-        tmp.write_text(json.dumps(dict(particles=args.particles, steps=args.steps, results=rows), indent=1))
-        os.replace(tmp, args.json)
+    ratios = {f"{np_}_ranks": {"liquid_over_dry_cost": rate[("dry", np_)] / rate[("liquid/migration", np_)],
+                               "liquid_over_washino_speed": rate[("liquid/migration", np_)] / rate[("washino", np_)]}
+              for np_ in (1, 2)}
+    ratios["speed_up_2_over_1"] = {m: rate[(m, 2)] / rate[(m, 1)] for m in COHESION}
+    ratios["1_rank_cpu"] = {"liquid_over_dry_cost": cpu1["dry"] / cpu1["liquid/migration"],
+                            "liquid_over_washino_speed": cpu1["liquid/migration"] / cpu1["washino"]}
+    rec.results.update(particles=args.particles, steps=args.steps, runs=rows, ratios=ratios)
+    rec.write(args.json)
     if not args.keep:
         shutil.rmtree(wd, ignore_errors=True)
     return 0

@@ -44,7 +44,10 @@ def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--jobs", type=int, default=os.cpu_count() or 1)
     ap.add_argument("--shear-s", type=float, default=4.0)
+    ap.add_argument("--json", type=Path, help="also write the results here (benchmarks/record.py)")
     a = ap.parse_args()
+    from record import BenchRecord
+    rec = BenchRecord("sweep")
     n = max(1, min(a.jobs, len(FRICTIONS) - 1))
     with tempfile.TemporaryDirectory(prefix="wetshear-bench-sweep-") as tmp:
         runs = Path(tmp) / "runs"
@@ -57,6 +60,11 @@ def main() -> int:
     print(f"{n} jobs at once: {wn:7.1f} s  rate {rn * 3600:6.1f} runs/h   (load before {ln[0]:.2f})")
     print(f"throughput ratio rate_{n}/rate_1 = {rn / r1:.2f}  (target >= {0.9 * n:.1f} = 0.9 x {n}; "
           f"efficiency {rn / r1 / n:.0%})")
+    rec.results.update(jobs=n, shear_s=a.shear_s,
+                       alone={"wall_s": w1, "runs_per_h": r1 * 3600, "load_before": list(l1)},
+                       batch={"wall_s": wn, "runs_per_h": rn * 3600, "load_before": list(ln)},
+                       throughput_ratio=rn / r1, efficiency=rn / r1 / n)
+    rec.write(a.json)
     return 0
 
 
