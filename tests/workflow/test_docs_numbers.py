@@ -22,9 +22,17 @@ def marks():
 
 
 def value(file: str, path: str):
+    """The value at PATH; a key that holds '/' itself ('liquid/migration') is matched whole."""
     v = json.loads((ROOT / "validation" / file).read_text())
-    for k in path.split("/"):
-        v = v[int(k)] if isinstance(v, list) else v[k]
+    parts = path.split("/")
+    while parts:
+        k = parts.pop(0)
+        if isinstance(v, list):
+            v = v[int(k)]
+            continue
+        while k not in v and parts:
+            k += "/" + parts.pop(0)
+        v = v[k]
     return v
 
 
