@@ -1,6 +1,6 @@
 # SPDX-License-Identifier: GPL-2.0-or-later
 """The JSON record a benchmark writes with ``--json PATH`` (one per benchmark; the README and
-docs quote the shipped ones in validation/bench/, docs/workflow.md "Shipped data").
+docs quote the shipped ones in validation/bench/, validation/bench/README.md).
 
 A record holds what the benchmark printed, as numbers, and where it was measured: the
 machine (host, usable cores, the load average when the benchmark started and when it ended),
