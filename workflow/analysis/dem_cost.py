@@ -11,6 +11,8 @@ efficiency E(P) = rate(P) / (P rate(1)):
   inner faces (x is bounded by walls: no shell on the outer x faces; y is periodic: a shell on
   both y faces, also on 1 rank); c is fitted to the measured E2.  This degrades as the
   subdomains shrink towards the shell width.
+``cost_table`` renders the docs' table from a plugin benchmark record (validation/bench/plugin.json).
+Lengths in d_p, rates in particle-steps/s, times in s.
 """
 from __future__ import annotations
 
@@ -73,3 +75,41 @@ def project(particle_steps: float, rate1: float, speedup2: float, ranks, Lx: flo
 def hours(s: float) -> str:
     """'7.4 h' or '23 min'."""
     return f"{s / 3600:.2g} h" if s >= 5400 else f"{math.ceil(s / 60):.0f} min"
+
+
+def bench_rates(bench: dict, model: str = "liquid/migration") -> tuple[float, float, float]:
+    """``model``'s 1-rank and 2-rank rates (particle-steps/s, LIGGGHTS' loop time) and its 1 -> 2
+    rank speed-up (results/ratios/speed_up_2_over_1) in a `benchmarks/bench_plugin.py --json`
+    record (validation/bench/plugin.json); one run per rank count."""
+    rates = []
+    for P in (1, 2):
+        rows = [r for r in bench["results"]["runs"] if r["model"] == model and r["ranks"] == P]
+        if len(rows) != 1:
+            raise ValueError(f"{len(rows)} runs of {model!r} on {P} rank(s) in the bench record, not one")
+        rates.append(float(rows[0]["rate"]))
+    return rates[0], rates[1], float(bench["results"]["ratios"]["speed_up_2_over_1"][model])
+
+
+def cost_table(bench: dict, atoms: float, steps: float, Lx: float, Ly: float, ranks=(1, 2, 16, 64),
+               shell: float = 1.5, model: str = "liquid/migration") -> str:
+    """The markdown of docs/scenes.md's projection (between its ``<!-- dem-cost-table -->`` lines;
+    tests/workflow/test_dem_cost_docs.py keeps it equal to validation/bench/plugin.json): a line
+    with ``model``'s 1 -> 2 rank speed-up and E2 from the bench record ``bench``, then per rank
+    count the grid, the subdomain (d_p), the atoms per rank and the efficiency and wall time of
+    both models (`project`, at the bench's 1-rank rate) for a scene of ``atoms`` x ``steps``
+    particle-steps on an ``Lx`` x ``Ly`` d_p bed (ghost shell ``shell`` d_p)."""
+    rate1, _, speedup2 = bench_rates(bench, model)
+    rows = project(atoms * steps, rate1, speedup2, ranks, Lx, Ly, shell)
+
+    def eff(e: float) -> str:
+        return "1" if e == 1.0 else f"{e:.2f}"
+
+    lines = [f"From the bench's `{model}` runs: 1 -> 2 rank speed-up {speedup2:.2f}, E2 = {speedup2 / 2:.2f}.", "",
+             "| ranks | grid | subdomain (d_p) | atoms per rank | E (constant) | wall | E (ghost shell) | wall |",
+             "|---|---|---|---|---|---|---|---|"]
+    for r in rows:
+        (px, py), (a, b) = r["grid"], r["subdomain_dp"]
+        lines.append(f"| {r['ranks']} | {px} x {py} | {a:g} x {b:g} | {atoms / r['ranks']:,.0f} | "
+                     f"{eff(r['efficiency_constant'])} | {hours(r['wall_s_constant'])} | "
+                     f"{eff(r['efficiency_ghost'])} | {hours(r['wall_s_ghost'])} |")
+    return "\n".join(lines)
