@@ -22,6 +22,7 @@ import numpy as np
 from continuum.grid import nearest
 from continuum.features import accumulated_liquid, peak_location
 from continuum.profiles import COMPARISON_HEIGHT_FRACTIONS
+from workflow.records.heights import row_key
 
 WALL_MARGIN = 3.0     # d_p: the glued wall layer plus the kernel's reach (3 w, w = 1 d_p)
 SURFACE_MARGIN = 1.0  # d_p: the bulk rows keep this far from the bottom plate and the free surface
@@ -35,11 +36,6 @@ def default_heights(H: float) -> list[float]:
 def nearest_rows(z: np.ndarray, heights) -> list[int]:
     idx = [nearest(np.asarray(z), h) for h in heights]
     return sorted(set(idx), key=idx.index)
-
-
-def height_key(z: float) -> str:
-    """Stable metrics.json key of a height (non-dimensional, 2 decimals): 'z=3.60'."""
-    return f"z={z:.2f}"
 
 
 def row_baseline(x: np.ndarray, Q_init_row: np.ndarray, Lx: float) -> tuple[float, float]:
@@ -77,7 +73,7 @@ def compare_fields(x, z, t, Q_dem, Q_con, Lx, heights=None, H=None) -> dict:
     rows = nearest_rows(z, heights)
     out = {"heights": [], "x_c_rel_error": {}, "phi_rel_error": {}, "profile_l2_error": {}, "per_height": {}}
     for r in rows:
-        key = height_key(z[r])
+        key = row_key(z[r])
         q0, eps = row_baseline(x, Q_dem[0, r], Lx)
         xd, pd = features(x, Q_dem[:, r], q0, eps)
         xc, pc = features(x, Q_con[:, r], q0, eps)

@@ -29,6 +29,7 @@ from continuum import profiles as pr
 from workflow import layout
 from workflow.analysis.inputs import band_fit_sane, measured_band, surface_width
 from workflow.records import CalibrationRecord, CompletionRecord, FitRecord, RunRecord
+from workflow.records.heights import score_key
 from workflow.dem.deck import FREE_TYPE
 from workflow.errors import UserError
 
@@ -138,7 +139,7 @@ def drain_scores(run: Path, rj: RunRecord, fit: dict) -> dict:
     gdot_c = pr.reference_shear_rate(float(rj.require("V")), fit_W_top * d_p)       # the time scale, docs/model.md §2
     curves = {}
     bulk = bulk_rows(z, H_bed, BULK_MARGIN_DP * d_p)
-    rows = {f"z{frac * H_fill / d_p:.1f}": [nearest(z, frac * H_fill)]
+    rows = {score_key(frac * H_fill / d_p): [nearest(z, frac * H_fill)]
             for frac in COMPARISON_FRACTIONS}
     for key, sel in {**rows, "bulk": bulk}.items():
         try:

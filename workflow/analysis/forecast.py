@@ -38,7 +38,7 @@ import numpy as np
 from workflow import layout
 from workflow.analysis.compare import (SURFACE_MARGIN, WALL_MARGIN, default_heights, features, mean_relative_error,
                                        row_baseline)
-from workflow.analysis.paper_comparison import key as height_key     # 'z=3.6', as the paper comparison
+from workflow.records.heights import paper_key     # 'z=3.6', as the paper comparison
 from workflow.records import CalibrationRecord, CompletionRecord, FitRecord, RunRecord
 from workflow.analysis.windows import until
 from workflow.analysis.estimators import WINDOW_NAMES
@@ -215,7 +215,7 @@ def forecast(target: Path, cal: WindowCalibration, *, until_star: float | None =
         H = rj.H if "H" not in rj.absent else dem.scales.length_to_si(dem.H)
         fill_height_dp = float(H) / dem.scales.d_p
     hs = [round(h, 2) for h in default_heights(fill_height_dp)]     # of the nominal fill: 3.6, 5.4 for H = 8
-    keys = [height_key(h) for h in hs]
+    keys = [paper_key(h) for h in hs]
     tp = paper_times(dem)
     t_end = float(tp[-1])
     extra_star = np.zeros(0)

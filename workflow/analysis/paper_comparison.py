@@ -34,6 +34,7 @@ from continuum.grid import bulk_rows
 from continuum import profiles as pr
 from workflow.analysis.compare import SURFACE_MARGIN, WALL_MARGIN, features, mean_relative_error, row_baseline
 from workflow.records import CalibrationRecord, CompletionRecord
+from workflow.records.heights import paper_key
 from workflow.analysis.units import Scales
 
 # ---- the paper's numbers (docs/model.md §1, §2, §5, §6) ----------------------------------
@@ -56,11 +57,6 @@ W_TOL = 0.10          # W(z) agrees with the paper's when within 10 % (a 10 % er
 XC_TOL = 0.10         # x_c(t) curves agree when their mean relative difference is <= 10 %
 LINEAR_TOL = 0.10     # locus "nearly linear": largest deviation from a straight line <= 10 % of its range
 LAST_WINDOWS = 3      # the spread over the last windows is the noise yardstick of a DEM peak number
-
-
-def key(z: float) -> str:
-    """metrics key of a paper height: 'z=3.6'."""
-    return f"z={z:g}"
 
 
 def paper_scales(d_p: float, V: float) -> Scales:
@@ -199,7 +195,7 @@ def compare_with_paper(dem, cal, complete: CompletionRecord | None = None, *, he
     use = use if use.size >= 2 else np.arange(min(2, tp.size))
     tp, last = tp[use], int(use[-1])
     hs = [float(h) for h in heights]
-    keys = [key(h) for h in hs]
+    keys = [paper_key(h) for h in hs]
 
     # -- DEM at the heights: Q interpolated between CG rows, baseline of the first window
     Qh = regrid(dem.Q[use], dem.x, dem.z, dem.x, np.asarray(hs))        # (nt, nh, nx), linear in z

@@ -77,7 +77,8 @@ def xc_vs_C_t72(dem, t_shear_s: float = 200.0, Cs=None) -> dict:
     fast scheme, 60 x 24 cells, this run's W(z), uniform Q0, threshold Q0 (docs/model.md eq. (4.1)).  One
     solve at C = 1 on the scaled times C t (Q(t; C) = Q(C t; 1), only C gdot enters)."""
     from workflow.analysis.continuum_setup import build_setup, solve_setup
-    from workflow.analysis.compare import default_heights, features, height_key, nearest_rows
+    from workflow.analysis.compare import default_heights, features, nearest_rows
+    from workflow.records.heights import row_key
 
     Cs = np.geomspace(1e-3, 10.0, 13) if Cs is None else np.asarray(Cs, float)
     setup = build_setup(dem, nx=60, nz=24, convention="paper", initial="uniform")
@@ -86,7 +87,7 @@ def xc_vs_C_t72(dem, t_shear_s: float = 200.0, Cs=None) -> dict:
     rows = nearest_rows(setup.z, default_heights(setup.H))
     out = {"C_liq": Cs.tolist(), "t_shear_s": t_shear_s, "t_star": 72.0}
     for r in rows:
-        out[height_key(setup.z[r])] = np.asarray(features(setup.x, Q[1:, r], setup.Q0, 0.0)[0], float).tolist()
+        out[row_key(setup.z[r])] = np.asarray(features(setup.x, Q[1:, r], setup.Q0, 0.0)[0], float).tolist()
     return out
 
 

@@ -13,7 +13,7 @@ import numpy as np
 
 from workflow import layout
 from workflow.atomic import json_safe
-from workflow.analysis.compare import height_key
+from workflow.records.heights import row_key
 from workflow.records import CompletionRecord
 from workflow.report.timings import StageTimes
 
@@ -39,7 +39,7 @@ def peclet_at_peaks(cont: dict) -> dict:
         xl = float(np.asarray(peak_location(x, hh["Q_simplified"][-1], hh["Q0"]), float))
         if math.isfinite(xl):
             pe = np.asarray(peclet(x, hh["W"]), float)
-            out[height_key(hh["z"])] = {"x_c": xl, "Pe": float(np.interp(xl, x, pe))}
+            out[row_key(hh["z"])] = {"x_c": xl, "Pe": float(np.interp(xl, x, pe))}
     return out
 
 

@@ -19,6 +19,7 @@ from pathlib import Path
 import numpy as np
 
 from workflow import layout
+from workflow.records.heights import score_key
 from workflow.analysis.estimators import NAMES
 from workflow.records import CalibrationRecord, FitRecord, RunRecord
 
@@ -44,7 +45,7 @@ def w_at_heights(fit: FitRecord, d_p: float) -> dict[str, float]:
     for h in W_HEIGHTS_DP:
         zz = z0 + h * d_p
         inside = ok.sum() >= 2 and z[ok].min() <= zz <= z[ok].max()
-        out[f"W_z{h:g}"] = float(np.interp(zz, z[ok], W[ok]) / d_p) if inside else math.nan
+        out["W_" + score_key(h)] = float(np.interp(zz, z[ok], W[ok]) / d_p) if inside else math.nan
     return out
 
 

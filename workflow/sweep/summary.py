@@ -25,6 +25,7 @@ from collections import Counter
 import numpy as np
 
 from workflow.analysis.dem_settings import spread
+from workflow.records.heights import score_key
 from workflow.sweep.scores import SCORES
 
 SCHEMA = "wetshear-sweep/1"
@@ -89,7 +90,7 @@ def paper_regime(points: list[dict], base_values: dict, elasticities: dict) -> d
     whether the weighted elasticity is resolved beyond 2 sigma."""
     from continuum import profiles as pr
 
-    target = {f"W_z{h:g}": float(pr.band_width(h, pr.W_TOP, pr.H_FILL, pr.ALPHA, 0.0)) for h in (3.6, 5.4)}
+    target = {"W_" + score_key(h): float(pr.band_width(h, pr.W_TOP, pr.H_FILL, pr.ALPHA, 0.0)) for h in (3.6, 5.4)}
 
     def distance(p):
         w = [p["scores"].get(k) for k in target]

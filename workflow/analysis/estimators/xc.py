@@ -17,7 +17,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from workflow.analysis.compare import default_heights, features, height_key, nearest_rows, row_baseline
+from workflow.analysis.compare import default_heights, features, nearest_rows, row_baseline
+from workflow.records.heights import row_key
 from workflow.analysis.estimators.fitting import fit_scalar
 from workflow.analysis.estimators.result import EstimatorResult, Unavailable, relative_change
 
@@ -72,7 +73,7 @@ def estimate(ctx) -> EstimatorResult:
     # the ln C dependence: x_c at the last window against C (paper convention)
     Cs = np.geomspace(ctx.c_lo, ctx.c_hi, 25)
     last = np.array([model_xc(model, c, rows, base, dem.x)[-1] for c in Cs])
-    keys = [height_key(dem.z[r]) for r in rows]
+    keys = [row_key(dem.z[r]) for r in rows]
     return EstimatorResult(
         name="xc", C_liq=fit.C * k, C_liq_err=fit.C_err * k, conditioning=cond,
         extras={"fit": fit.as_dict(), "t": dem.t.tolist(), "heights": [float(dem.z[r]) for r in rows],
