@@ -8,16 +8,14 @@ the code (commit, clean tree), the command line and the UTC times.  These machin
 the ratios measured in one run are the result, the absolute times are its context."""
 from __future__ import annotations
 
-import json
-import os
 import sys
-import time
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
+from workflow.atomic import write_json  # noqa: E402
 from workflow.code_version import code_record  # noqa: E402
-from workflow.dem.runner import machine_record  # noqa: E402
+from workflow.dem.runner import machine_record, utc_stamp  # noqa: E402
 
 SCHEMA = "wetshear-benchmark/1"
 
@@ -27,7 +25,7 @@ class BenchRecord:
 
     def __init__(self, name: str):
         self.name = name
-        self.started_utc = time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime())
+        self.started_utc = utc_stamp()
         self.machine_at_start = machine_record()
         self.results: dict = {}
 
@@ -36,11 +34,7 @@ class BenchRecord:
             return
         doc = {"schema": SCHEMA, "benchmark": self.name, "command": " ".join(["python", *sys.argv]),
                "started_utc": self.started_utc,
-               "finished_utc": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
+               "finished_utc": utc_stamp(),
                "machine_at_start": self.machine_at_start, "machine_at_end": machine_record(),
                "code": code_record(), "results": self.results}
-        path = Path(path)
-        path.parent.mkdir(parents=True, exist_ok=True)
-        tmp = path.with_suffix(path.suffix + ".tmp")
-        tmp.write_text(json.dumps(doc, indent=1) + "\n")
-        os.replace(tmp, path)
+        write_json(path, doc)

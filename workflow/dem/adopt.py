@@ -18,7 +18,6 @@ import json
 import os
 import re
 import shutil
-import time
 from dataclasses import fields, replace
 from pathlib import Path
 
@@ -242,8 +241,7 @@ def adopt(folder: Path, name: str, *, logs: list[Path] | None = None, force: boo
                      max_liquid_drift=float(np.max(np.abs(liquid[shear] - ref)) / ref) if ref else 0.0)
         write_json(rp.run_json(run), record.to_json())
         done = replace(runner.completion_record(scene, state, chunks, thermo),
-                       machine=None, finished_utc=time.strftime("%Y-%m-%dT%H:%M:%SZ",
-                                                                time.gmtime(log_path.stat().st_mtime)),
+                       machine=None, finished_utc=runner.utc_stamp(log_path.stat().st_mtime),
                        adopted={"from": str(folder.resolve()), "deck_sha256": rec["deck_sha256"],
                                 "wall_time_note": "sum of the deck's LIGGGHTS loop times",
                                 "finished_note": "the time the deck's log was last written"})

@@ -485,9 +485,14 @@ def completion_record(scene: Scene, state: dict, chunks: list[Chunk], thermo: np
         "particle_steps_per_s": atoms * steps / wall if wall > 0 else None,
         "chunks": len(chunks), "liquid_reference_m3": state.get("liquid_reference"),
         "liquid_drift_max_rel": state.get("max_liquid_drift"),
-        "finished_utc": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
+        "finished_utc": utc_stamp(),
         "seed": scene.seed, "machine": machine_record(), "code": state.get("code"),
     })
+
+
+def utc_stamp(seconds: float | None = None) -> str:
+    """'2026-12-22T11:07:13Z': the UTC time of the records (now, or ``seconds`` since the epoch)."""
+    return time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime(seconds))
 
 
 def machine_record() -> dict:
