@@ -23,6 +23,17 @@ def add_arguments(p) -> None:
     p.add_argument("--vary", action="append", default=[], metavar="KEY=v1,v2,...",
                    help="a scene key and its values (section.key or a bare key; a value xF is F times the "
                         "base value); repeat for more parameters, each varied alone")
+    p.add_argument("--design", default=None, metavar="KIND:N",
+                   help="a multi-parameter design instead of --vary: lhs:N (Latin hypercube) or sobol:N "
+                        "(scrambled Sobol', N a power of two) points over the box of the --range keys, all "
+                        "varied together (workflow/sweep/design.py); runs into runs/BASE-KINDN-dSEED")
+    p.add_argument("--range", action="append", default=[], metavar="KEY=lo:hi[:log]",
+                   help="with --design: a scene key and its interval (:log spreads it in its logarithm)")
+    p.add_argument("--holdout", type=int, default=0, metavar="M",
+                   help="with --design: M more points from an independent Latin hypercube over the same box, "
+                        "never fitted on (held out to test the closure)")
+    p.add_argument("--design-seed", type=int, default=1, metavar="S",
+                   help="the design sampler's seed (default 1): the design is reproducible from its command")
     p.add_argument("--seeds", default="1", metavar="LIST", help="insertion seeds, comma-separated (default 1)")
     p.add_argument("--shear-s", type=float, default=None, metavar="S",
                    help="shear length of every point, s (default: the base scene's)")
@@ -48,8 +59,10 @@ def parse_seeds(text: str) -> list[int]:
     return seeds
 
 
-def sweep_dir(base_name: str) -> Path:
-    """runs_root()/BASE-sweep (checked inside the runs root)."""
+def sweep_dir(base_name: str, design=None) -> Path:
+    """runs_root()/BASE-sweep, or BASE-KINDN-dSEED for a design (checked inside the runs root)."""
+    if design is not None:
+        return layout.run_dir(f"{base_name}-{design.tag}-d{design.seed}")
     return layout.run_dir(f"{base_name}-sweep")
 
 
@@ -61,6 +74,16 @@ def run(args) -> int:
     from workflow.sweep import jobs as jb
     from workflow.sweep import points as pt
 
+    from workflow.sweep import design as dz
+
+    design = None
+    if args.design is not None:
+        if args.vary:
+            raise UserError("--design and --vary exclude each other (a design varies its --range keys together)")
+        design = dz.parse_design(args.design, args.design_seed)
+        ranges = [dz.parse_range(r) for r in args.range]
+    elif args.range or args.holdout:
+        raise UserError("--range and --holdout go with --design (one-at-a-time values are given with --vary)")
     varies = [pt.parse_vary(v) for v in args.vary]
     seeds = parse_seeds(args.seeds)
     if args.jobs is not None and args.jobs < 1:
@@ -73,7 +96,10 @@ def run(args) -> int:
         raise UserError("--dem-only and --analyse-only exclude each other")
     if args.partial and not args.analyse_only:
         raise UserError("--partial goes with --analyse-only (a sweep that runs its DEM finishes every run)")
-    points = pt.make_points(args.base, varies, args.shear_s)
+    if design is not None:
+        points = dz.make_design_points(args.base, design, ranges, args.shear_s, holdout=args.holdout)
+    else:
+        points = pt.make_points(args.base, varies, args.shear_s)
     if not args.analyse_only:       # every run's preflight (workflow/dem/preflight.py) before any starts
         from workflow.dem.preflight import check
 
@@ -84,7 +110,7 @@ def run(args) -> int:
                 except UserError as exc:
                     raise UserError(f"point {p.name} (seed {seed}): {exc}") from None
     base_name = Path(scene_path(args.base)).stem
-    out = sweep_dir(base_name)
+    out = sweep_dir(base_name, design)
     unique = {p.name: p for p in points}
     job_list = [jb.Job(name, seed, pt.scene_file(out, p)) for seed in seeds for name, p in unique.items()]
     for j in job_list:   # a finished run of another scene (another --shear-s, an edited base) is not reused
@@ -106,7 +132,7 @@ def run(args) -> int:
         return 0
     if not args.analyse_only:
         todo = [j for j in job_list if not jb.is_finished(out, j.run_name)]
-        print(f"sweep {base_name}: {len(unique)} points x {len(seeds)} seeds = {len(job_list)} runs in {out}; "
+        print(f"sweep {out.name}: {len(unique)} points x {len(seeds)} seeds = {len(job_list)} runs in {out}; "
               f"{len(todo)} to run, {n_jobs} at once", flush=True)
 
         def done(res):
@@ -124,6 +150,10 @@ def run(args) -> int:
     from workflow.sweep.analyse import analyse_sweep
 
     path = analyse_sweep(out, base_name, points, seeds, args.shear_s, n_jobs=n_jobs, partial=args.partial,
+                         design=None if design is None else {"kind": design.kind, "n": design.n, "seed": design.seed,
+                                                             "holdout": args.holdout,
+                                                             "ranges": [{"parameter": r.parameter, "lo": r.lo,
+                                                                         "hi": r.hi, "log": r.log} for r in ranges]},
                          command="wetshear sweep " + " ".join(sys.argv[2:] if len(sys.argv) > 2 else []))
     print(f"sweep {base_name}: {path} and {path.with_name('sweep.png')}")
     return 0

@@ -18,6 +18,7 @@ from workflow.atomic import write_json
 from workflow.code_version import code_record
 from workflow.errors import UserError
 from workflow.sweep.jobs import is_finished, sweep_env
+from workflow.sweep.points import BASE_POINT
 
 #: (command, the file it writes) of the stages before the scores, in order
 STAGES = (("cg", layout.cg_file), ("fit", layout.fit_file), ("calibrate", layout.calibration_file))
@@ -51,7 +52,7 @@ def run_stages(sweep_dir: Path, run_name: str) -> str | None:
 
 
 def analyse_sweep(sweep_dir: Path, base_name: str, points, seeds: list[int], shear_s: float | None,
-                  n_jobs: int = 1, command: str = "", partial: bool = False) -> Path:
+                  n_jobs: int = 1, command: str = "", partial: bool = False, design: dict | None = None) -> Path:
     """Stages, scores, sweep.json and sweep.png of a sweep whose DEM runs have finished
     (``partial``: of the finished runs only; a point's missing seeds are listed in it)."""
     from workflow.report.sweep_figure import fig_sweep
@@ -91,7 +92,7 @@ def analyse_sweep(sweep_dir: Path, base_name: str, points, seeds: list[int], she
             os.environ["WETSHEAR_RUNS"] = old
     entries = []
     for p in points:
-        if p.parameter is not None and p.name == points[0].name:
+        if p.parameter is not None and p.name == BASE_POINT:
             continue                       # a value equal to the base's: the base point itself
         mine = [scores[layout.seed_run_name(p.name, s)] for s in seeds if layout.seed_run_name(p.name, s) in scores]
         if not mine:
@@ -107,12 +108,12 @@ def analyse_sweep(sweep_dir: Path, base_name: str, points, seeds: list[int], she
         if bad:
             entry["failed_runs"] = bad
         entries.append(entry)
-    base_values = {p.parameter: p.base_value for p in points if p.parameter is not None}
+    base_values = {p.parameter: p.base_value for p in points if p.parameter not in (None, "design", "holdout")}
     provenance = {"command": command, "code": code_record(), "machine": {"node": platform.node(),
                   "cpus": os.cpu_count(), "python": platform.python_version()},
                   "analysis_wall_s": time.perf_counter() - t0, "jobs": n_jobs,
                   "dem": {"ranks_per_run": 1, "runs": len(runs)}}
-    doc = build(base_name, shear_s, seeds, entries, base_values, provenance)
+    doc = build(base_name, shear_s, seeds, entries, base_values, provenance, design=design)
     write_json(sweep_file(sweep_dir), doc)
     fig_sweep(doc, figure_file(sweep_dir))
     return sweep_file(sweep_dir)

@@ -19,6 +19,8 @@ def write_slurm(out_dir: Path, sweep_dir: Path, jobs: list[Job]) -> Path:
     if out_dir.exists() and not out_dir.is_dir():
         raise UserError(f"--emit-slurm {out_dir}: exists and is not a folder")
     runs = sweep_env(sweep_dir)["WETSHEAR_RUNS"]
+    # SLURM opens --output before the script runs: the logs folder must exist at submission
+    (Path(sweep_dir) / "logs").mkdir(parents=True, exist_ok=True)
     lines = [shlex.join(command(j)) for j in jobs]
     jobs_txt = out_dir / "jobs.txt"
     with atomic_path(jobs_txt) as tmp:

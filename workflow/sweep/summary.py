@@ -139,8 +139,15 @@ def series(points: list[dict], base_values: dict, parameter: str) -> list[tuple[
 
 
 def build(base: str, shear_s: float | None, seeds: list[int], points: list[dict], base_values: dict,
-          provenance: dict) -> dict:
-    """sweep.json: ``points`` as made by point_summary plus name/parameter/value/token."""
+          provenance: dict, design: dict | None = None) -> dict:
+    """sweep.json: ``points`` as made by point_summary plus name/parameter/value/token.
+
+    A design (workflow/sweep/design.py: every point has parameter "design", value {parameter:
+    value}, token its unit coordinates) has no base point and no one-at-a-time elasticities: its
+    sweep.json holds the design (kind, n, seed, ranges) instead, for the closure."""
+    if design is not None:
+        return {"schema": SCHEMA, "base": base, "shear_s": shear_s, "seeds": seeds, "score_keys": list(SCORES),
+                "design": design, "points": points, "provenance": provenance}
     base_pt = next((p for p in points if p["parameter"] is None), None)
     if base_pt is None:
         raise ValueError("a sweep summary needs its base point")
