@@ -12,9 +12,9 @@ import warnings
 from dataclasses import dataclass, field
 
 import numpy as np
-import scipy.sparse as sp
 
 from continuum import grid as fv
+from continuum import laws
 from continuum import profiles as pr
 from continuum.schemes import (SplitOperator, theta_integrate, theta_integrate_sparse, trbdf2_integrate,
                                tridiagonals)
@@ -99,7 +99,18 @@ def _resolution_warnings(W, dx, Lx) -> list:
     return msgs
 
 
-def _run(M, split_parts, q0, t, scheme, dt, f, on_violation, rtol, C_liq, g, dx, dz):
+def _law(law, C_liq, law_params):
+    """(law instance, its Params at C_liq): C_liq is checked by the solver, the others by the law."""
+    lw = laws.get(law) if isinstance(law, str) else law
+    return lw, lw.with_C(lw.params(**dict(law_params or {})), C_liq)
+
+
+def _law_info(info, lw, p):
+    if lw.name != laws.DEFAULT:      # the default law's records stay as they were
+        info.update(law=lw.name, law_params=lw.shape(p))
+
+
+def _run(M, split_parts, q0, t, scheme, dt, f, on_violation, rtol, C_liq, g, dx, dz, cfl=pr.cfl_number):
     info = {}
     gmax = float(g.max()) if g.size else 0.0
     if scheme == "paper":
@@ -122,12 +133,12 @@ def _run(M, split_parts, q0, t, scheme, dt, f, on_violation, rtol, C_liq, g, dx,
     info.update(steps=it.steps, substeps=it.substeps, rejected=it.rejected,
                 factorisations=it.factorisations, warnings=list(it.warnings), **it.extra)
     info["gdot_max"] = gmax
-    info["cfl_x"] = pr.cfl_number(C_liq, gmax, dt, dx)
+    info["cfl_x"] = cfl(C_liq, gmax, dt, dx)
     if dz is not None:
-        info["cfl_z"] = pr.cfl_number(C_liq, gmax, dt, dz)
+        info["cfl_z"] = cfl(C_liq, gmax, dt, dz)
     info["cfl"] = max(info["cfl_x"], info.get("cfl_z", 0.0))
     if "h_max" in info:  # fast scheme: CFL of its largest step as well
-        info["cfl_largest_step"] = pr.cfl_number(C_liq, gmax, info["h_max"], min(dx, dz or dx))
+        info["cfl_largest_step"] = cfl(C_liq, gmax, info["h_max"], min(dx, dz or dx))
     return Q, info
 
 
@@ -140,8 +151,12 @@ def _emit(info, extra_msgs):
 def solve_full(*, times, C_liq=pr.C_LIQ, Q0=pr.Q0_PAPER, nx=400, nz=100, Lx=pr.HALF_WIDTH,
                H=pr.H_FILL, gdot=None, scheme="fast", dt=None, V=pr.V_PAPER, W_top=pr.W_TOP,
                alpha=pr.ALPHA, W_min=pr.W_MIN, convention="paper", Q_init=None,
-               f=0.5, on_violation="substep", rtol=3e-2, split=True) -> ContinuumResult:
-    """Full model dQ/dt = C_liq lap(gdot Q) (3.1) on [0, Lx] x [0, H], no flux everywhere.
+               f=0.5, on_violation="substep", rtol=3e-2, split=True, law="paper", law_params=None,
+               law_data=None) -> ContinuumResult:
+    """Full model dQ/dt = C_liq lap(gdot Q) (3.1) on [0, Lx] x [0, H], no flux everywhere, or the
+    transport law ``law`` (a name of continuum.laws.LAWS or a law) with its parameters besides
+    C_liq in ``law_params`` ({name: value}, checked against the law's ranges) and its measured
+    data in ``law_data``.
 
     scheme "fast" (adaptive TR-BDF2, dt = first step) or "paper" (theta scheme, weight f,
     dt default 1e-4; split=True: dimension-split tridiagonal sweeps x then z, order
@@ -167,18 +182,24 @@ def solve_full(*, times, C_liq=pr.C_LIQ, Q0=pr.Q0_PAPER, nx=400, nz=100, Lx=pr.H
     else:
         g = _check_gdot(gdot, (nz, nx))
         msgs = []
+    lw, lp = _law(law, C_liq, law_params)
     q0 = _initial(Q_init, Q0, (nz, nx))
+    fixed = lw.fixed_part(lp, q0)          # liquid the law never moves (continuum.laws.base)
+    if fixed is not None:
+        q0 = q0 - fixed
     t0 = time.perf_counter()
     M, parts = None, None
-    if scheme == "fast" or not split:
-        M = fv.operator_2d(g, C_liq, gz.h, gx.h)
-    else:
-        Mx = C_liq * sp.kron(sp.identity(nz), fv.neumann_laplacian_1d(nx, gx.h)) @ sp.diags(g.ravel())
-        Mz = C_liq * sp.kron(sp.identity(nx), fv.neumann_laplacian_1d(nz, gz.h)) @ sp.diags(g.T.ravel())
-        parts = [(*tridiagonals(Mx), None), (*tridiagonals(Mz), (nz, nx))]
-    Q, info = _run(M, parts, q0, t, scheme, dt, f, on_violation, rtol, C_liq, g, gx.h, gz.h)
+    if scheme == "paper" and split:
+        parts = lw.split_2d(lp, g, gz.h, gx.h, law_data)
+    if parts is None:
+        M = lw.matrix_2d(lp, g, gz.h, gx.h, law_data)
+    Q, info = _run(M, parts, q0, t, scheme, dt, f, on_violation, rtol, C_liq, g, gx.h, gz.h,
+                   cfl=lambda c, gm, d, h: lw.cfl(lp, gm, d, h))
     wall = time.perf_counter() - t0
     Q = Q.reshape(t.size, nz, nx)
+    if fixed is not None:
+        Q = Q + fixed[None]
+    _law_info(info, lw, lp)
     info.update(model="full", nx=nx, nz=nz, dx=gx.h, dz=gz.h, Lx=Lx, H=H, C_liq=C_liq, Q0=Q0,
                 convention=convention if gdot is None else "given")
     _emit(info, msgs)
@@ -189,8 +210,10 @@ def solve_full(*, times, C_liq=pr.C_LIQ, Q0=pr.Q0_PAPER, nx=400, nz=100, Lx=pr.H
 
 def solve_simplified(*, times, W=None, gdot=None, C_liq=pr.C_LIQ, Q0=pr.Q0_PAPER, nx=400,
                      Lx=pr.HALF_WIDTH, scheme="fast", dt=None, V=pr.V_PAPER, convention="paper",
-                     Q_init=None, f=0.5, on_violation="substep", rtol=3e-2) -> ContinuumResult:
-    """Simplified model dQ/dt = C_liq d2(gdot Q)/dx2 (5.1) at one height (band width W).
+                     Q_init=None, f=0.5, on_violation="substep", rtol=3e-2, law="paper", law_params=None,
+                     law_data=None) -> ContinuumResult:
+    """Simplified model dQ/dt = C_liq d2(gdot Q)/dx2 (5.1) at one height (band width W), or the
+    transport law ``law`` at that height (see solve_full).
 
     Give W (then gdot is (2.2)) or gdot as an (nx,) array on the cell centres.
     """
@@ -212,12 +235,20 @@ def solve_simplified(*, times, W=None, gdot=None, C_liq=pr.C_LIQ, Q0=pr.Q0_PAPER
     else:
         g = _check_gdot(gdot, (nx,))
         msgs = []
+    lw, lp = _law(law, C_liq, law_params)
     q0 = _initial(Q_init, Q0, (nx,))
+    fixed = lw.fixed_part(lp, q0)
+    if fixed is not None:
+        q0 = q0 - fixed
     t0 = time.perf_counter()
-    M = fv.operator_1d(g, C_liq, gx.h)
+    M = lw.matrix_1d(lp, g, gx.h, law_data)
     parts = [(*tridiagonals(M), None)] if scheme == "paper" else None
-    Q, info = _run(M, parts, q0, t, scheme, dt, f, on_violation, rtol, C_liq, g, gx.h, None)
+    Q, info = _run(M, parts, q0, t, scheme, dt, f, on_violation, rtol, C_liq, g, gx.h, None,
+                   cfl=lambda c, gm, d, h: lw.cfl(lp, gm, d, h))
     wall = time.perf_counter() - t0
+    if fixed is not None:
+        Q = Q + fixed[None]
+    _law_info(info, lw, lp)
     info.update(model="simplified", nx=nx, dx=gx.h, Lx=Lx, C_liq=C_liq, Q0=Q0,
                 convention=convention if gdot is None else "given")
     _emit(info, msgs)

@@ -43,7 +43,7 @@ def calibrate(dem, *, nx: int = 120, nz: int = 48, W_min: float = W_MIN, convent
               initial: str = "dem", profile: str = "auto", c_lo: float = C_RANGE_DEFAULT[0], c_hi: float = C_RANGE_DEFAULT[1], n_s: int = 320,
               n_boot: int = 200, margin: float = SURFACE_MARGIN, smooth: bool = True,
               estimators=ESTIMATOR_NAMES, required=(), run_dir=None,
-              t_range=None, until_s=None) -> CalibrationRecord:
+              t_range=None, until_s=None, law: str = "paper", law_params=None) -> CalibrationRecord:
     """Calibrate C_liq of ``dem`` (workflow.analysis.inputs.DemData); returns the calibration
     record (``.to_json()``: the calibration.json content).
 
@@ -57,7 +57,9 @@ def calibrate(dem, *, nx: int = 120, nz: int = 48, W_min: float = W_MIN, convent
     from the DEM field at T0 (workflow.analysis.time_window; micro is unaffected).
     ``until_s`` T: fit the CG windows of the first T s of shear (each window's last snapshot <= T,
     workflow.analysis.windows), the calibration that forecasts the run; the whole run's field fit
-    goes beside it (``C_liq_whole_run``)."""
+    goes beside it (``C_liq_whole_run``).
+    ``law``, ``law_params``: the transport law (continuum.laws) and its parameters besides C_liq,
+    held fixed while C_liq is fitted (its measured data, e.g. n(z), taken from ``run_dir``)."""
     if not (0 < c_lo < c_hi):
         raise UserError(f"C_liq bounds must satisfy 0 < lo < hi, got {c_lo}, {c_hi}")
     t0 = time.perf_counter()
@@ -70,15 +72,19 @@ def calibrate(dem, *, nx: int = 120, nz: int = 48, W_min: float = W_MIN, convent
         _, _, t1 = until(Path(run_dir), dem, float(until_s), Path(run_dir).name)
         whole = calibrate(dem, nx=nx, nz=nz, W_min=W_min, convention=convention, initial=initial, profile=profile,
                           c_lo=c_lo, c_hi=c_hi, n_s=n_s, n_boot=n_boot, margin=margin, smooth=smooth,
-                          estimators=("field",), run_dir=run_dir)
+                          estimators=("field",), run_dir=run_dir, law=law, law_params=law_params)
         t_range = (0.0, t1)
     smooth_initial = "level"
     if t_range is not None:
         dem = restrict(dem, *t_range)
         if dem.raw["t_window_start_s"] > 0:
             smooth_initial = "dem"              # a drained start: the continuum starts from the DEM field
+    from continuum.grid import centres as cell_centres
+    from workflow.analysis.law_data import law_data
+
     setup = build_setup(dem, nx=nx, nz=nz, W_min=W_min, convention=convention, initial=initial,
-                        profile=profile)
+                        profile=profile, law=law, law_params=law_params,
+                        law_data=law_data(law, run_dir, dem, cell_centres(nz, dem.H)))
     names = ["field"] + [n for n in estimators if n != "field"]
     def field_at(hi):
         ctx = build_context(dem, run_dir, setup, smooth=smooth, c_lo=c_lo, c_hi=hi, n_s=n_s, n_boot=n_boot,

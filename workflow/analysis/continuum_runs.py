@@ -31,11 +31,21 @@ def load_calibration(run: Path) -> CalibrationRecord:
     return CalibrationRecord.from_json(layout.calibration_file(run))
 
 
-def calibrated_setup(dem, cal: CalibrationRecord):
-    """The continuum problem of ``dem`` rebuilt with the settings recorded by the calibration."""
+def calibrated_setup(dem, cal: CalibrationRecord, run: Path | None = None):
+    """The continuum problem of ``dem`` rebuilt with the settings recorded by the calibration
+    (its transport law too, with the law's data measured again from ``run``)."""
+    from continuum import laws
+    from continuum.grid import centres as cell_centres
+    from workflow.analysis.law_data import law_data
+
     st = cal.setup
+    law = st.law or laws.DEFAULT
+    if run is None and laws.get(law).needs and dem.paths.get("run_json"):
+        run = Path(dem.paths["run_json"]).parent.parent          # RUN/dem/run.json
+    data = law_data(law, run, dem, cell_centres(st.nz, dem.H))
     return build_setup(dem, nx=st.nx, nz=st.nz, W_min=st.W_min, convention=st.convention,
-                       initial=st.initial, profile=st.profile)
+                       initial=st.initial, profile=st.profile, law=law, law_params=st.law_params or {},
+                       law_data=data)
 
 
 def run_calibrated(run: Path) -> Path:
@@ -48,7 +58,7 @@ def run_calibrated(run: Path) -> Path:
     run = Path(run)
     dem = load(run)
     cal = load_calibration(run)
-    setup = calibrated_setup(dem, cal)
+    setup = calibrated_setup(dem, cal, run)
     C = cal.C_liq
     t_fine = np.linspace(0.0, float(dem.t[-1]), N_FINE)
     walls = {}
@@ -64,7 +74,8 @@ def run_calibrated(run: Path) -> Path:
         q0, _ = row_baseline(dem.x, dem.Q[0, nearest_rows(dem.z, [h])[0]], dem.Lx)
         gd = np.asarray(shear_rate(setup.x, W, V=setup.V, convention=setup.convention), float)
         t1 = time.perf_counter()
-        rs = solve_simplified(times=t_fine, gdot=gd, C_liq=C, Q0=q0, nx=setup.nx, Lx=setup.Lx, scheme="fast")
+        rs = solve_simplified(times=t_fine, gdot=gd, C_liq=C, Q0=q0, nx=setup.nx, Lx=setup.Lx, scheme="fast",
+                              law=setup.law, law_params=setup.law_params, law_data=setup.law_data_1d(h))
         walls.setdefault("simplified", 0.0)
         walls["simplified"] += time.perf_counter() - t1
         t1 = time.perf_counter()

@@ -3,9 +3,11 @@
 
 - ContinuumSetup, build_setup: the non-dimensional half cell of a DEM run (workflow.analysis.
   inputs.DemData) with gdot of docs/model.md eq. (2.2) and W(z) of (2.1), and its initial field;
-- solve_setup: the full model (3.1) on it (continuum.solvers.solve_full);
-- ScaledSolution, scaled_time_grid: Q(t; C) = Q(C t; 1) for the time-independent gdot, so one
-  solve at C = 1 on a grid of scaled times s = C t serves every C (linear in s);
+- solve_setup: the full model of the set-up's transport law (continuum.laws; the paper's (3.1)
+  by default) on it (continuum.solvers.solve_full);
+- ScaledSolution, scaled_time_grid: Q(t; C) = Q(C t; 1) for the time-independent gdot and a law
+  that declares it (TransportLaw.scales_with_C: require_scaling), so one solve at C = 1 on a grid
+  of scaled times s = C t serves every C (linear in s);
 - observation_mask: the DEM rows every fit compares (1 d_p from the plate and the surface).
 
 Shared by the calibration (workflow.analysis.calibrate), its estimators
@@ -17,6 +19,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from dataclasses import field
+
+from continuum import laws
 from continuum.grid import bulk_rows, centres, regrid
 from continuum.profiles import W_MIN, band_width, shear_rate
 from continuum.solvers import solve_full
@@ -39,6 +44,15 @@ class ContinuumSetup(CellProblem):
     initial: str
     profile: str = "fit21"
     W_rows: np.ndarray | None = None
+    law: str = laws.DEFAULT                             # continuum.laws name
+    law_params: dict = field(default_factory=dict)      # the law's parameters besides C_liq
+    law_data: dict | None = None                        # the law's measured data (e.g. n_rows)
+
+    def law_data_1d(self, z: float) -> dict | None:
+        """The law's data at one height (the simplified model): n(z) interpolated in the rows."""
+        if self.law_data and "n_rows" in self.law_data:
+            return {"n": float(np.interp(z, self.z, np.asarray(self.law_data["n_rows"], float)))}
+        return None
 
     def W_at(self, z) -> np.ndarray:
         """Band width at heights z (linear in the rows)."""
@@ -54,9 +68,11 @@ class ContinuumSetup(CellProblem):
 
     def record(self) -> SetupRecord:
         """The settings that rebuild this set-up from the same DEM run (calibration.json "setup")."""
+        other = self.law != laws.DEFAULT         # the default law's records stay as they were
         return SetupRecord(nx=self.nx, nz=self.nz, Lx=self.Lx, H=self.H, V=self.V, Q0=self.Q0,
                            W_top=self.W_top, H_fit=self.H_fit, alpha=self.alpha, W_min=self.W_min,
-                           convention=self.convention, initial=self.initial, profile=self.profile)
+                           convention=self.convention, initial=self.initial, profile=self.profile,
+                           law=self.law if other else None, law_params=dict(self.law_params) if other else None)
 
 
 def band_rows(dem, z, W_min: float, profile: str = "auto") -> tuple[np.ndarray, str]:
@@ -77,7 +93,8 @@ def band_rows(dem, z, W_min: float, profile: str = "auto") -> tuple[np.ndarray, 
 
 
 def build_setup(dem, *, nx: int = 120, nz: int = 48, W_min: float = W_MIN, convention: str = "erf",
-                initial: str = "dem", profile: str = "auto") -> ContinuumSetup:
+                initial: str = "dem", profile: str = "auto", law: str = laws.DEFAULT, law_params=None,
+                law_data=None) -> ContinuumSetup:
     """Continuum problem for ``dem`` (a workflow.analysis.inputs.DemData).
 
     gdot(x, z): (2.2) with W(z) of the fitted (2.1) (W_top, H_fit, alpha), floored at W_min
@@ -86,7 +103,16 @@ def build_setup(dem, *, nx: int = 120, nz: int = 48, W_min: float = W_MIN, conve
     so gdot is the DEM's own shear rate; "paper" is the paper's prefactor (docs/model.md eq. (2.2)).
     initial "dem": Q_init is the DEM initial state regridded (its wall and surface structure
     is then carried by both models alike); "uniform": Q0 everywhere (the paper's choice).
+    law, law_params, law_data: the transport law (continuum.laws) and its parameters besides
+    C_liq (checked against the law's ranges: UserError naming the parameter) and data.
     """
+    try:
+        lw = laws.get(law)
+        law_params = laws.parse_params(lw, [f"{k}={v}" for k, v in dict(law_params or {}).items()])
+        if lw.needs:
+            lw.data_check(law_data)
+    except laws.LawError as exc:
+        raise UserError(str(exc)) from None
     if nx < 4 or nz < 2:
         raise UserError(f"continuum grid {nx} x {nz} too small (need nx >= 4, nz >= 2)")
     if initial not in ("dem", "uniform"):
@@ -101,7 +127,8 @@ def build_setup(dem, *, nx: int = 120, nz: int = 48, W_min: float = W_MIN, conve
         Q_init = np.full((nz, nx), dem.Q0)
     return ContinuumSetup(x=x, z=z, gdot=gdot, Q_init=Q_init, Q0=dem.Q0, V=dem.V, Lx=dem.Lx, H=dem.H,
                           W_top=dem.W_top, H_fit=dem.H_fit, alpha=dem.alpha, W_min=W_min,
-                          convention=convention, initial=initial, profile=profile, W_rows=W)
+                          convention=convention, initial=initial, profile=profile, W_rows=W,
+                          law=law, law_params=law_params, law_data=law_data)
 
 
 def solve_setup(setup: ContinuumSetup, times, *, C_liq: float = 1.0, scheme: str = "fast", dt=None,
@@ -112,7 +139,15 @@ def solve_setup(setup: ContinuumSetup, times, *, C_liq: float = 1.0, scheme: str
     return solve_full(times=np.asarray(times, float), C_liq=C_liq, Q0=setup.Q0, nx=setup.nx, nz=setup.nz,
                       Lx=setup.Lx, H=setup.H, gdot=setup.gdot, scheme=scheme, dt=dt, V=setup.V,
                       W_top=setup.W_top, alpha=setup.alpha, W_min=setup.W_min,
-                      convention=setup.convention, Q_init=setup.Q_init, **({"rtol": rtol} if scheme == "fast" else {}))
+                      convention=setup.convention, Q_init=setup.Q_init, law=setup.law, law_params=setup.law_params,
+                      law_data=setup.law_data, **({"rtol": rtol} if scheme == "fast" else {}))
+
+
+def require_scaling(setup: ContinuumSetup, what: str) -> None:
+    """UserError unless the set-up's law scales with C (Q(t; C) = Q(C t; 1), ScaledSolution)."""
+    if not laws.get(setup.law).scales_with_C:
+        raise UserError(f"law {setup.law}: its solution does not scale with C_liq, and {what} solves once at "
+                        "C = 1 for every C; choose a law that scales (continuum.laws)")
 
 
 # ---------------------------------------------------------------------------------------

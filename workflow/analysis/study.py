@@ -47,6 +47,18 @@ class Problem(CellProblem):
     z_rows: np.ndarray = None       # band width W on rows (calibration's profile), interpolated
     W_rows: np.ndarray = None
     dem: dict = field(default_factory=dict)   # per height: x, Q (nt, nx) DEM, Q0_z, eps_z
+    law: str = "paper"                        # the calibration's transport law (continuum.laws)
+    law_params: dict = field(default_factory=dict)
+    n_of_z: tuple | None = None               # (z, n) of a law that needs n_rows (law depth)
+
+    def law_data(self, z_cells) -> dict | None:
+        """The law's data on the rows ``z_cells`` (interpolated from the calibration's rows)."""
+        if self.n_of_z is None:
+            return None
+        return {"n_rows": np.interp(np.asarray(z_cells, float), *self.n_of_z)}
+
+    def law_data_1d(self, z: float) -> dict | None:
+        return None if self.n_of_z is None else {"n": float(np.interp(z, *self.n_of_z))}
 
     def W(self, z):
         return np.interp(np.asarray(z, float), self.z_rows, self.W_rows)
@@ -80,7 +92,8 @@ def tier_full(p: Problem, nx: int, nz: int, scheme: str, dt=None, name=None) -> 
     gd = p.gdot(x, z)
     t0 = time.perf_counter()
     res = solve_full(times=p.t, C_liq=p.C, Q0=p.Q0, nx=nx, nz=nz, Lx=p.Lx, H=p.H, gdot=gd, scheme=scheme,
-                     dt=dt, V=p.V, W_top=p.W_top, alpha=p.alpha, W_min=p.W_min, convention=p.convention)
+                     dt=dt, V=p.V, W_top=p.W_top, alpha=p.alpha, W_min=p.W_min, convention=p.convention,
+                     law=p.law, law_params=p.law_params, law_data=p.law_data(z))
     wall = time.perf_counter() - t0
     Q = np.asarray(res.Q, float)
     # linear interpolation in z to each height exactly (nearest rows would differ from grid to grid)
@@ -100,7 +113,8 @@ def tier_simplified(p: Problem, nx: int) -> TierOutput:
         gd = p.gdot(x, np.array([h]))[0]
         t0 = time.perf_counter()
         res = solve_simplified(times=p.t, gdot=gd, C_liq=p.C, Q0=p.Q0, nx=nx, Lx=p.Lx, scheme="fast", V=p.V,
-                               convention=p.convention)
+                               convention=p.convention, law=p.law, law_params=p.law_params,
+                               law_data=p.law_data_1d(h))
         wall += time.perf_counter() - t0
         prof[h] = (x, np.asarray(res.Q, float))
     return TierOutput(f"simplified-1D {nx}", "simplified", {"nx": nx}, wall, prof)
@@ -157,10 +171,20 @@ def problem_from_run(run: Path, dem=None, cal=None) -> Problem:
     for h, r in zip(heights, rows):
         q0, eps = row_baseline(dem.x, dem.Q[0, r], dem.Lx)
         demd[h] = {"x": dem.x, "Q": dem.Q[1:, r, :], "Q0": q0, "eps": eps}
+    law = cal.setup.law or "paper"
+    n_of_z = None
+    from continuum import laws
+
+    if laws.get(law).needs:
+        from workflow.analysis.continuum_runs import calibrated_setup
+
+        st = calibrated_setup(dem, cal, run)
+        n_of_z = (np.asarray(st.z, float), np.asarray(st.law_data["n_rows"], float))
     return Problem(C=cal.C_liq, V=dem.V, Q0=dem.Q0, Lx=dem.Lx, H=dem.H, W_top=dem.W_top,
                    H_fit=dem.H_fit, alpha=dem.alpha, W_min=cal.setup.W_min, convention=cal.setup.convention,
                    heights=heights, t=dem.t[1:], dem=demd, z_rows=np.asarray(cal.z_rows, float),
-                   W_rows=np.asarray(cal.W_rows, float))
+                   W_rows=np.asarray(cal.W_rows, float), law=law, law_params=dict(cal.setup.law_params or {}),
+                   n_of_z=n_of_z)
 
 
 def default_tiers(p: Problem, quick: bool, max_paper_steps: int):

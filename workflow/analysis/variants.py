@@ -9,10 +9,10 @@
 2. Gravity flux: dQ/dt = C lap(gdot Q) + d(u_g Q)/dz, a downward drift of the liquid with
    speed u_g = kappa C (first-order upwind, no flux through the plate and the surface).
 
-Both are the continuum package's conservative operators (continuum.operators, column sums
-zero) integrated with its adaptive TR-BDF2 scheme; each is calibrated exactly like the baseline
-(Q(t; C) = Q(C t; 1) for a fixed shape n(z) or ratio kappa), the gravity variant over a small
-grid of kappa.  Errors: RMS over every snapshot and bulk point of (Q_cont - Q_DEM)/Q0 (the
+Both are transport laws of continuum.laws ("depth" and "gravity"; the baseline is "depth" with
+n = 1, the paper's law), conservative (column sums zero) and integrated with the adaptive TR-BDF2
+scheme; each is calibrated exactly like the baseline (the laws declare Q(t; C) = Q(C t; 1) for a
+fixed shape n(z) or ratio kappa), the gravity variant over a small grid of kappa.  Errors: RMS over every snapshot and bulk point of (Q_cont - Q_DEM)/Q0 (the
 calibration objective) and the max over the comparison heights of the x_c error.
 """
 from __future__ import annotations
@@ -22,30 +22,27 @@ from pathlib import Path
 
 import numpy as np
 
+from continuum import laws
 from continuum.grid import bulk_rows, regrid
-from continuum.operators import depth_operator, gravity_operator, integrate
+from continuum.operators import integrate
 from workflow import layout
-from workflow.analysis import contacts
 from workflow.analysis.compare import SURFACE_MARGIN, compare_fields
 from workflow.analysis.continuum_setup import ContinuumSetup, ScaledSolution, observation_mask, scaled_time_grid
 from workflow.analysis.estimators.fitting import at_top, fit_scalar, upper_bound_retry
+from workflow.analysis.law_data import depth_profile
 from workflow.errors import UserError
 
 KAPPAS = (0.0, 0.001, 0.005, 0.025, 0.125)
 
 
-def depth_profile(run: Path, dem, z_cells: np.ndarray) -> dict:
-    """n(z) on the continuum rows ``z_cells``: the wet-contact number N_c of the cg stage per
-    slab, interpolated between the slab centres and normalised to mean 1 over the rows."""
-    prof = contacts.read(run)
-    edges = dem.scales.length_to_nd(prof.z_edges)
-    nc = prof.contact_number
-    centres = 0.5 * (edges[1:] + edges[:-1])
-    ok = np.isfinite(nc) & (nc > 0)
-    if ok.sum() < 2:
-        raise UserError(f"{layout.cg_file(run)}: too few wet contacts to measure N_c(z)")
-    n = np.interp(z_cells, centres[ok], nc[ok])
-    return {"z_bins": centres.tolist(), "N_c": nc.tolist(), "n_rows": (n / n.mean()).tolist()}
+def unit_matrix(setup: ContinuumSetup, law: str, data: dict | None = None, **shape):
+    """The operator M of ``law`` at C = 1 on ``setup``'s cells: dQ/dt = C M Q (the law must
+    declare that its solution scales with C, TransportLaw.scales_with_C)."""
+    lw = laws.get(law)
+    if not lw.scales_with_C:
+        raise UserError(f"law {law}: its solution does not scale with C; the variants' fit needs one that does")
+    p = lw.with_C(lw.params(**shape), 1.0)
+    return lw.matrix_2d(p, setup.gdot, setup.H / setup.nz, setup.Lx / setup.nx, data)
 
 
 # ---------------------------------------------------------------------------------------
@@ -98,8 +95,7 @@ def run_variants(run: Path, *, n_boot: int = 50) -> dict:
 
     dem = load(run)
     cal = load_calibration(run)
-    setup = calibrated_setup(dem, cal)
-    dz, dx = setup.H / setup.nz, setup.Lx / setup.nx
+    setup = calibrated_setup(dem, cal, run)
     lo, hi = cal.C_liq / 10, cal.C_liq * 10     # around the baseline calibration
     out = {}
 
@@ -116,7 +112,7 @@ def run_variants(run: Path, *, n_boot: int = 50) -> dict:
         return v
 
     ones = np.ones(setup.nz)
-    out["baseline"] = fit_and_score(depth_operator(setup.gdot, ones, dz, dx), "C constant")
+    out["baseline"] = fit_and_score(unit_matrix(setup, "depth", {"n_rows": ones}), "C constant")
     note = []
     t0 = time.perf_counter()
     try:
@@ -125,18 +121,17 @@ def run_variants(run: Path, *, n_boot: int = 50) -> dict:
         note.append(f"C_liq(depth) not measured: {exc}")
     else:
         tp = time.perf_counter() - t0
-        v = fit_and_score(depth_operator(setup.gdot, np.asarray(prof["n_rows"]), dz, dx), "n(z) from N_c")
+        v = fit_and_score(unit_matrix(setup, "depth", {"n_rows": np.asarray(prof["n_rows"])}), "n(z) from N_c")
         v["wall_s"] += tp
         v["contact_numbers"] = prof
         out["C_liq(depth)"] = v
     best = None
     t0 = time.perf_counter()
-    A = depth_operator(setup.gdot, ones, dz, dx)
     kappas = list(KAPPAS[1:])
     tried = []
     while kappas:
         kappa = kappas.pop(0)
-        v = fit_and_score(A + gravity_operator(setup.nz, setup.nx, dz, kappa), f"kappa={kappa:g}")
+        v = fit_and_score(unit_matrix(setup, "gravity", kappa=kappa), f"kappa={kappa:g}")
         tried.append(kappa)
         if best is None or v["field_l2_error"] < best["field_l2_error"]:
             best = v

@@ -44,6 +44,9 @@ def add_arguments(p):
                    help="fit the CG windows of the first T s of shear (each window's last snapshot <= T), the "
                         "calibration that forecasts the run (docs/workflow.md, \"How much DEM is enough\"); "
                         "written to calibration.json with the whole run's field fit beside it (C_liq_whole_run)")
+    from workflow.cli.law_args import add_law_arguments
+
+    add_law_arguments(p)
     p.add_argument("--json", action="store_true",
                    help='print {"convention": "paper", "estimators": {NAME: {"C_liq", "C_liq_err", "conditioning", '
                         '...}}} (calibration.json holds the same)')
@@ -61,6 +64,9 @@ def run(args) -> int:
     for name in ("nx", "nz"):
         if getattr(args, name) < 2:
             raise UserError(f"--{name} must be >= 2, got {getattr(args, name)}")
+    from workflow.cli.law_args import law_from_args
+
+    law, law_params = law_from_args(args)
     from workflow.memory import FULL_BYTES_PER_CELL, require
     require(float(args.nx) * args.nz * FULL_BYTES_PER_CELL * 4, f"--nx {args.nx} --nz {args.nz}")
     from workflow.analysis.calibrate import calibrate
@@ -79,7 +85,7 @@ def run(args) -> int:
     cal = calibrate(dem, nx=args.nx, nz=args.nz, convention=args.convention, initial=args.initial,
                     profile=args.profile, c_lo=lo, c_hi=hi, n_boot=args.bootstrap, smooth=not args.no_smooth,
                     estimators=names, required=names if args.estimators is not None else (),
-                    t_range=t_range, until_s=args.calibrate_until).to_json()
+                    t_range=t_range, until_s=args.calibrate_until, law=law, law_params=law_params).to_json()
     out_file = layout.calibration_file(run_dir)
     if t_range is not None:
         out_file = out_file.with_name(f"calibration_t{t_range[0]:g}-{t_range[1]:g}.json")

@@ -34,7 +34,7 @@ T_END = 72.0
 STANDALONE = dict(model=None, scheme="fast", nx=400, nz=100, dt=None, t_end=T_END, times=None, z=None, W=None,
                   C_liq=pr.C_LIQ, Q0=pr.Q0_PAPER, V=pr.V_PAPER, W_top=pr.W_TOP, H=pr.H_FILL, alpha=pr.ALPHA,
                   W_min=pr.W_MIN, Lx=pr.HALF_WIDTH, convention="paper", theta=0.5, rtol=3e-2, out=None,
-                  json=False)
+                  json=False, law="paper", param=[])
 
 
 def add_arguments(p) -> None:
@@ -68,6 +68,9 @@ def add_arguments(p) -> None:
     p.add_argument("--theta", type=float, default=d["theta"],
                    help=f"theta weight f of the paper scheme (default {d['theta']:g})")
     p.add_argument("--rtol", type=float, default=d["rtol"], help=f"tolerance of the fast scheme (default {d['rtol']:g})")
+    from workflow.cli.law_args import add_law_arguments
+
+    add_law_arguments(p, d["law"])
     p.add_argument("--out", default=d["out"], help="write Q at the requested times to FILE.h5")
     p.add_argument("--json", action="store_true", help="print the features as JSON on stdout")
 
@@ -143,11 +146,18 @@ def run(a) -> int:
     if a.run is not None:
         return run_stage(a)
     model, times, zs = _validate(a)
+    from continuum import laws
+    from workflow.cli.law_args import law_from_args
+
+    law, law_params = law_from_args(a)
+    if laws.get(law).needs:
+        raise UserError(f"--law {law}: needs {', '.join(laws.get(law).needs)}, measured from a DEM run; "
+                        f"calibrate a run with it (`wetshear calibrate RUN --law {law}`)")
     from continuum.features import feature_rows
     from continuum.solvers import solve_full, solve_simplified
 
     common = dict(times=times, C_liq=a.C_liq, Q0=a.Q0, nx=a.nx, Lx=a.Lx, scheme=a.scheme, dt=a.dt,
-                  V=a.V, convention=a.convention, f=a.theta, rtol=a.rtol)
+                  V=a.V, convention=a.convention, f=a.theta, rtol=a.rtol, law=law, law_params=law_params)
     feats, results = [], []
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")

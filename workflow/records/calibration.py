@@ -49,6 +49,24 @@ class SetupRecord(Record):
     convention: str         # (2.2) prefactor: "paper" or "erf"
     initial: str            # "dem" or "uniform"
     profile: str            # W(z): "fit21" or "measured"
+    #: the transport law (continuum.laws) and its parameters besides C_liq; absent: the paper's law
+    law: str | None = None
+    law_params: dict | None = None
+
+    WRITTEN_WHEN_SET = ("law", "law_params")
+
+    @classmethod
+    def validate(cls, vals: dict, path) -> None:
+        """A law that is registered, with parameters its Params declares, inside their ranges."""
+        from continuum import laws
+
+        if vals.get("law") is None:
+            return
+        try:
+            lw = laws.get(vals["law"])
+            laws.parse_params(lw, [f"{k}={v}" for k, v in (vals.get("law_params") or {}).items()])
+        except laws.LawError as exc:
+            raise UserError(f"{path}: field 'setup': {exc}") from None
 
 
 @dataclass(frozen=True, kw_only=True)

@@ -75,13 +75,15 @@ def xc_vs_C_t72(dem, t_shear_s: float = 200.0, Cs=None) -> dict:
     """x_c (d_p) at t* = 72 (200 s of shear on the paper's time scale, workflow.analysis.
     paper_comparison) against C* (paper convention) at 0.45 H and 0.675 H: the full model (3.1),
     fast scheme, 60 x 24 cells, this run's W(z), uniform Q0, threshold Q0 (docs/model.md eq. (4.1)).  One
-    solve at C = 1 on the scaled times C t (Q(t; C) = Q(C t; 1), only C gdot enters)."""
-    from workflow.analysis.continuum_setup import build_setup, solve_setup
+    solve at C = 1 on the scaled times C t (the paper's law scales with C: Q(t; C) = Q(C t; 1),
+    only C gdot enters)."""
+    from workflow.analysis.continuum_setup import build_setup, require_scaling, solve_setup
     from workflow.analysis.compare import default_heights, features, nearest_rows
     from workflow.records.heights import row_key
 
     Cs = np.geomspace(1e-3, 10.0, 13) if Cs is None else np.asarray(Cs, float)
     setup = build_setup(dem, nx=60, nz=24, convention="paper", initial="uniform")
+    require_scaling(setup, "x_c(C) at t* = 72")
     t72 = float(dem.scales.time_to_nd(t_shear_s))
     Q = np.asarray(solve_setup(setup, np.concatenate([[0.0], Cs * t72]), C_liq=1.0, scheme="fast").Q)
     rows = nearest_rows(setup.z, default_heights(setup.H))

@@ -20,8 +20,9 @@ band centre) is blurred as the CG blurs the DEM's.  Without the kernel (``smooth
 old comparison) the prediction is the continuum field bilinearly regridded on the CG points
 at the window centre times.
 
-Q(t; C) = Q(C t; 1) for the time-independent gdot, so one solve at C = 1 on a grid of scaled
-times s serves every C (linear interpolation in s, workflow.analysis.continuum_setup.ScaledSolution);
+Q(t; C) = Q(C t; 1) for the time-independent gdot and a law that declares it
+(continuum.laws: TransportLaw.scales_with_C; build_context refuses another), so one solve at
+C = 1 on a grid of scaled times s serves every C (linear interpolation in s, workflow.analysis.continuum_setup.ScaledSolution);
 the kernel and the fold are linear and are applied once to that unit solution.
 """
 from __future__ import annotations
@@ -34,7 +35,7 @@ import numpy as np
 
 from coarse_grain.smoothing import Axis, apply, axis_matrix, half_cell_x_matrix, window_groups
 from continuum.grid import bulk_rows, interp_matrix, nearest
-from workflow.analysis.continuum_setup import ScaledSolution, scaled_time_grid, solve_setup
+from workflow.analysis.continuum_setup import ScaledSolution, require_scaling, scaled_time_grid, solve_setup
 from workflow.analysis.estimators.result import C_RANGE_DEFAULT
 from workflow import layout
 from workflow.errors import UserError
@@ -266,6 +267,7 @@ def build_context(dem, run_dir, setup, *, smooth: bool = True, c_lo: float = C_R
     regridded, i.e. coarse-grained twice once the prediction is smoothed)."""
     if smooth_initial not in ("level", "dem"):
         raise UserError(f"smooth_initial must be 'level' or 'dem', got {smooth_initial!r}")
+    require_scaling(setup, "the estimators' forward model")
     # a run's own run.json, read or refused (never silently empty: the window subtimes come from it);
     # without a run folder (fields given directly) the windows are taken at their centres
     rj = RunRecord.from_json(layout.run_json(run_dir)) if run_dir is not None else None
