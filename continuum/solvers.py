@@ -105,6 +105,20 @@ def _law(law, C_liq, law_params):
     return lw, lw.with_C(lw.params(**dict(law_params or {})), C_liq)
 
 
+def _clocked(lw, lp, t, clock_times=False):
+    """(times to integrate, Params to integrate with): a time-dependent law integrates its C = 1
+    operator on its clock (continuum.laws.base; ``clock_times``: t are clock times already, the
+    unit solution); every other law its own at t."""
+    if not lw.time_dependent:
+        return t, lp
+    if clock_times:
+        return t, lw.with_C(lp, 1.0)
+    tau = np.asarray(lw.clock(lp, t), float)
+    if np.any(np.diff(tau) <= 0):
+        raise ValueError(f"law {lw.name}: its clock does not increase over the output times")
+    return tau, lw.with_C(lp, 1.0)
+
+
 def _law_info(info, lw, p):
     if lw.name != laws.DEFAULT:      # the default law's records stay as they were
         info.update(law=lw.name, law_params=lw.shape(p))
@@ -152,11 +166,12 @@ def solve_full(*, times, C_liq=pr.C_LIQ, Q0=pr.Q0_PAPER, nx=400, nz=100, Lx=pr.H
                H=pr.H_FILL, gdot=None, scheme="fast", dt=None, V=pr.V_PAPER, W_top=pr.W_TOP,
                alpha=pr.ALPHA, W_min=pr.W_MIN, convention="paper", Q_init=None,
                f=0.5, on_violation="substep", rtol=3e-2, split=True, law="paper", law_params=None,
-               law_data=None) -> ContinuumResult:
+               law_data=None, clock_times=False) -> ContinuumResult:
     """Full model dQ/dt = C_liq lap(gdot Q) (3.1) on [0, Lx] x [0, H], no flux everywhere, or the
     transport law ``law`` (a name of continuum.laws.LAWS or a law) with its parameters besides
     C_liq in ``law_params`` ({name: value}, checked against the law's ranges) and its measured
-    data in ``law_data``.
+    data in ``law_data``.  A law whose mobility changes with time integrates its C = 1 operator on
+    its clock (``clock_times=True``: ``times`` are clock times, and the result the unit solution).
 
     scheme "fast" (adaptive TR-BDF2, dt = first step) or "paper" (theta scheme, weight f,
     dt default 1e-4; split=True: dimension-split tridiagonal sweeps x then z, order
@@ -188,13 +203,14 @@ def solve_full(*, times, C_liq=pr.C_LIQ, Q0=pr.Q0_PAPER, nx=400, nz=100, Lx=pr.H
     if fixed is not None:
         q0 = q0 - fixed
     t0 = time.perf_counter()
+    ts, ls = _clocked(lw, lp, t, clock_times)
     M, parts = None, None
     if scheme == "paper" and split:
-        parts = lw.split_2d(lp, g, gz.h, gx.h, law_data)
+        parts = lw.split_2d(ls, g, gz.h, gx.h, law_data)
     if parts is None:
-        M = lw.matrix_2d(lp, g, gz.h, gx.h, law_data)
-    Q, info = _run(M, parts, q0, t, scheme, dt, f, on_violation, rtol, C_liq, g, gx.h, gz.h,
-                   cfl=lambda c, gm, d, h: lw.cfl(lp, gm, d, h))
+        M = lw.matrix_2d(ls, g, gz.h, gx.h, law_data)
+    Q, info = _run(M, parts, q0, ts, scheme, dt, f, on_violation, rtol, ls.C_liq, g, gx.h, gz.h,
+                   cfl=lambda c, gm, d, h: lw.cfl(ls, gm, d, h))
     wall = time.perf_counter() - t0
     Q = Q.reshape(t.size, nz, nx)
     if fixed is not None:
@@ -241,10 +257,11 @@ def solve_simplified(*, times, W=None, gdot=None, C_liq=pr.C_LIQ, Q0=pr.Q0_PAPER
     if fixed is not None:
         q0 = q0 - fixed
     t0 = time.perf_counter()
-    M = lw.matrix_1d(lp, g, gx.h, law_data)
+    ts, ls = _clocked(lw, lp, t)
+    M = lw.matrix_1d(ls, g, gx.h, law_data)
     parts = [(*tridiagonals(M), None)] if scheme == "paper" else None
-    Q, info = _run(M, parts, q0, t, scheme, dt, f, on_violation, rtol, C_liq, g, gx.h, None,
-                   cfl=lambda c, gm, d, h: lw.cfl(lp, gm, d, h))
+    Q, info = _run(M, parts, q0, ts, scheme, dt, f, on_violation, rtol, ls.C_liq, g, gx.h, None,
+                   cfl=lambda c, gm, d, h: lw.cfl(ls, gm, d, h))
     wall = time.perf_counter() - t0
     if fixed is not None:
         Q = Q + fixed[None]

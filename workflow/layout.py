@@ -155,10 +155,13 @@ def forecast_dir(run: Path) -> Path:
     return Path(run) / "forecast"
 
 
-def forecast_file(run: Path, T_s: float, estimator: str = "field", calibrated_on: str | None = None) -> Path:
+def forecast_file(run: Path, T_s: float, estimator: str = "field", calibrated_on: str | None = None,
+                  law: str = "paper") -> Path:
     """forecast/forecast_T<T>.json of a forecast calibrated on the run's own first T s with the
-    field estimator; _<estimator> and _from-<RUN> name the other choices."""
+    field estimator and the paper's law; _<estimator>, _law-<LAW> and _from-<RUN> name the other choices."""
     name = f"forecast_T{T_s:g}" + ("" if estimator == "field" else f"_{estimator}")
+    if law != "paper":
+        name += f"_law-{check_name(law, 'law name')}"
     if calibrated_on is not None and calibrated_on != Path(run).name:
         name += f"_from-{check_name(calibrated_on, 'run name')}"
     return forecast_dir(run) / f"{name}.json"

@@ -9,6 +9,7 @@ contract on every law) and its section in docs/model.md §7.
 """
 from __future__ import annotations
 
+from continuum.laws.aging import AgingLaw
 from continuum.laws.base import LawError, ParamSpec, TransportLaw
 from continuum.laws.depth import DepthLaw
 from continuum.laws.grain import GrainLaw
@@ -17,7 +18,7 @@ from continuum.laws.immobile import ImmobileLaw
 from continuum.laws.paper import PaperLaw
 
 #: every law, the default first
-LAWS: dict[str, type[TransportLaw]] = {c.name: c for c in (PaperLaw, ImmobileLaw, GrainLaw, DepthLaw, GravityLaw)}
+LAWS: dict[str, type[TransportLaw]] = {c.name: c for c in (PaperLaw, ImmobileLaw, GrainLaw, AgingLaw, DepthLaw, GravityLaw)}
 DEFAULT = "paper"
 
 

@@ -8,8 +8,11 @@ A law is one subclass of TransportLaw in a module of its own, registered in cont
   unit, its valid range, a one-line description).  The first field is always ``C_liq``, the
   liquid transport coefficient C* (non-dimensional, docs/model.md §2).  Records, CLI options,
   validity checks and the report's parameter table are derived from it (``specs``);
-- ``scales_with_C``: True when Q(t; C, rest) = Q(C t; 1, rest) for fixed other parameters, so
-  that one solve at C = 1 on scaled times serves every C (workflow.analysis.continuum_setup);
+- ``scales_with_C``: True when Q(t; C, rest) = Q_1(clock(t); rest), Q_1 the solution at C = 1,
+  for fixed other parameters, so that one solve at C = 1 on the clock's times serves every C
+  (workflow.analysis.continuum_setup); ``clock`` is C t unless the law's mobility changes with
+  time (``time_dependent``: C(t) = C h(t), clock = C int_0^t h; the solvers then integrate the
+  C = 1 operator on the clock);
 - ``matrix_2d`` / ``matrix_1d``: the conservative finite-volume operator M of the full
   (x, z) and the simplified (x at one height) model, dQ_m/dt = M Q_m on the mobile liquid;
 - ``split_2d``: the operator as tridiagonal sweeps for the paper scheme's dimension split,
@@ -47,6 +50,8 @@ class ParamSpec:
     lo: float
     hi: float
     doc: str
+    #: the values a calibration profiles the misfit over (ascending, inside lo .. hi); () for C_liq
+    scan: tuple = ()
 
     def check(self, value, law: str) -> float:
         try:
@@ -59,9 +64,11 @@ class ParamSpec:
         return x
 
 
-def param(default: float, *, unit: str, lo: float, hi: float, doc: str):
-    """A field of a law's Params dataclass with its unit, range and description."""
-    return dataclasses.field(default=default, metadata={"unit": unit, "lo": lo, "hi": hi, "doc": doc})
+def param(default: float, *, unit: str, lo: float, hi: float, doc: str, scan: tuple = ()):
+    """A field of a law's Params dataclass with its unit, range, description and the values a
+    calibration profiles it over (workflow.analysis.estimators.fitting.fit_profile)."""
+    return dataclasses.field(default=default, metadata={"unit": unit, "lo": lo, "hi": hi, "doc": doc,
+                                                        "scan": tuple(scan)})
 
 
 #: the range of C* every law accepts (beyond it the solvers meet only round-off or a run of years)
@@ -79,6 +86,13 @@ class TransportLaw:
     scales_with_C: ClassVar[bool] = True
     #: names of the extra data ``matrix_2d`` needs (``data`` argument), e.g. ("n_rows",)
     needs: ClassVar[tuple[str, ...]] = ()
+    #: the mobility changes with time as C h(t), the same everywhere (see ``clock``)
+    time_dependent: ClassVar[bool] = False
+
+    def clock(self, p, t):
+        """The time of the C = 1 solution that the law reaches at time t: C int_0^t h(t') dt'
+        (C t for a law whose mobility does not change with time)."""
+        return p.C_liq * t
 
     # -- parameters --------------------------------------------------------------------
     @classmethod
@@ -86,7 +100,7 @@ class TransportLaw:
         out = []
         for f in dataclasses.fields(cls.Params):
             m = f.metadata
-            out.append(ParamSpec(f.name, f.default, m["unit"], m["lo"], m["hi"], m["doc"]))
+            out.append(ParamSpec(f.name, f.default, m["unit"], m["lo"], m["hi"], m["doc"], m.get("scan", ())))
         return out
 
     @classmethod

@@ -50,8 +50,10 @@ def test_solution_scales_with_C_as_declared(name):
     shape = law.shape(_params(law))
     kw = dict(nx=NX, nz=NZ, Lx=NX * DX, H=NZ * DZ, gdot=g, Q0=1.0, law=name, law_params=shape, law_data=_data(law),
               rtol=1e-7)
-    a = solve_full(times=[2.0, 6.0], C_liq=0.3, **kw).Q
-    b = solve_full(times=[0.6, 1.8], C_liq=1.0, **kw).Q
+    t = np.array([2.0, 6.0])
+    a = solve_full(times=t, C_liq=0.3, **kw).Q
+    tau = law.clock(law.with_C(law.params(**shape), 0.3), t)            # C t unless the law ages
+    b = solve_full(times=tau, C_liq=1.0, clock_times=True, **kw).Q     # the unit solution on the clock
     assert np.abs(a - b).max() < 1e-5
 
 
@@ -126,3 +128,23 @@ def test_every_law_declares_its_parameters_once():
         for s in specs:
             assert s.lo <= s.default <= s.hi and s.unit and s.doc
         assert cls.section.startswith("docs/model.md")
+
+
+def test_every_shape_parameter_has_a_scan_inside_its_range():
+    for cls in laws.LAWS.values():
+        for s in cls.specs()[1:]:
+            assert len(s.scan) >= 3 and list(s.scan) == sorted(set(s.scan))
+            assert s.lo <= s.scan[0] and s.scan[-1] <= s.hi
+
+
+def test_aging_law_runs_the_paper_law_on_its_clock():
+    """C(t) = C / (1 + t/t_age): Q(t) = Q_paper(C t_age ln(1 + t/t_age)) (docs/model.md §7)."""
+    g = _gdot()
+    kw = dict(nx=NX, nz=NZ, Lx=NX * DX, H=NZ * DZ, gdot=g, Q0=1.0, rtol=1e-7)
+    t = np.array([2.0, 10.0, 40.0])
+    aged = solve_full(times=t, C_liq=0.5, law="aging", law_params={"t_age": 5.0}, **kw).Q
+    tau = 0.5 * 5.0 * np.log1p(t / 5.0)
+    ref = solve_full(times=tau, C_liq=1.0, **kw).Q
+    assert np.abs(aged - ref).max() < 1e-6
+    young = solve_full(times=t, C_liq=0.5, law="aging", law_params={"t_age": 1e6}, **kw).Q
+    assert np.abs(young - solve_full(times=t, C_liq=0.5, **kw).Q).max() < 1e-4    # t_age -> inf: the paper's law

@@ -43,7 +43,7 @@ def calibrate(dem, *, nx: int = 120, nz: int = 48, W_min: float = W_MIN, convent
               initial: str = "dem", profile: str = "auto", c_lo: float = C_RANGE_DEFAULT[0], c_hi: float = C_RANGE_DEFAULT[1], n_s: int = 320,
               n_boot: int = 200, margin: float = SURFACE_MARGIN, smooth: bool = True,
               estimators=ESTIMATOR_NAMES, required=(), run_dir=None,
-              t_range=None, until_s=None, law: str = "paper", law_params=None) -> CalibrationRecord:
+              t_range=None, until_s=None, law: str = "paper", law_params=None, fit_params=()) -> CalibrationRecord:
     """Calibrate C_liq of ``dem`` (workflow.analysis.inputs.DemData); returns the calibration
     record (``.to_json()``: the calibration.json content).
 
@@ -59,7 +59,9 @@ def calibrate(dem, *, nx: int = 120, nz: int = 48, W_min: float = W_MIN, convent
     workflow.analysis.windows), the calibration that forecasts the run; the whole run's field fit
     goes beside it (``C_liq_whole_run``).
     ``law``, ``law_params``: the transport law (continuum.laws) and its parameters besides C_liq,
-    held fixed while C_liq is fitted (its measured data, e.g. n(z), taken from ``run_dir``)."""
+    held fixed while C_liq is fitted (its measured data, e.g. n(z), taken from ``run_dir``);
+    ``fit_params``: the law's parameters fitted with C_liq, each by the profile of the field
+    misfit (workflow.analysis.law_fit); one the windows do not determine is refused by name."""
     if not (0 < c_lo < c_hi):
         raise UserError(f"C_liq bounds must satisfy 0 < lo < hi, got {c_lo}, {c_hi}")
     t0 = time.perf_counter()
@@ -72,7 +74,8 @@ def calibrate(dem, *, nx: int = 120, nz: int = 48, W_min: float = W_MIN, convent
         _, _, t1 = until(Path(run_dir), dem, float(until_s), Path(run_dir).name)
         whole = calibrate(dem, nx=nx, nz=nz, W_min=W_min, convention=convention, initial=initial, profile=profile,
                           c_lo=c_lo, c_hi=c_hi, n_s=n_s, n_boot=n_boot, margin=margin, smooth=smooth,
-                          estimators=("field",), run_dir=run_dir, law=law, law_params=law_params)
+                          estimators=("field",), run_dir=run_dir, law=law, law_params=law_params,
+                          fit_params=fit_params)
         t_range = (0.0, t1)
     smooth_initial = "level"
     if t_range is not None:
@@ -82,9 +85,26 @@ def calibrate(dem, *, nx: int = 120, nz: int = 48, W_min: float = W_MIN, convent
     from continuum.grid import centres as cell_centres
     from workflow.analysis.law_data import law_data
 
+    data = law_data(law, run_dir, dem, cell_centres(nz, dem.H))
+    law_params = dict(law_params or {})
+    law_fit = None
+    if fit_params:
+        from workflow.analysis.law_fit import profile_parameter, refuse_undetermined, summary
+
+        if len(fit_params) > 1:
+            raise UserError(f"law {law}: fit one parameter besides C_liq at a time (asked: {', '.join(fit_params)})")
+        name = fit_params[0]
+        prof = profile_parameter(dem, run_dir, law=law, name=name, fixed=law_params, law_data=data,
+                                 setup_kw=dict(nx=nx, nz=nz, W_min=W_min, convention=convention, initial=initial,
+                                               profile=profile),
+                                 ctx_kw=dict(smooth=smooth, c_lo=c_lo, c_hi=c_hi, n_s=n_s, n_boot=n_boot,
+                                             margin=margin, smooth_initial=smooth_initial), n_boot=n_boot)
+        what = (f"the windows of shear {t_range[0]:g}-{t_range[1]:g} s" if t_range is not None else "the run's windows")
+        refuse_undetermined(law, name, prof, what)
+        law_params[name] = prof["v"]
+        law_fit = {name: summary(prof)}
     setup = build_setup(dem, nx=nx, nz=nz, W_min=W_min, convention=convention, initial=initial,
-                        profile=profile, law=law, law_params=law_params,
-                        law_data=law_data(law, run_dir, dem, cell_centres(nz, dem.H)))
+                        profile=profile, law=law, law_params=law_params, law_data=data)
     names = ["field"] + [n for n in estimators if n != "field"]
     def field_at(hi):
         ctx = build_context(dem, run_dir, setup, smooth=smooth, c_lo=c_lo, c_hi=hi, n_s=n_s, n_boot=n_boot,
@@ -143,4 +163,4 @@ def calibrate(dem, *, nx: int = 120, nz: int = 48, W_min: float = W_MIN, convent
         estimators_unavailable=missing, t_range=list(t_range) if t_range is not None else None,
         until_s=float(until_s) if until_s is not None else None,
         C_liq_whole_run=whole.C_liq if whole else None, C_liq_whole_run_err=whole.C_liq_err if whole else None,
-        migration=mig, C_liq_resolved=bool(resolved), C_liq_note=note)
+        migration=mig, C_liq_resolved=bool(resolved), C_liq_note=note, law_fit=law_fit)

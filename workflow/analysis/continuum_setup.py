@@ -132,7 +132,7 @@ def build_setup(dem, *, nx: int = 120, nz: int = 48, W_min: float = W_MIN, conve
 
 
 def solve_setup(setup: ContinuumSetup, times, *, C_liq: float = 1.0, scheme: str = "fast", dt=None,
-                rtol: float = 1e-3):
+                rtol: float = 1e-3, clock_times: bool = False):
     """The full model (3.1) of ``setup`` at ``times`` -> continuum.solvers.ContinuumResult
     (fast scheme at relative tolerance ``rtol``: tighter than the package default, since the
     calibration differentiates the solution with respect to C_liq)."""
@@ -140,7 +140,16 @@ def solve_setup(setup: ContinuumSetup, times, *, C_liq: float = 1.0, scheme: str
                       Lx=setup.Lx, H=setup.H, gdot=setup.gdot, scheme=scheme, dt=dt, V=setup.V,
                       W_top=setup.W_top, alpha=setup.alpha, W_min=setup.W_min,
                       convention=setup.convention, Q_init=setup.Q_init, law=setup.law, law_params=setup.law_params,
-                      law_data=setup.law_data, **({"rtol": rtol} if scheme == "fast" else {}))
+                      law_data=setup.law_data, clock_times=clock_times, **({"rtol": rtol} if scheme == "fast" else {}))
+
+
+def law_clock(setup: ContinuumSetup):
+    """clock(C, t) of the set-up's law when its mobility changes with time, else None (C t)."""
+    lw = laws.get(setup.law)
+    if not lw.time_dependent:
+        return None
+    p = lw.params(**setup.law_params)
+    return lambda C, t: lw.clock(lw.with_C(p, C), t)
 
 
 def require_scaling(setup: ContinuumSetup, what: str) -> None:
@@ -174,10 +183,14 @@ class ScaledSolution:
 TIME_GRID_MARGINS = (0.999, 1.001)
 
 
-def scaled_time_grid(t_data, c_lo: float, c_hi: float, n: int = 320) -> np.ndarray:
-    """s = 0 plus n geometric points covering C t for C in [c_lo, c_hi] and every data time."""
+def scaled_time_grid(t_data, c_lo: float, c_hi: float, n: int = 320, clock=None) -> np.ndarray:
+    """s = 0 plus n geometric points covering C t for C in [c_lo, c_hi] and every data time
+    (``clock(C, t)``: a time-dependent law's clock instead of C t, continuum.laws.base)."""
     tpos = np.asarray(t_data, float)
     tpos = tpos[tpos > 0]
+    if clock is not None:
+        return np.concatenate([[0.0], np.geomspace(float(clock(c_lo, tpos.min())) * TIME_GRID_MARGINS[0],
+                                                  float(clock(c_hi, tpos.max())) * TIME_GRID_MARGINS[1], n)])
     return np.concatenate([[0.0], np.geomspace(c_lo * tpos.min() * TIME_GRID_MARGINS[0],
                                               c_hi * tpos.max() * TIME_GRID_MARGINS[1], n)])
 

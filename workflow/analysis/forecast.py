@@ -113,9 +113,11 @@ BANDS = ("window", "run")
 
 
 def calibrate_until(run: Path, T_s: float, *, estimator: str = "field", n_boot: int = 200,
-                    name: str | None = None, band: str = "window") -> WindowCalibration:
+                    name: str | None = None, band: str = "window", law: str = "paper", law_params=None,
+                    fit_params=()) -> WindowCalibration:
     """W(z) and C_liq of ``run`` from the CG windows of its first ``T_s`` s of shear alone
-    (``band="run"``: W(z) of the whole run's fit.json instead)."""
+    (``band="run"``: W(z) of the whole run's fit.json instead), with the transport law ``law``
+    (its ``fit_params`` fitted on the same windows, the others ``law_params``)."""
     from workflow.analysis.calibrate import calibrate
     from workflow.analysis.inputs import load
 
@@ -134,7 +136,7 @@ def calibrate_until(run: Path, T_s: float, *, estimator: str = "field", n_boot: 
         fit = replace(FitRecord.from_json(layout.fit_file(run)), source=f"{layout.fit_file(run)} (whole run)")
     dem = load(run, fit=fit, fit_source=fit.source)
     cal = calibrate(dem, estimators=(estimator,), required=(estimator,), t_range=(0.0, t1), n_boot=n_boot,
-                    run_dir=run)
+                    run_dir=run, law=law, law_params=law_params, fit_params=fit_params)
     est = cal.estimators[estimator]
     C, err = est.get("C_liq"), est.get("C_liq_err")
     fitd = est.get("fit") or {}
@@ -270,6 +272,8 @@ def forecast(target: Path, cal: WindowCalibration, *, until_star: float | None =
 
     rec = {
         "T_s": cal.T_s, "calibrated_on": cal.name, "target": tname, "estimator": cal.estimator,
+        **({"law": setup.law, "law_params": dict(setup.law_params),
+            "law_fit": cal.record.law_fit} if setup.law != "paper" else {}),
         "C_liq": C, "C_liq_err": cal.C_liq_err, "convention": "paper",
         **out,
         "drain": drain,

@@ -67,6 +67,8 @@ def run(args) -> int:
     from workflow.cli.law_args import law_from_args
 
     law, law_params = law_from_args(args)
+    from continuum import laws as _laws
+    fit_params = [n for n in _laws.get(law).shape_names() if n not in law_params]   # the rest is fitted
     from workflow.memory import FULL_BYTES_PER_CELL, require
     require(float(args.nx) * args.nz * FULL_BYTES_PER_CELL * 4, f"--nx {args.nx} --nz {args.nz}")
     from workflow.analysis.calibrate import calibrate
@@ -85,7 +87,8 @@ def run(args) -> int:
     cal = calibrate(dem, nx=args.nx, nz=args.nz, convention=args.convention, initial=args.initial,
                     profile=args.profile, c_lo=lo, c_hi=hi, n_boot=args.bootstrap, smooth=not args.no_smooth,
                     estimators=names, required=names if args.estimators is not None else (),
-                    t_range=t_range, until_s=args.calibrate_until, law=law, law_params=law_params).to_json()
+                    t_range=t_range, until_s=args.calibrate_until, law=law, law_params=law_params,
+                    fit_params=fit_params).to_json()
     out_file = layout.calibration_file(run_dir)
     if t_range is not None:
         out_file = out_file.with_name(f"calibration_t{t_range[0]:g}-{t_range[1]:g}.json")

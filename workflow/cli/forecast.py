@@ -32,6 +32,9 @@ def add_arguments(p) -> None:
                    help="W(z) from the calibration windows (default) or from the calibration run's whole-run "
                         "fit.json (to measure what the later windows add)")
     p.add_argument("--bootstrap", type=int, default=200, help="bootstrap samples of the C_liq error (default 200)")
+    from workflow.cli.law_args import add_law_arguments
+
+    add_law_arguments(p)
     p.add_argument("--json", action="store_true", help="print the forecast record (without its curves) as JSON")
 
 
@@ -76,6 +79,11 @@ def run(args) -> int:
 
     if args.bootstrap < 0:
         raise UserError(f"--bootstrap must be >= 0, got {args.bootstrap}")
+    from continuum import laws
+    from workflow.cli.law_args import law_from_args
+
+    law, law_params = law_from_args(args)
+    fit_params = [n for n in laws.get(law).shape_names() if n not in law_params]
     T = args.calibrate_until
     if not T > 0:
         raise UserError(f"--calibrate-until {T:g}: must be > 0 (seconds of shear)")
@@ -91,10 +99,11 @@ def run(args) -> int:
             from workflow.analysis.inputs import load
 
             check_until(args.until, float(paper_times(load(target))[-1]), tname)
-        out = layout.forecast_file(out_run, T, args.estimator, oname)
+        out = layout.forecast_file(out_run, T, args.estimator, oname, law=law)
         layout.check_inside(out_run)
         acquire(out_run, "forecast")       # one forecast per run folder at a time (workflow/locks.py)
-        cal = calibrate_until(other, T, estimator=args.estimator, n_boot=args.bootstrap, name=oname, band=args.band)
+        cal = calibrate_until(other, T, estimator=args.estimator, n_boot=args.bootstrap, name=oname, band=args.band,
+                              law=law, law_params=law_params, fit_params=fit_params)
         fc = forecast(target, cal, until_star=args.until, target_name=tname)
         rec = fc.record
         write_json(out, rec)

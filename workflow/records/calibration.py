@@ -126,6 +126,11 @@ class CalibrationRecord(Record):
     migration: dict = field(default_factory=dict)
     C_liq_resolved: bool | None = None
     C_liq_note: str = ""
+    # a law's parameters besides C_liq fitted by their misfit profile (workflow.analysis.law_fit):
+    # {name: {"value", "err", "correlation_with_C", "determined", "why", "profile": {...}}}
+    law_fit: dict | None = None
+
+    WRITTEN_WHEN_SET = ("law_fit",)
 
     @classmethod
     def validate(cls, vals: dict, path: Path) -> None:

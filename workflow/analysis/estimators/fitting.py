@@ -131,3 +131,79 @@ def fit_scalar(residual: Callable, *, c_lo: float, c_hi: float, n_grid: int = SC
 def near(ctx, C: float, span: float = 4.0, n_grid: int = 41) -> dict:
     """Scan settings for a refit expected close to C (a conditioning variant of a smooth fit)."""
     return {"c_lo": max(ctx.c_lo, C / span), "c_hi": min(ctx.c_hi, C * span), "n_grid": n_grid}
+
+
+# ---------------------------------------------------------------------------------------
+# a law's second parameter: the profile of the misfit over it, C refitted at every value
+#: the bootstrap's C grid around each profile value's own C (factor span, log-spaced points)
+PROFILE_C_SPAN = 3.0
+PROFILE_C_POINTS = 81
+
+
+def fit_profile(residual_at: Callable, values, *, name: str, c_lo: float, c_hi: float, n_boot: int = 200,
+                seed: int = 0) -> dict:
+    """C and one more parameter v of a law, by the profile of the least-squares misfit over v.
+
+    ``residual_at(v) -> residual(C) -> (nt, m)`` as for fit_scalar.  At each v of ``values``
+    (ascending) C is fitted (fit_scalar, no bootstrap); the best v is the vertex of the parabola
+    through the smallest misfit and its neighbours, and C is refitted there.  Errors and the
+    correlation of (C, v) come from a bootstrap of the snapshots over the whole (v, C) table
+    (each v on a fine C grid around its own C), as fit_scalar's bootstrap does for C alone.
+
+    v is *not determined* when the smallest misfit sits at an end of ``values`` (the optimum may
+    lie beyond the range searched) or when the bootstrap's 16-84 % interval of v reaches an end:
+    then "determined" is False and "why" says which, and no value is given as the result.
+    Returns {"name", "values", "C", "rss", "determined", "why", "v", "C_best", "fit" (FitResult
+    at v), "v_err", "C_err", "correlation", "bootstrap_samples"}."""
+    values = np.asarray(values, float)
+    if values.size < 3 or np.any(np.diff(values) <= 0):
+        raise ValueError(f"profile of {name}: give at least 3 ascending values")
+    fits, tables, fines = [], [], []
+    for v in values:
+        res = residual_at(float(v))
+        f = fit_scalar(res, c_lo=c_lo, c_hi=c_hi, n_boot=0)
+        fits.append(f)
+        fine = f.C * np.geomspace(1 / PROFILE_C_SPAN, PROFILE_C_SPAN, PROFILE_C_POINTS)
+        fine = fine[(fine >= c_lo) & (fine <= c_hi)]
+        fines.append(fine)
+        tables.append(sse_table(res, fine))            # (nC, nt)
+    rss = np.array([f.rss for f in fits])
+    k = int(np.argmin(rss))
+    out = {"name": name, "values": values.tolist(), "C": [f.C for f in fits], "rss": rss.tolist(),
+           "determined": True, "why": "", "v": None, "C_best": None, "fit": None, "v_err": None, "C_err": None,
+           "correlation": None, "bootstrap_samples": 0}
+    if k in (0, values.size - 1):
+        out.update(determined=False, why=f"the misfit is smallest at the end {values[k]:g} of the values searched "
+                                         f"({values[0]:g} .. {values[-1]:g}): the optimum may lie beyond")
+        return out
+    # parabola through (k-1, k, k+1) in v (unequal spacing)
+    x3, y3 = values[k - 1:k + 2], rss[k - 1:k + 2]
+    a, b, _ = np.polyfit(x3, y3, 2)
+    v_best = float(np.clip(-b / (2 * a), x3[0], x3[2])) if a > 0 else float(values[k])
+    best = fit_scalar(residual_at(v_best), c_lo=c_lo, c_hi=c_hi, n_boot=0)
+    out.update(v=v_best, C_best=best.C, fit=best)
+    nt = tables[0].shape[1]
+    if nt >= 3 and n_boot > 0:
+        rng = np.random.default_rng(seed)
+        idx = rng.integers(0, nt, size=(n_boot, nt))
+        w = np.zeros((n_boot, nt))
+        np.add.at(w, (np.repeat(np.arange(n_boot), nt), idx.ravel()), 1.0)
+        obj = np.stack([(w @ S.T).min(axis=1) for S in tables], axis=1)      # (n_boot, nv): best C per v
+        arg_c = [np.argmin(w @ S.T, axis=1) for S in tables]
+        kb = np.argmin(obj, axis=1)
+        vb = values[kb].astype(float)
+        inner = (kb > 0) & (kb < values.size - 1)
+        for i in np.flatnonzero(inner):                 # parabola refinement of each resample's v
+            kk = kb[i]
+            a2, b2, _ = np.polyfit(values[kk - 1:kk + 2], obj[i, kk - 1:kk + 2], 2)
+            if a2 > 0:
+                vb[i] = float(np.clip(-b2 / (2 * a2), values[kk - 1], values[kk + 1]))
+        cb = np.array([fines[kb[i]][arg_c[kb[i]][i]] for i in range(n_boot)])
+        lo16, hi84 = np.percentile(vb, [16, 84])
+        out.update(v_err=float(np.std(vb, ddof=1)), C_err=float(np.std(cb, ddof=1)),
+                   correlation=float(np.corrcoef(vb, cb)[0, 1]) if np.std(vb) > 0 and np.std(cb) > 0 else 0.0,
+                   bootstrap_samples=int(n_boot), v_interval_16_84=[float(lo16), float(hi84)])
+        if lo16 <= values[0] or hi84 >= values[-1]:
+            out.update(determined=False, why=f"the bootstrap's 16-84 % interval {lo16:.3g} .. {hi84:.3g} reaches an "
+                                             f"end of the values searched ({values[0]:g} .. {values[-1]:g})")
+    return out

@@ -35,7 +35,8 @@ import numpy as np
 
 from coarse_grain.smoothing import Axis, apply, axis_matrix, half_cell_x_matrix, window_groups
 from continuum.grid import bulk_rows, interp_matrix, nearest
-from workflow.analysis.continuum_setup import ScaledSolution, require_scaling, scaled_time_grid, solve_setup
+from workflow.analysis.continuum_setup import (ScaledSolution, law_clock, require_scaling, scaled_time_grid,
+                                               solve_setup)
 from workflow.analysis.estimators.result import C_RANGE_DEFAULT
 from workflow import layout
 from workflow.errors import UserError
@@ -120,6 +121,7 @@ class ForwardModel:
     def __init__(self, dem, setup, s: np.ndarray, Q_unit: np.ndarray, kernel: CGKernel | None,
                  subtimes: list[np.ndarray], smooth: bool):
         self.dem, self.setup, self.smooth = dem, setup, smooth
+        self.clock = law_clock(setup)           # None: C t (a law whose mobility does not age)
         if smooth:
             Mz, Mx = smoothing_matrices(dem, setup, kernel)
             S = apply(Mz, Q_unit, Mx)
@@ -146,7 +148,7 @@ class ForwardModel:
     def predict(self, C: float, rows=None) -> np.ndarray:
         """(nt, nrows, nx) predicted Q of every kept window (window 0 included) at C."""
         sol, base = self._rows(rows)
-        F = sol.at(C * self.T)                                   # (K, nr, nx)
+        F = sol.at(C * self.T if self.clock is None else self.clock(C, self.T))   # (K, nr, nx)
         W = np.add.reduceat(F, self._starts, axis=0) / self._sizes   # window means (no BLAS: cheap)
         if self.smooth:
             return base[None] + (W - W[:1])
@@ -243,9 +245,9 @@ class Context:
             if self.smooth and self.smooth_initial == "level":   # the unsmoothed initial state
                 st = replace(st, Q_init=np.full_like(st.Q_init, self.Q0_level))
             T = np.concatenate(self.subtimes) if self.smooth else self.dem.t
-            s = scaled_time_grid(np.concatenate([T, self.dem.t]), self.c_lo, self.c_hi, self.n_s)
+            s = scaled_time_grid(np.concatenate([T, self.dem.t]), self.c_lo, self.c_hi, self.n_s, clock=law_clock(st))
             t0 = time.perf_counter()
-            res = solve_setup(st, s, C_liq=1.0, scheme="fast")
+            res = solve_setup(st, s, C_liq=1.0, scheme="fast", clock_times=True)   # the unit solution
             self.solve_wall_s[f"W*{factor:g}"] = time.perf_counter() - t0
             if factor == 1.0:
                 self.solve_info = {k: v for k, v in (getattr(res, "info", {}) or {}).items()
