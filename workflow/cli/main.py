@@ -35,6 +35,8 @@ COMMANDS: dict[str, tuple[str, str]] = {
                  "(scored against the DEM)"),
     "forecast-trade": ("workflow.cli.forecast_trade", "forecast error against the DEM length a calibration needs, "
                        "over a scene's seed runs (forecast.json and its figure)"),
+    "laws": ("workflow.cli.laws", "which transport law runs require: every law fitted and scored on held-out "
+             "windows in x_c and the band-centre liquid D(t), the simplest good enough selected (laws/laws.json)"),
     "sweep": ("workflow.cli.sweep", "one-parameter-at-a-time sensitivity of W(z) and C_liq to the scene's "
               "material and shear (runs/BASE-sweep/sweep.json)"),
     "study": ("workflow.cli.study", "speed-accuracy study of every tier"),
