@@ -150,6 +150,16 @@ def variants_file(run: Path) -> Path:
     return continuum_dir(run) / "variants.json"
 
 
+def laws_dir(run: Path) -> Path:
+    """Which transport law the run requires (workflow.analysis.law_trial)."""
+    return Path(run) / "laws"
+
+
+def laws_file(run: Path) -> Path:
+    """laws/laws.json: the law trial's record."""
+    return laws_dir(run) / "laws.json"
+
+
 def forecast_dir(run: Path) -> Path:
     """Forecasts of the run's long-time DEM from a short calibration (workflow.analysis.forecast)."""
     return Path(run) / "forecast"
@@ -205,7 +215,7 @@ def calibrate_dir(run: Path) -> Path:
 #: stage -> the folder that holds its lock file and its outputs
 STAGE_DIRS = {"dem": dem_dir, "cg": cg_dir, "fit": cg_dir, "calibrate": calibrate_dir,
               "continuum": continuum_dir, "study": continuum_dir, "variants": continuum_dir,
-              "report": report_dir, "forecast": forecast_dir}
+              "report": report_dir, "forecast": forecast_dir, "laws": laws_dir}
 
 
 def lock_file(run: Path, stage: str) -> Path:
@@ -219,7 +229,7 @@ def stage_temp_targets(run: Path, stage: str) -> tuple[list[Path], list[Path]]:
     removes every temporary (the DEM runner's and the report's own folders)."""
     files = {"cg": [cg_file(run), cg_file(run).with_suffix(".xdmf")], "fit": [fit_file(run)],
              "calibrate": [calibration_file(run)], "continuum": [calibrated_file(run)],
-             "study": [study_file(run)], "variants": [variants_file(run)]}.get(stage, [])
+             "study": [study_file(run)], "variants": [variants_file(run)], "laws": [laws_file(run)]}.get(stage, [])
     folders = {"dem": [dem_dir(run), chunks_dir(run), thermo_dir(run)],
                "report": [report_dir(run)]}.get(stage, [])
     return files, folders
