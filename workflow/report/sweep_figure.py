@@ -66,3 +66,41 @@ def fig_sweep(doc: dict, out: Path) -> Path:
         fig.savefig(tmp, format="png", dpi=72)
     plt.close(fig)
     return out
+
+
+def fig_design(doc: dict, out: Path) -> Path:
+    """A design's sweep.png: C_liq* (field) and W(3.6) of every point against each key of the box."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    ranges = doc["design"]["ranges"]
+    keys = (("C_liq_field", "C_liq* (field)"), ("W_z3.6", "W(3.6) / d_p"))
+    fig, axes = plt.subplots(len(keys), len(ranges), figsize=(2.4 * len(ranges), 2.2 * len(keys)), squeeze=False)
+    for j, r in enumerate(ranges):
+        for i, (k, label) in enumerate(keys):
+            ax = axes[i][j]
+            for p in doc["points"]:
+                v = (p.get("value") or {}).get(r["parameter"])
+                y = p["scores"].get(k)
+                if v is None or y is None:
+                    continue
+                ax.errorbar([v], [y], yerr=[p["spread"].get(k) or 0.0], fmt="s" if p["parameter"] == "holdout" else "o",
+                            ms=3, color="C1" if p["parameter"] == "holdout" else "C0")
+            if r["log"]:
+                ax.set_xscale("log")
+            if k.startswith("C_liq"):
+                ax.set_yscale("log")
+            ax.tick_params(labelsize=6)
+            if i == len(keys) - 1:
+                ax.set_xlabel(r["parameter"].split(".")[-1], fontsize=7)
+            if j == 0:
+                ax.set_ylabel(label, fontsize=7)
+    fig.suptitle(f"design {doc['design']['kind']}:{doc['design']['n']} around {doc['base']} (held-out points orange)",
+                 fontsize=8)
+    fig.tight_layout()
+    with atomic_path(Path(out)) as tmp:
+        fig.savefig(tmp, format="png", dpi=90)
+    plt.close(fig)
+    return Path(out)

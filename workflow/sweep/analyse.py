@@ -115,5 +115,10 @@ def analyse_sweep(sweep_dir: Path, base_name: str, points, seeds: list[int], she
                   "dem": {"ranks_per_run": 1, "runs": len(runs)}}
     doc = build(base_name, shear_s, seeds, entries, base_values, provenance, design=design)
     write_json(sweep_file(sweep_dir), doc)
-    fig_sweep(doc, figure_file(sweep_dir))
+    if design is not None:
+        from workflow.report.sweep_figure import fig_design
+
+        fig_design(doc, figure_file(sweep_dir))
+    else:
+        fig_sweep(doc, figure_file(sweep_dir))
     return sweep_file(sweep_dir)
