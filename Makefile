@@ -98,5 +98,20 @@ DECK_SCENES := $(sort $(basename $(notdir $(wildcard dem_inputs/scenes/*.toml)))
 decks: $(STAMP)/venv
 	@for s in $(DECK_SCENES); do $(PY) -m workflow.cli dem export $$s --out dem_inputs/decks/$$s --force || exit 1; done
 
+# A one-node SLURM cluster on this machine for the sweep's job array (`wetshear sweep ... --emit-slurm
+# DIR`, then `sbatch DIR/sweep.sbatch`): workflow/sweep/slurm_local.sh installs slurm-wlm and munge
+# if missing, starts munged, slurmctld and slurmd with their config, state and logs in
+# $WETSHEAR_SLURM_DIR (default /tmp/wetshear-slurm) and prints the SLURM_CONF line for the clients;
+# `make slurm-stop` stops the daemons it started (tests/workflow/test_slurm_real.py runs its own).
+.PHONY: slurm slurm-stop slurm-status
+slurm:
+	@bash workflow/sweep/slurm_local.sh start
+
+slurm-stop:
+	@bash workflow/sweep/slurm_local.sh stop
+
+slurm-status:
+	@bash workflow/sweep/slurm_local.sh status
+
 # The scene -> DEM -> CG -> fit -> calibrate -> continuum -> report pipeline (file-dependent targets).
 -include workflow/pipeline.mk
