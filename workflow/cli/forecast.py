@@ -21,8 +21,13 @@ from workflow.errors import UserError
 
 def add_arguments(p) -> None:
     p.add_argument("run", metavar="RUN", help="run directory, scene name or shipped reference directory to forecast")
-    p.add_argument("--calibrate-until", type=float, required=True, metavar="T",
+    p.add_argument("--calibrate-until", type=float, default=None, metavar="T",
                    help="calibrate on the CG windows of the first T s of shear (each window's last snapshot <= T)")
+    p.add_argument("--closure", nargs="?", const="", default=None, metavar="FILE",
+                   help="no DEM of the material: C_liq* and W(z) predicted by the closure (FILE, default the shipped "
+                        "validation/closure/closure.json) for RUN's scene, solved on RUN's cell from its initial "
+                        "window and scored against RUN's DEM (instead of --calibrate-until)")
+    p.add_argument("--extrapolate", action="store_true", help="with --closure: predict outside the design's box (flagged)")
     p.add_argument("--calibrate-on", metavar="OTHER", default=None,
                    help="calibrate on this run of the same cell (another seed, a cheaper setting) instead of RUN")
     p.add_argument("--estimator", choices=ESTIMATORS, default="field", help="C_liq estimator (default field)")
@@ -73,12 +78,52 @@ def same_cell(target, other) -> None:
                             "a forecast needs the same particles, shear velocity and fill height")
 
 
+def run_closure(args) -> int:
+    """`wetshear forecast RUN --closure [FILE]` (workflow.closure.forecast)."""
+    from workflow.cli.closure import closure_file
+    from workflow.closure.forecast import closure_forecast
+    from workflow.closure.record import read
+    from workflow.locks import acquire
+
+    other = [o for o, v in (("--calibrate-until", args.calibrate_until), ("--calibrate-on", args.calibrate_on))
+             if v is not None] + (["--law"] if args.law not in (None, "paper") or args.param else [])
+    if other:
+        raise UserError(f"--closure: {', '.join(other)} calibrate on a DEM; the closure forecast uses none")
+    path = closure_file(args.closure or None)
+    doc = read(path)
+    with contextlib.ExitStack() as stack:
+        target, tname, out_run = open_run(args.run, stack)
+        if args.until is not None:
+            from workflow.analysis.forecast import check_until, paper_times
+            from workflow.analysis.inputs import load
+
+            check_until(args.until, float(paper_times(load(target))[-1]), tname)
+        out = layout.forecast_dir(out_run) / "forecast_closure.json"
+        layout.check_inside(out_run)
+        acquire(out_run, "forecast")
+        rec = closure_forecast(target, tname, doc, path, extrapolate=args.extrapolate, until_star=args.until)
+        write_json(out, rec)
+    if args.json:
+        print(dumps({k: v for k, v in rec.items() if k != "curves"}, indent=2))
+    else:
+        errs = ", ".join(f"{k} {v:.3g}" for k, v in rec["x_c_error"].items())
+        print(f"wetshear forecast: {tname} from the closure (C_liq* = {rec['C_liq']:.4g}, no DEM of the material): "
+              f"x_c error {errs}, D(t) error {rec['drain']['mean_abs_error']:.3g} Q0 over t* "
+              f"{rec['score_window_star'][0]:.3g}-{rec['score_window_star'][1]:.3g}")
+        print(out)
+    return 0
+
+
 def run(args) -> int:
     from workflow.analysis.forecast import calibrate_until, forecast
     from workflow.locks import acquire
 
     if args.bootstrap < 0:
         raise UserError(f"--bootstrap must be >= 0, got {args.bootstrap}")
+    if args.closure is not None:
+        return run_closure(args)
+    if args.calibrate_until is None:
+        raise UserError("give --calibrate-until T (or --closure: a forecast without a DEM of the material)")
     from continuum import laws
     from workflow.cli.law_args import law_from_args
 
