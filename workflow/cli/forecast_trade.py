@@ -24,6 +24,9 @@ def add_arguments(p) -> None:
                    help=f"comma-separated among {', '.join(ESTIMATORS)} (default field)")
     p.add_argument("--cheap", default="", metavar="RUN,...",
                    help="whole runs of a cheaper cell of the same particles and shear, as calibrations too")
+    p.add_argument("--laws", default="paper", metavar="LIST",
+                   help="transport laws of every calibration, paper first (default paper; e.g. paper,immobile,aging): "
+                        "the law axis of the trade, each law's other parameters fitted on the same windows")
     p.add_argument("--bootstrap", type=int, default=100, help="bootstrap samples of each C_liq error (default 100)")
     p.add_argument("--no-band-check", action="store_true",
                    help="skip the field forecasts with the whole-run W(z) (what the later windows add)")
@@ -69,13 +72,23 @@ def run(args) -> int:
         for t in targets[1:] + cheap:
             same_cell(targets[0][0], t[0])
         out = Path(args.out) if args.out else layout.forecast_trade_file(targets[0][3])
+        from continuum import laws as law_registry
+
+        law_list = tuple(n.strip() for n in args.laws.split(",") if n.strip())
+        try:
+            for n in law_list:
+                law_registry.get(n)
+        except law_registry.LawError as exc:
+            raise UserError(f"--laws: {exc}") from None
+        if not law_list or law_list[0] != "paper" or len(set(law_list)) != len(law_list):
+            raise UserError(f"--laws {args.laws!r}: distinct laws, paper first (e.g. paper,immobile)")
         fig = Path(args.figure) if args.figure else out.with_suffix(".png")
         if not args.out:
             acquire(targets[0][3], "forecast")
         doc = trade([(r, n, s) for r, n, s, _ in targets], Ts, ests, cheap=[(r, n, s) for r, n, s, _ in cheap],
-                    n_boot=args.bootstrap, band_check=not args.no_band_check)
+                    n_boot=args.bootstrap, band_check=not args.no_band_check, laws=law_list)
         doc["command"] = "wetshear forecast-trade " + " ".join(args.runs) + f" --T {args.T} --estimators {args.estimators}" \
-            + (f" --cheap {args.cheap}" if args.cheap else "")
+            + (f" --cheap {args.cheap}" if args.cheap else "") + (f" --laws {args.laws}" if len(law_list) > 1 else "")
         write_json(out, doc)
         fig_forecast(doc, fig)
         ref = out.resolve().parent
