@@ -46,7 +46,7 @@ def add_arguments(p):
                         "written to calibration.json with the whole run's field fit beside it (C_liq_whole_run)")
     from workflow.cli.law_args import add_law_arguments
 
-    add_law_arguments(p)
+    add_law_arguments(p, auto=True)
     p.add_argument("--json", action="store_true",
                    help='print {"convention": "paper", "estimators": {NAME: {"C_liq", "C_liq_err", "conditioning", '
                         '...}}} (calibration.json holds the same)')
@@ -66,8 +66,13 @@ def run(args) -> int:
             raise UserError(f"--{name} must be >= 2, got {getattr(args, name)}")
     from workflow.cli.law_args import law_from_args
 
-    law, law_params = law_from_args(args)
     from continuum import laws as _laws
+    from workflow.cli.law_args import selected_law
+
+    run_for_law = resolve_run(args.run, need=layout.fit_file, what="W(z) fit; run `wetshear fit RUN_DIR`") \
+        if args.law == "auto" else None
+    law, law_params = law_from_args(args, run_for_law)
+    selection = selected_law(run_for_law)[1] if args.law == "auto" else None
     fit_params = [n for n in _laws.get(law).shape_names() if n not in law_params]   # the rest is fitted
     from workflow.memory import FULL_BYTES_PER_CELL, require
     require(float(args.nx) * args.nz * FULL_BYTES_PER_CELL * 4, f"--nx {args.nx} --nz {args.nz}")
@@ -89,6 +94,8 @@ def run(args) -> int:
                     estimators=names, required=names if args.estimators is not None else (),
                     t_range=t_range, until_s=args.calibrate_until, law=law, law_params=law_params,
                     fit_params=fit_params).to_json()
+    if selection is not None:       # why this law (calibration.json "law_selection")
+        cal["law_selection"] = {k: selection.get(k) for k in ("law", "reason", "file")}
     out_file = layout.calibration_file(run_dir)
     if t_range is not None:
         out_file = out_file.with_name(f"calibration_t{t_range[0]:g}-{t_range[1]:g}.json")

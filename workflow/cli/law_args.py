@@ -18,16 +18,40 @@ def law_help() -> str:
     return "; ".join(parts)
 
 
-def add_law_arguments(p, default: str | None = laws.DEFAULT) -> None:
+def add_law_arguments(p, default: str | None = laws.DEFAULT, auto: bool = False) -> None:
     p.add_argument("--law", default=default, metavar="NAME",
-                   help=f"transport law (continuum.laws, docs/model.md §7; default {default}): {law_help()}")
+                   help=f"transport law (continuum.laws, docs/model.md §7; default {default}"
+                        + ("; auto: the law that `wetshear laws RUN` selected, from RUN/laws/laws.json" if auto else "")
+                        + f"): {law_help()}")
     p.add_argument("--param", action="append", default=[], metavar="KEY=VALUE",
                    help="a parameter of the law besides C_liq (repeat for more; the others take their defaults)")
 
 
-def law_from_args(a) -> tuple[str, dict]:
-    """(law name, {parameter: value}) of --law / --param, checked (UserError otherwise)."""
+def selected_law(run) -> tuple[str, dict]:
+    """(law, the selection's record) of RUN/laws/laws.json (`wetshear laws`); UserError when the
+    run has no law trial or the trial selected none."""
+    from workflow import layout
+    from workflow.records import read_json
+
+    path = layout.laws_file(run)
+    if not path.exists():
+        raise UserError(f"--law auto: {path} missing; run `wetshear laws RUN --calibrate-until T` first")
+    sel = (read_json(path, "law trial; run `wetshear laws RUN`").get("selection") or {})
+    if not sel.get("law"):
+        raise UserError(f"--law auto: {path} selects no law ({sel.get('reason', 'no reason recorded')[:200]}); "
+                        "force one with --law NAME")
+    laws.get(sel["law"])
+    return sel["law"], {**sel, "file": str(path)}
+
+
+def law_from_args(a, run=None) -> tuple[str, dict]:
+    """(law name, {parameter: value}) of --law / --param, checked (UserError otherwise); --law auto
+    takes ``run``'s selected law (selected_law)."""
     name = a.law if a.law is not None else laws.DEFAULT
+    if name == "auto":
+        if run is None:
+            raise UserError("--law auto: needs a run with a law trial (laws/laws.json)")
+        name = selected_law(run)[0]
     try:
         law = laws.get(name)
         params = laws.parse_params(law, a.param)

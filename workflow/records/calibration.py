@@ -129,8 +129,10 @@ class CalibrationRecord(Record):
     # a law's parameters besides C_liq fitted by their misfit profile (workflow.analysis.law_fit):
     # {name: {"value", "err", "correlation_with_C", "determined", "why", "profile": {...}}}
     law_fit: dict | None = None
+    #: --law auto: the law trial's choice and its reason (laws/laws.json, `wetshear laws`)
+    law_selection: dict | None = None
 
-    WRITTEN_WHEN_SET = ("law_fit",)
+    WRITTEN_WHEN_SET = ("law_fit", "law_selection")
 
     @classmethod
     def validate(cls, vals: dict, path: Path) -> None:

@@ -56,3 +56,10 @@ class MetricsRecord(Record):
     paper_comparison: dict | None = None
     forecast: dict | None = None
     C_liq_prediction: dict | None = None
+    #: the band-centre liquid D(t) of the calibrated model against the DEM's, scored beside x_c
+    #: (workflow.report.band_centre; docs/workflow.md "Transport laws")
+    band_centre: dict | None = None
+    #: the transport law of the calibration and, when the run has one, the law trial's selection
+    law: dict | None = None
+
+    WRITTEN_WHEN_SET = ("law",)

@@ -65,6 +65,24 @@ def _figures(rdir: Path, dem, cal, cmp, Qc_dem, cont, study, variants) -> list[t
     return figs
 
 
+def law_metrics(run: Path, cal: dict) -> dict | None:
+    """metrics.json "law": the calibration's transport law (when not the paper's) and the law
+    trial's selection (laws/laws.json, when the run has one); None for a paper-law run without one."""
+    law = (cal.get("setup") or {}).get("law") or "paper"
+    trial = layout.laws_file(run)
+    out = {}
+    if law != "paper":
+        out.update(name=law, params=(cal.get("setup") or {}).get("law_params") or {}, fit=cal.get("law_fit"))
+    if trial.exists():
+        doc = read_json(trial, "law trial; run `wetshear laws RUN`")
+        sel = doc.get("selection") or {}
+        out["selection"] = {"law": sel.get("law"), "best": sel.get("best"), "reason": sel.get("reason"),
+                            "T_s": doc.get("T_s"), "runs": doc.get("runs"), "file": str(trial)}
+    if out:
+        out.setdefault("name", law)
+    return out or None
+
+
 def build_report(run: Path, *, out_dir: Path | None = None, paper: bool | None = None) -> Path:
     """Write report/index.html, metrics.json and the PNGs of ``run``; returns index.html.
     ``out_dir``: write there instead of runs/S/report; ``paper``: the "against the paper"
@@ -110,6 +128,9 @@ def build_report(run: Path, *, out_dir: Path | None = None, paper: bool | None =
     times.walls["report"] = time.perf_counter() - t_start
     metrics = build_metrics(run, dem, cal, cmp, cont, times, study, variants)
     metrics["C_liq_estimators"] = cliq.metrics
+    from workflow.report.band_centre import band_centre       # D(t), scored beside x_c
+    metrics["band_centre"] = band_centre(run, dem, load_calibration(run))
+    metrics["law"] = law_metrics(run, cal)
     from workflow.report.lead import lead                      # what the run shows, in words
     head = lead(metrics, cmp, study, load_ensemble(layout.runs_root(), run.name), complete,
                 forecast=fc.metrics["recommendation"] if fc else None)

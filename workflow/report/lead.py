@@ -108,6 +108,18 @@ def lead(m: dict, cmp: dict, study: dict | None, ensemble: dict | None, complete
                      f"{numbers_in(worst.removeprefix('z='))} d<sub>p</sub>)"
                      + (f", and its field at the last window by {pct(fe)} of Q<sub>0</sub> (RMS)"
                         if _finite(fe) else "") + ".")
+    bc = m.get("band_centre") or {}
+    if _finite(bc.get("mean_abs_error")):
+        # the band-centre liquid weighs as much as x_c (docs/workflow.md "Transport laws")
+        words.append(f"At the band centre the model's liquid D(t) ends at <b>{num(bc['D_model_last'])} Q<sub>0</sub></b> "
+                     f"where the DEM's ends at <b>{num(bc['D_dem_last'])} Q<sub>0</sub></b> (mean absolute difference "
+                     f"<b>{num(bc['mean_abs_error'])} Q<sub>0</sub></b> over the windows)"
+                     + (f", with the transport law {bc['law']}" if bc.get("law") not in (None, "paper") else "") + ".")
+        hl["D_error"], hl["D_dem_last"], hl["D_model_last"] = bc["mean_abs_error"], bc["D_dem_last"], bc["D_model_last"]
+    sel = ((m.get("law") or {}).get("selection") or {})
+    if sel.get("reason"):
+        words.append(f"Transport law: {numbers_in(sel['reason'])} (<code>wetshear laws</code>).")
+        hl["law_selection"] = sel.get("law")
     if forecast and _finite(forecast.get("C_liq")):
         words.append(f"For prediction{'' if _finite(until) else ', though,'} take "
                      f"<b>C<sub>liq</sub>* = {num(forecast['C_liq'])}</b> "
