@@ -54,13 +54,59 @@ def check_name(name, what: str = "scene name") -> str:
     return name
 
 
+def short(path, keep: int = 160) -> str:
+    """``path`` as a message shows it: at most ``keep`` characters (a 4,000-character path would
+    fill the one line of the error)."""
+    text = str(path)
+    return text if len(text) <= keep else f"{text[:keep // 2]}...{text[-(keep // 2):]} ({len(text)} characters)"
+
+
+def resolved(path, what: str = "path") -> Path:
+    """``path`` with its symbolic links followed (Path.resolve); a symbolic-link loop is a
+    UserError naming it, not a RuntimeError."""
+    try:
+        return Path(path).resolve()
+    except RuntimeError:             # Python 3.11: "Symlink loop from ..."
+        raise UserError(f"{short(path)}: a loop of symbolic links ({what}); replace the link by a folder") from None
+    except (OSError, ValueError) as exc:
+        raise UserError(f"{short(path)}: cannot be resolved ({what}: {getattr(exc, 'strerror', None) or exc})") from None
+
+
 def check_inside(path: Path, root: Path | None = None) -> Path:
     """``path`` if it resolves (symlinks followed) to a folder strictly inside ``root`` (default:
     the runs root); UserError otherwise.  Checked before anything is written or deleted."""
     root = runs_root() if root is None else Path(root)
-    real, base = Path(path).resolve(), root.resolve()
+    real, base = resolved(path, "a run folder"), resolved(root, "the runs root")
     if real == base or base not in real.parents:
-        raise UserError(f"{path}: resolves to {real}, outside the runs root {base}; refusing to write there")
+        raise UserError(f"{short(path)}: resolves to {short(real)}, outside the runs root {short(base)}; "
+                        "refusing to write there")
+    return Path(path)
+
+
+def _work_tree(path: Path) -> Path | None:
+    """The nearest folder at or above ``path`` (resolved) that is a git work tree (holds .git)."""
+    for p in (path, *path.parents):
+        try:
+            if (p / ".git").exists():
+                return p
+        except OSError:              # a name too long to test: not a work tree we can see
+            continue
+    return None
+
+
+def check_not_in_sources(path: Path, what: str = "the runs root") -> Path:
+    """``path`` (a runs root or a run folder) if runs may be written there: not inside this
+    checkout or any other git work tree, unless inside the checkout's own runs/ (the default runs
+    root and the sweeps' runs roots in it).  A run folder among sources would mix its outputs with
+    them, and `dem run --force` (docs/workflow.md, "One process per run folder") would clear them."""
+    real = resolved(path, what)
+    own = resolved(ROOT / "runs", "the checkout's runs/")
+    if real == own or own in real.parents:
+        return Path(path)
+    tree = ROOT.resolve() if (real == ROOT.resolve() or ROOT.resolve() in real.parents) else _work_tree(real)
+    if tree is not None:
+        raise UserError(f"{short(path)}: {what} lies inside the git work tree {short(tree)} (source files); "
+                        f"runs are written only outside a checkout or in {own}: set WETSHEAR_RUNS to such a folder")
     return Path(path)
 
 
@@ -76,14 +122,23 @@ def base_scene(name: str) -> str:
 
 def ensemble_file(scene: str, root: Path | None = None) -> Path:
     """ROOT/BASE-ensemble/ensemble.json of a scene's seed runs (`wetshear ensemble`; BASE: the
-    scene with a seed run's -sN dropped), ROOT the runs root by default."""
-    base = check_name(base_scene(scene))
+    scene with a seed run's -sN dropped), ROOT the runs root by default.  BASE may be the name of
+    any run folder that stays one path component with its suffix (a run given by its path,
+    `wetshear report 'DIR/<a name>'`, looks its ensemble up and finds none); the writer,
+    `wetshear ensemble SCENE`, checks SCENE as a scene name (check_name) first."""
+    base = base_scene(scene)
+    if (not base or "/" in base or "\0" in base or base in (".", "..")
+            or len(f"{base}-ensemble".encode()) > 255):
+        check_name(base)             # UserError with the reason
     return Path(runs_root() if root is None else root) / f"{base}-ensemble" / "ensemble.json"
 
 
 def run_dir(scene: str) -> Path:
-    """runs_root()/SCENE for a safe name (check_name) that resolves inside the runs root."""
-    return check_inside(runs_root() / check_name(scene))
+    """runs_root()/SCENE for a safe name (check_name) that resolves inside the runs root, which
+    lies outside any git work tree but the checkout's runs/ (check_not_in_sources)."""
+    root = runs_root()
+    check_not_in_sources(root)
+    return check_not_in_sources(check_inside(root / check_name(scene)), "the run folder")
 
 
 def dem_dir(run: Path) -> Path:
@@ -232,6 +287,9 @@ def stage_temp_targets(run: Path, stage: str) -> tuple[list[Path], list[Path]]:
              "study": [study_file(run)], "variants": [variants_file(run)], "laws": [laws_file(run)]}.get(stage, [])
     folders = {"dem": [dem_dir(run), chunks_dir(run), thermo_dir(run)],
                "report": [report_dir(run)]}.get(stage, [])
+    if stage == "dem":   # the runner's folders only once its state proves dem/ a run's (workflow/dem/runner.py)
+        files = [state_file(run)]
+        folders = folders if state_file(run).is_file() and not state_file(run).is_symlink() else []
     return files, folders
 
 

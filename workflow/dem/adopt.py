@@ -210,9 +210,18 @@ def adopt(folder: Path, name: str, *, logs: list[Path] | None = None, force: boo
         if dem.exists() and any(p.name != rp.lock_file(run, "dem").name for p in dem.iterdir()):
             if not force:
                 raise UserError(f"{dem} exists already; use --force to replace it")
-            runner._clear_dem(run)
+            runner._clear_dem(run, scene)
         src_dumps = folder / deck_paths()["dumps_dir"]
         settled = folder / deck_paths()["settled_file"]  # checked by _check_dumps
+        log_names = [f"deck.{k}.log" if len(logs) > 1 else "deck.log" for k in range(len(logs))]
+        # first, the list of the files adopt writes (state.json, as the runner's): what --force may delete
+        mine = [rp.settled_file(run), rp.glued_file(run), rp.dem_dir(run) / DECK_NAME, rp.thermo_file(run),
+                rp.run_json(run), rp.dem_complete(run), rp.state_file(run),
+                *[rp.dumps_dir(run) / q.relative_to(src_dumps) for q in sorted(src_dumps.rglob("*.txt"))],
+                *[rp.logs_dir(run) / n for n in log_names]]
+        write_json(rp.state_file(run), {"scene": scene.name, "scene_digest": scene.digest(), "adopted": True,
+                                        "next_chunk": len(chunks), "checkpoints": {},
+                                        "files": sorted({q.relative_to(dem).as_posix() for q in mine})})
         for d in (rp.dumps_dir(run), rp.logs_dir(run)):
             d.mkdir(parents=True, exist_ok=True)
         _link_or_copy(settled, rp.settled_file(run), folder)
@@ -230,7 +239,7 @@ def adopt(folder: Path, name: str, *, logs: list[Path] | None = None, force: boo
         for k, log in enumerate(logs):
             # the logs the user names may lie anywhere: copied, never linked (checked above)
             rp.logs_dir(run).mkdir(parents=True, exist_ok=True)
-            shutil.copyfile(log, rp.logs_dir(run) / (f"deck.{k}.log" if len(logs) > 1 else "deck.log"))
+            shutil.copyfile(log, rp.logs_dir(run) / log_names[k])
         with atomic_path(rp.thermo_file(run)) as tmp:
             np.savetxt(tmp, thermo, fmt="%.17g", header=" ".join(THERMO_COLUMNS))
         s0 = bounds["shear"][0]

@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import json
 import os
+import re
 import shutil
 import signal
 import subprocess
@@ -70,15 +71,121 @@ def _run_files(dem: Path) -> list[Path]:
     return [p for p in dem.iterdir() if p.name != lock] if dem.is_dir() else []
 
 
-def _clear_dem(run: Path) -> None:
-    """--force: delete the DEM outputs of ``run`` (everything in dem/ but the held lock file),
-    after checking that dem/ resolves inside the runs root."""
+# ---- the files of a run: listed in state.json before they are written; --force deletes only them
+def planned_files(scene: Scene, chunks: list[Chunk] | None = None) -> list[str]:
+    """Every file a run of ``scene`` writes into dem/ (the runner and the LIGGGHTS of its chunks),
+    as paths relative to dem/: the records, each chunk's input, log, thermo rows and restart, and
+    the dumps of the shear and burst chunks (LIGGGHTS writes a dump at every step of the chunk's
+    steps [step0, step1] that is a multiple of the interval).  The runner lists them in
+    state.json before it writes any (docs/workflow.md, "One process per run folder")."""
+    chunks = plan_chunks(scene) if chunks is None else chunks
+    run = Path("RUN")
+    dem = dem_dir(run)
+    paths = [rp.state_file(run), run_json(run), dem_complete(run), rp.thermo_file(run), rp.input_copy(run),
+             rp.glued_file(run), rp.settled_file(run)]
+    kinds = ["atoms"] + (["bridges"] if scene.liquid_mode != "off" else [])
+    for c in chunks:
+        paths += [rp.chunk_input(run, c.index), rp.chunk_log(run, c.index), rp.chunk_thermo(run, c.index),
+                  rp.chunk_restart(run, c.index)]
+        if c.stage in ("shear", "burst"):
+            n, folder = ((scene.dump_steps, dumps_dir(run)) if c.stage == "shear"
+                         else (scene.burst_dump_steps, rp.burst_dumps_dir(run)))
+            for step in range(-(-c.step0 // n) * n, c.step1 + 1, n):
+                paths += [folder / f"{kind}.{step}.txt" for kind in kinds]
+    return sorted({p.relative_to(dem).as_posix() for p in paths})
+
+
+#: the file LIGGGHTS writes into its working folder (dem/) when a signal stops it (its
+#: signal handler: restart_forced_liggghts_<step>.data); the runner resumes from its own
+#: checkpoints, so it removes these, and --force counts them among the run's files
+FORCED_RESTART = re.compile(r"restart_forced_liggghts_\d+\.data")
+
+
+def _remove_forced_restarts(run: Path) -> None:
+    for q in dem_dir(run).iterdir():
+        if FORCED_RESTART.fullmatch(q.name) and (q.is_file() or q.is_symlink()):
+            q.unlink(missing_ok=True)
+
+
+def run_folders(run: Path) -> list[Path]:
+    """The folders of dem/ the runner makes (deepest last)."""
+    return [dumps_dir(run), rp.burst_dumps_dir(run), rp.chunks_dir(run), rp.logs_dir(run),
+            rp.restarts_dir(run), rp.thermo_dir(run)]
+
+
+def _read_state(path: Path) -> dict:
+    """state.json as a dict; UserError naming it when it is unreadable or not a runner state."""
+    try:
+        state = json.loads(path.read_text())
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
+        raise UserError(f"{path}: unreadable ({exc.strerror if isinstance(exc, OSError) else exc})") from None
+    if not isinstance(state, dict) or not isinstance(state.get("next_chunk"), int):
+        raise UserError(f"{path}: not a runner state (no next_chunk)")
+    return state
+
+
+def listed_files(run: Path, scene: Scene | None = None) -> set[str]:
+    """The files (relative to dem/) the run's own record, state.json, lists as its own: its
+    "files" (written before any of them), or for a state of a wetshear that did not list them,
+    the files of ``scene`` when the state records that scene's digest.  UserError when there is
+    no such record: then nothing in dem/ is proven to be the run's."""
+    dem, path = dem_dir(run), rp.state_file(run)
+    if path.is_symlink() or not path.is_file():
+        raise UserError(f"{dem}: holds no runner state ({path.name}): wetshear did not make these files, or their "
+                        f"record is lost; --force deletes only the files a run's {path.name} lists: move or remove "
+                        "them yourself")
+    state = _read_state(path)
+    files = state.get("files")
+    if isinstance(files, list) and all(isinstance(f, str) for f in files):
+        return set(files) | {path.name}
+    if scene is not None and state.get("scene_digest") == scene.digest():
+        return set(planned_files(scene)) | {path.name}
+    raise UserError(f"{path}: made by an earlier wetshear that did not list its files, for another scene than "
+                    f"{scene.source if scene is not None else 'this one'}; --force deletes only listed files: "
+                    f"remove {dem} yourself")
+
+
+def _clear_dem(run: Path, scene: Scene | None = None) -> None:
+    """--force: delete the DEM outputs of ``run``: the files its state.json lists (and their stale
+    temporaries, workflow/atomic.py) and then the runner's folders if that left them empty.
+    Checked before anything is deleted: dem/ resolves inside the runs root, and it holds nothing
+    else (a file of the user's, a link where a folder was, a folder of another tool): otherwise
+    UserError and nothing is deleted.  The held lock file stays."""
     dem = rp.check_inside(dem_dir(run))
-    for p in _run_files(dem):
-        if p.is_dir() and not p.is_symlink():
-            shutil.rmtree(p)
-        else:
-            p.unlink()
+    if not _run_files(dem):
+        return
+    listed = listed_files(run, scene)
+    lock = rp.lock_file(run, "dem")
+    folders = {dem / f for f in (q.relative_to(dem) for q in run_folders(run))}
+    folders |= {(dem / f).parent for f in listed}
+    names = {}                        # folder -> names of the listed files in it
+    for f in listed:
+        names.setdefault((dem / f).parent, set()).add((dem / f).name)
+    doomed, foreign = [], []
+    for top, dirs, files in os.walk(dem):
+        top = Path(top)
+        for name in files + [d for d in dirs if (top / d).is_symlink()]:
+            q = top / name
+            own = names.get(top, set())
+            tmp = name.startswith(".") and name.endswith(".tmp") and any(
+                name.startswith(f".{n}.") for n in own)
+            if q == lock:
+                continue
+            forced = top == dem and FORCED_RESTART.fullmatch(name) is not None
+            (doomed if name in own or tmp or forced else foreign).append(q)
+        for d in dirs:
+            if not (top / d).is_symlink() and top / d not in folders:
+                foreign.append(top / d)
+        dirs[:] = [d for d in dirs if not (top / d).is_symlink() and top / d in folders]
+    if foreign:
+        raise UserError(f"{foreign[0]}: not a file of the run ({rp.state_file(run).name} does not list it"
+                        + (f"; {len(foreign) - 1} more such" if len(foreign) > 1 else "")
+                        + "); --force deletes only the run's own files: move it out of the run folder first")
+    for q in doomed:
+        q.unlink()
+    for d in sorted(folders, key=lambda p: len(p.parts), reverse=True):
+        if d != dem and d.is_dir() and not d.is_symlink() and not any(d.iterdir()):
+            d.rmdir()
 
 
 def prepare_run_dir(scene: Scene, *, resume: bool, force: bool) -> tuple[Path, dict]:
@@ -92,32 +199,34 @@ def prepare_run_dir(scene: Scene, *, resume: bool, force: bool) -> tuple[Path, d
             return run, None
         raise UserError(f"{dem} holds a finished run (complete.json); use --force to run again")
     if force:
-        _clear_dem(run)
+        _clear_dem(run, scene)
     if resume and state_path.exists():
         try:
-            state = json.loads(state_path.read_text())
-        except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
-            raise UserError(f"{state_path}: unreadable ({exc}); use --force to start over") from None
-        if not isinstance(state, dict) or not isinstance(state.get("next_chunk"), int):
-            raise UserError(f"{state_path}: not a runner state (no next_chunk); use --force to start over")
+            state = _read_state(state_path)
+        except UserError as exc:
+            raise UserError(f"{exc}; use --force to start over") from None
         if state.get("scene_digest") != scene.digest():
             raise UserError(f"{dem}: the scene {scene.source} changed since this run started; "
                             "use --force to start over")
+        if not isinstance(state.get("files"), list):   # a state of a wetshear that did not list them
+            state["files"] = planned_files(scene)
+            write_json(state_path, state)
         return run, state
     if _run_files(dem):
-        if resume:  # files of a run but no state: resuming would silently start from scratch
-            raise UserError(f"{dem} holds files of a run but no {state_path.name}: it cannot be resumed; "
-                            "use --force to start over")
+        if not state_path.is_file():   # not a run wetshear made (or its state was lost)
+            raise UserError(f"{dem} holds files but no {state_path.name}: "
+                            + ("they cannot be resumed" if resume else "no run of wetshear, or one whose record is lost")
+                            + f"; --force deletes only the files a {state_path.name} lists: move or remove them "
+                            "yourself to start over")
         raise UserError(f"{dem} holds an unfinished run; use --resume to continue it "
                         "or --force to start over")
-    for d in (dem, dumps_dir(run), rp.burst_dumps_dir(run), rp.chunks_dir(run), rp.logs_dir(run),
-              rp.restarts_dir(run), rp.thermo_dir(run)):
-        d.mkdir(parents=True, exist_ok=True)
     state = {"scene": scene.name, "scene_digest": scene.digest(), "next_chunk": 0,
              "liquid_reference": None, "film_volume_m3": None, "Q0": None, "H_bed_m": None,
              "wall_time_s": 0.0, "chunk_wall_s": {}, "ranks": None, "max_liquid_drift": 0.0,
-             "checkpoints": {}}
-    write_json(state_path, state)
+             "checkpoints": {}, "files": planned_files(scene)}
+    write_json(state_path, state)     # first: the list of the run's files, before any of them
+    for d in (dem, *run_folders(run)):
+        d.mkdir(parents=True, exist_ok=True)
     _write_glued(scene, run)
     return run, state
 
@@ -203,6 +312,29 @@ def _stop(proc: subprocess.Popen):
         proc.wait()
 
 
+#: prctl(2) option: the signal the kernel sends a process when its parent dies
+_PR_SET_PDEATHSIG = 1
+
+
+def _dies_with_runner():
+    """A preexec_fn for mpirun: the kernel sends mpirun SIGTERM when the runner dies, even by
+    SIGKILL (PR_SET_PDEATHSIG), and mpirun stops its ranks on SIGTERM; an orphaned mpirun would
+    keep the run's lock (workflow/locks.py) and write into the run while nobody watches it.
+    None where prctl is not available (not Linux): then only the runner's own exit stops it."""
+    try:
+        import ctypes
+        prctl = ctypes.CDLL(None, use_errno=True).prctl
+    except (OSError, AttributeError):
+        return None
+    runner = os.getpid()
+
+    def preexec():
+        prctl(_PR_SET_PDEATHSIG, int(signal.SIGTERM), 0, 0, 0)
+        if os.getppid() != runner:    # the runner died before prctl: stop at once
+            os.kill(os.getpid(), signal.SIGTERM)
+    return preexec
+
+
 def mpirun_command(mpirun: str, liggghts: str, lib: Path | None, ranks: int,
                    input_file: Path) -> list[str]:
     # --bind-to none: on a shared machine a rank pinned to a busy core cannot move away, which
@@ -235,7 +367,8 @@ def run_chunk(scene: Scene, run: Path, chunk: Chunk, state: dict, cmd: list[str]
     t0 = time.monotonic()
     with open(rp.chunk_log(run, chunk.index), "w", buffering=1) as log:
         proc = subprocess.Popen(cmd, cwd=dem_dir(run), env=env, stdout=subprocess.PIPE,
-                                stderr=subprocess.STDOUT, text=True, bufsize=1, pass_fds=pass_fds)
+                                stderr=subprocess.STDOUT, text=True, bufsize=1, pass_fds=pass_fds,
+                                preexec_fn=_dies_with_runner())
         try:
             for line in proc.stdout:
                 log.write(line)
@@ -274,6 +407,7 @@ def run_chunk(scene: Scene, run: Path, chunk: Chunk, state: dict, cmd: list[str]
             rc = proc.wait()
         except BaseException:
             _stop(proc)
+            _remove_forced_restarts(run)
             raise
     wall = time.monotonic() - t0
     restart = rp.chunk_restart(run, chunk.index)
@@ -350,6 +484,7 @@ def _run_chunks(scene: Scene, run: Path, state: dict, ranks: int, tools, lock, o
     # current particle-steps/s on the progress line; one warning when it falls below a third of
     # the stage's start (a busy machine: workflow/dem/ranks.py)
     watch = RateWatch(lambda msg: print(f"wetshear dem: warning: {msg}", file=err, flush=True))
+    _remove_forced_restarts(run)      # of a chunk stopped by a signal
     first = _usable_start(run, state, err)
     if first == 0 and not rp.glued_file(run).is_file():
         _write_glued(scene, run)
