@@ -24,6 +24,7 @@ import gzip
 import io
 import os
 import re
+import stat
 import warnings
 from collections.abc import Iterator, Sequence
 
@@ -103,21 +104,61 @@ def natural_key(path: str):
     return [int(tok) if tok.isdigit() else tok for tok in re.split(r"(\d+)", os.path.basename(path))]
 
 
-def expand_glob(pattern: str, what: str = "dump") -> list[str]:
-    """Files matching ``pattern`` in natural order; a clear error if there are none."""
+def expand_glob(pattern: str, what: str = "dump", inside: str | None = None) -> list[str]:
+    """Files matching ``pattern`` in natural order; a clear error if there are none.  With
+    ``inside`` (a run folder), every file must be a regular file there: not a symbolic link, and
+    resolving inside ``inside`` (a link out of the run would be read, and its lines quoted in the
+    errors); a ValueError naming the first that is not, before any is read."""
     paths = sorted(glob.glob(pattern), key=natural_key)
     if not paths:
         raise FileNotFoundError(f"no {what} files match '{pattern}'")
     dirs = [p for p in paths if os.path.isdir(p)]
     if dirs:
         raise ValueError(f"{dirs[0]}: is a directory, not a file ({what} pattern '{pattern}')")
+    if inside is not None:
+        base = os.path.realpath(inside)
+        for p in paths:
+            real = os.path.realpath(p)
+            if os.path.islink(p) or not stat.S_ISREG(os.lstat(p).st_mode):
+                raise ValueError(f"{p}: not a regular file (a symbolic link, a pipe or a device); only the run's own "
+                                 f"{what} files are read: replace it by the file itself")
+            if os.path.commonpath([base, real]) != base:
+                raise ValueError(f"{p}: resolves to a file outside the run {inside}; only the run's own {what} files "
+                                 "are read")
     return paths
 
 
+def _open_regular(path: str):
+    """``path`` opened for reading in binary, if it is a regular file (a pipe or a device is
+    refused before any of it is read: O_NONBLOCK, so that opening a pipe does not wait)."""
+    fd = os.open(path, os.O_RDONLY | os.O_NONBLOCK | getattr(os, "O_CLOEXEC", 0))
+    try:
+        if not stat.S_ISREG(os.fstat(fd).st_mode):
+            raise DumpFormatError(f"{path}: not a regular file (a pipe, a socket or a device), not a dump")
+        os.set_blocking(fd, True)
+        return os.fdopen(fd, "rb")
+    except BaseException:
+        os.close(fd)
+        raise
+
+
+class _GzipFile(gzip.GzipFile):
+    """A GzipFile that closes the file it reads (gzip.GzipFile leaves a given fileobj open)."""
+
+    def close(self):
+        raw = self.fileobj
+        try:
+            super().close()
+        finally:
+            if raw is not None:
+                raw.close()
+
+
 def _open_text(path: str):
+    raw = _open_regular(path)
     if path.endswith(".gz"):
-        return io.TextIOWrapper(gzip.open(path, "rb"), encoding="ascii", errors="replace")
-    return open(path, "r", encoding="ascii", errors="replace")
+        return io.TextIOWrapper(_GzipFile(fileobj=raw, mode="rb"), encoding="ascii", errors="replace")
+    return io.TextIOWrapper(raw, encoding="ascii", errors="replace")
 
 
 #: the longest line a dump may have (a row of a few dozen numbers is < 1 kB): a file without line

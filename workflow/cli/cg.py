@@ -187,8 +187,9 @@ def _run(args, comm, rank) -> int:
     # validate before the long work: the dump files, the columns of the first snapshots, the grid
     # (coarse_grain reports bad input as FileNotFoundError / DumpFormatError / ValueError)
     with user_errors(FileNotFoundError, ValueError):
-        atoms = expand_glob(atoms_glob, "atoms dump")
-        bridges = expand_glob(bridges_glob, "bridges dump") if bridges_glob else None
+        inside = str(args.run_record[0]) if own_dumps else None   # RUN: its own regular files only
+        atoms = expand_glob(atoms_glob, "atoms dump", inside=inside)
+        bridges = expand_glob(bridges_glob, "bridges dump", inside=inside) if bridges_glob else None
         if ztop is not None and cfg.zlim is None:
             from dataclasses import replace
             first = first_snapshot(atoms)
