@@ -6,8 +6,12 @@ lock file (workflow.layout.lock_file: dem/.dem.lock, cg/.cg.lock, ...).
   holder's PID, which the holder writes into the lock file.
 - The kernel releases an flock when the last descriptor of it closes, so a lock left by a killed
   process (SIGKILL included) never blocks: the next process takes it.  The DEM runner passes the
-  descriptor to mpirun (``Lock.fd``), so the lock lasts as long as LIGGGHTS runs, even if the
-  runner itself is killed.
+  descriptor to mpirun (``Lock.fd``), so the lock lasts as long as mpirun runs; mpirun ends with
+  its runner, even one killed with SIGKILL (workflow/dem/runner.py: PR_SET_PDEATHSIG).  A lock
+  still held after the process that took it has ended (a child it started lives on) is refused
+  naming the processes that hold it (``busy_message``), not only the dead PID.
+- The PID cannot be written (a full disk): the lock is released and the command stops with one
+  line (UserError).
 - The holder removes the lock file when it releases the lock.  A process that opened the file
   just before that removal holds a lock on a deleted file: ``hold`` checks that the locked file
   is still the one at the path and tries again otherwise, so two processes never both hold it.
@@ -57,6 +61,80 @@ def _holder(fd: int) -> str:
     return "unknown"
 
 
+def _alive(pid: int) -> bool:
+    """Whether process ``pid`` exists and is not a zombie."""
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        return True
+    try:
+        stat = Path(f"/proc/{pid}/stat").read_text()
+        return stat[stat.rindex(")") + 2] != "Z"
+    except (OSError, ValueError, IndexError):
+        return True
+
+
+def _openers(fd: int) -> list[tuple[int, str]]:
+    """(PID, command name) of the other processes that have the file of ``fd`` open (Linux /proc;
+    [] where it cannot be read): the ones that may hold its flock."""
+    st = os.fstat(fd)
+    found = []
+    for proc in Path("/proc").glob("[0-9]*"):
+        pid = int(proc.name)
+        if pid == os.getpid():
+            continue
+        try:
+            for link in (proc / "fd").iterdir():
+                try:
+                    other = os.stat(link)
+                except OSError:
+                    continue
+                if (other.st_dev, other.st_ino) == (st.st_dev, st.st_ino):
+                    found.append((pid, (proc / "comm").read_text().strip()))
+                    break
+        except OSError:       # ended meanwhile, or not ours to read
+            continue
+    return found
+
+
+def busy_message(fd: int, path: Path, what: str) -> str:
+    """The one line for a lock ``path`` (open as ``fd``) that another process holds: the PID the
+    holder wrote, or, when that process has ended (a runner killed with SIGKILL whose mpirun or
+    LIGGGHTS lives on with the inherited lock), the processes that still hold it."""
+    holder = _holder(fd)
+    pid = holder.split()[0] if holder != "unknown" else "unknown"
+    if pid.isdigit() and not _alive(int(pid)):
+        others = _openers(fd)
+        who = ", ".join(f"{p} ({c})" for p, c in others) if others else "a process it started"
+        one = len(others) <= 1
+        return (f"{what} is still locked by {'PID ' if others else ''}{who}, left behind by PID {pid}, which took the "
+                f"lock {path} and has ended (e.g. the mpirun or LIGGGHTS of a killed `wetshear dem run`): wait for "
+                f"{'it' if one else 'them'} to end or stop {'it' if one else 'them'}"
+                + (f" (kill {' '.join(str(p) for p, _ in others)})" if others else ""))
+    return (f"{what} is in use by another process (PID {pid}; lock {path}): "
+            "wait for it to end or stop it")
+
+
+def held_by(path: Path, what: str) -> str | None:
+    """None if nobody holds the lock ``path`` now (or it does not exist), else the message of
+    ``busy_message``; the lock is not taken (a look, e.g. by the sweep before it starts its jobs)."""
+    try:
+        fd = os.open(path, os.O_RDONLY | os.O_NOFOLLOW)
+    except OSError:
+        return None
+    try:
+        try:
+            fcntl.flock(fd, fcntl.LOCK_SH | fcntl.LOCK_NB)
+        except BlockingIOError:
+            return busy_message(fd, Path(path), what)
+        fcntl.flock(fd, fcntl.LOCK_UN)
+        return None
+    finally:
+        os.close(fd)
+
+
 def lock(path: Path, what: str) -> Lock:
     """Take the exclusive lock on ``path`` (created if missing); UserError if another process holds it."""
     path = Path(path)
@@ -64,22 +142,20 @@ def lock(path: Path, what: str) -> Lock:
         path.parent.mkdir(parents=True, exist_ok=True)
     except (FileExistsError, NotADirectoryError):
         raise UserError(f"{path.parent}: exists and is not a directory") from None
-    except OSError as exc:          # a read-only or full file system, no permission
-        raise UserError(f"{path.parent}: cannot create the folder ({exc.strerror})") from None
+    except OSError as exc:          # a read-only or full file system, no permission, a name too long
+        raise UserError(f"{layout.short(path.parent)}: cannot create the folder ({exc.strerror})") from None
     while True:
         try:
             fd = os.open(path, os.O_RDWR | os.O_CREAT, 0o666)
         except OSError as exc:
-            raise UserError(f"{path}: cannot create the lock file ({exc.strerror}); is the runs root "
+            raise UserError(f"{layout.short(path)}: cannot create the lock file ({exc.strerror}); is the runs root "
                             "writable?") from None
         try:
             fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
         except BlockingIOError:
-            holder = _holder(fd)
+            msg = busy_message(fd, path, what)
             os.close(fd)
-            pid = holder.split()[0] if holder != "unknown" else "unknown"
-            raise UserError(f"{what} is in use by another process (PID {pid}; lock {path}): "
-                            "wait for it to end or stop it") from None
+            raise UserError(msg) from None
         try:
             same = os.path.samestat(os.fstat(fd), os.stat(path))
         except FileNotFoundError:
@@ -87,9 +163,15 @@ def lock(path: Path, what: str) -> Lock:
         if same:
             break
         os.close(fd)  # locked a lock file its holder had just removed: take the new one
-    os.ftruncate(fd, 0)
-    os.pwrite(fd, f"{os.getpid()} {' '.join(sys.argv)}\n".encode(), 0)
-    return Lock(fd, path)
+    held = Lock(fd, path)
+    try:
+        os.ftruncate(fd, 0)
+        os.pwrite(fd, f"{os.getpid()} {' '.join(sys.argv)}\n".encode(), 0)
+    except OSError as exc:          # a full disk (ENOSPC), a quota (EDQUOT), an I/O error
+        held.release()
+        raise UserError(f"{layout.short(path)}: cannot write the lock file ({exc.strerror}): is the file system of "
+                        "the runs root full?") from None
+    return held
 
 
 @contextlib.contextmanager

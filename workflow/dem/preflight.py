@@ -17,6 +17,11 @@ run is the one the scene asks for, and that it fits the machine.
   must stay within ROUNDING_RTOL of the whole run (the shipped scenes add 0.7 % to 2.8 %).
   Hence a dump interval longer than the shear (tiny with dump_interval_s = 100: the shear would
   run 100 s, 1.4 M steps) is refused.
+- **Runs root** (check_runs_root): it resolves (no loop of links), lies outside any git work tree
+  but the checkout's runs/ (workflow.layout.check_not_in_sources), its resolved path holds only
+  the characters a LIGGGHTS input may name a file with (ASCII letters, digits, _ . / + -; no
+  white space), and the run's longest path stays within PATH_MAX (4096 bytes) and every folder
+  name within NAME_MAX (255 bytes).
 - **Size**: particles (free + glued), steps, memory, disk and wall time are estimated from
   measured rates (constants below); above the available memory (MemAvailable of
   /proc/meminfo) or the free disk of the runs root the run is refused, above COST_WARN_S of
@@ -152,11 +157,9 @@ def check(scene: Scene, ranks: int = 1, *, runs_root: Path | None = None) -> tup
                         f"{0.5 * scene.shear_velocity_m_s * dt / d:.3g} d_p per time step, more than half the "
                         f"neighbour skin ({0.5 * skin / d:g} d_p); lower the velocity or the time step")
     _check_rounding(scene)
-    if runs_root is not None and any(c.isspace() for c in str(Path(runs_root).resolve())):
-        # LIGGGHTS' include and dump commands split their arguments at white space
-        raise UserError(f"{runs_root}: the runs root holds white space, which LIGGGHTS' include and dump "
-                        "commands cannot take; set WETSHEAR_RUNS to a path without spaces")
     chunks = deck.plan_chunks(scene)
+    if runs_root is not None:
+        check_runs_root(scene, runs_root, chunks)
     steps = chunks[-1].step1
     disk = _disk_bytes(scene, chunks, n)
     free = free_disk(runs_root) if runs_root is not None else None
@@ -169,6 +172,52 @@ def check(scene: Scene, ranks: int = 1, *, runs_root: Path | None = None) -> tup
         warnings.append(f"{scene.name}: the run would take ~{_duration(est.wall_s)} on {ranks} rank(s) "
                         f"({n * steps:.3g} particle-steps at {RATE_PER_RANK:.1g} per rank and second)")
     return est, warnings
+
+
+#: the longest path the kernel takes (PATH_MAX with its NUL) and the longest name of one folder
+#: or file (NAME_MAX), in bytes (Linux)
+PATH_MAX, NAME_MAX = 4096, 255
+#: what a temporary name adds to a file name (workflow/atomic.py: .NAME.XXXXXXXX.tmp)
+TEMP_EXTRA = len("..XXXXXXXX.tmp")
+#: the longest path below a run folder the stages after the DEM write (cg/.fields.xdmf.XXXXXXXX.tmp,
+#: continuum/.variants.json.XXXXXXXX.tmp, report/...; a forecast's name grows with its options)
+STAGE_PATH_RESERVE = 64
+
+
+def check_runs_root(scene: Scene, runs_root: Path, chunks=None) -> None:
+    """Refuse a runs root the run cannot use, before its folder is written (UserError): one that
+    does not resolve (a loop of links) or lies among sources (workflow.layout.check_not_in_sources);
+    one whose path holds characters LIGGGHTS' input cannot take (every chunk's input names the
+    run's files by their resolved path, workflow/dem/deck.py: ASCII letters, digits and _ . / + -
+    only; white space splits LIGGGHTS' arguments); and one so long that the run's files would
+    exceed the kernel's PATH_MAX (4096 bytes) or a folder name NAME_MAX (255 bytes)."""
+    from workflow import layout
+    from workflow.dem.runner import planned_files
+
+    layout.check_not_in_sources(runs_root)
+    real = layout.resolved(runs_root, "the runs root")
+    text = str(real)
+    bad = sorted({c for c in text if c.isspace() or not deck._SAFE_TEXT.fullmatch(c)})
+    if bad:
+        shown = ", ".join(repr(c) for c in bad[:5])
+        what = "white space" if all(c.isspace() for c in bad) else f"characters {shown}"
+        raise UserError(f"{layout.short(runs_root)}: the runs root (resolved: {layout.short(real)}) holds {what}, which "
+                        "LIGGGHTS' input cannot take (a run's input names its files by their path: ASCII letters, "
+                        "digits and _ . / + - only); set WETSHEAR_RUNS to such a path")
+    long_part = next((q for q in real.parts if len(q.encode()) > NAME_MAX), None)
+    if long_part is not None:
+        raise UserError(f"{layout.short(runs_root)}: the runs root has a folder name of {len(long_part.encode())} bytes, "
+                        f"more than the {NAME_MAX} a file system allows")
+    chunks = deck.plan_chunks(scene) if chunks is None else chunks
+    run = Path(text) / scene.name
+    dem = max((layout.dem_dir(run) / f for f in planned_files(scene, chunks)), key=lambda q: len(str(q).encode()))
+    need = {f"{layout.short(dem, 80)}'s temporary": len(str(dem).encode()) + TEMP_EXTRA,
+            f"the later stages' files in {layout.short(run, 80)}": len(str(run).encode()) + 1 + STAGE_PATH_RESERVE}
+    what, longest = max(need.items(), key=lambda kv: kv[1])
+    if longest >= PATH_MAX:
+        raise UserError(f"{layout.short(runs_root)}: the runs root is {len(text.encode())} bytes long (resolved); the run's "
+                        f"paths would be up to {longest} bytes long ({what}), beyond the {PATH_MAX - 1} the kernel "
+                        f"takes; use a runs root of at most {len(text.encode()) - (longest - PATH_MAX) - 1} bytes")
 
 
 def _check_rounding(scene: Scene) -> None:

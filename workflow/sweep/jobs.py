@@ -84,8 +84,24 @@ def run_job(sweep_dir: Path, job: Job) -> JobResult:
     return JobResult(job, rc, time.perf_counter() - t0, False)
 
 
+def check_not_held(sweep_dir: Path, jobs: list[Job]) -> None:
+    """UserError naming the first run whose DEM lock another process holds (workflow/locks.py): a
+    job of an earlier sweep that was killed (kill -9 leaves its `dem run` running) would make this
+    job fail at once with only its exit code reported."""
+    from workflow.errors import UserError
+    from workflow.locks import held_by
+
+    busy = [m for j in jobs if (m := held_by(layout.lock_file(Path(sweep_dir) / j.run_name, "dem"),
+                                             f"the sweep's DEM run {j.run_name}")) is not None]
+    if busy:
+        more = f" ({len(busy) - 1} more runs of the sweep are held too)" if len(busy) > 1 else ""
+        raise UserError(f"{busy[0]}{more}; a job of an earlier sweep still running? nothing was started")
+
+
 def run_jobs(sweep_dir: Path, jobs: list[Job], n_parallel: int, on_done=None) -> list[JobResult]:
-    """Run every job, ``n_parallel`` at once; ``on_done(result)`` after each."""
+    """Run every job, ``n_parallel`` at once; ``on_done(result)`` after each.  A run held by
+    another process (check_not_held) stops the sweep before any job starts."""
+    check_not_held(sweep_dir, jobs)
     results = []
     with ThreadPoolExecutor(max_workers=n_parallel) as pool:
         futures = [pool.submit(run_job, sweep_dir, j) for j in jobs]
