@@ -19,8 +19,6 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from dataclasses import field
-
 from continuum import laws
 from continuum.grid import bulk_rows, centres, regrid
 from continuum.profiles import W_MIN, band_width, shear_rate
@@ -33,7 +31,7 @@ from workflow.errors import UserError
 
 # ---------------------------------------------------------------------------------------
 # the continuum set-up derived from a DEM run
-@dataclass
+@dataclass(kw_only=True)
 class ContinuumSetup(CellProblem):
     """Non-dimensional continuum problem on the half cell matching one DEM run."""
 
@@ -44,8 +42,6 @@ class ContinuumSetup(CellProblem):
     initial: str
     profile: str = "fit21"
     W_rows: np.ndarray | None = None
-    law: str = laws.DEFAULT                             # continuum.laws name
-    law_params: dict = field(default_factory=dict)      # the law's parameters besides C_liq
     law_data: dict | None = None                        # the law's measured data (e.g. n_rows)
 
     def law_data_1d(self, z: float) -> dict | None:
@@ -69,10 +65,9 @@ class ContinuumSetup(CellProblem):
     def record(self) -> SetupRecord:
         """The settings that rebuild this set-up from the same DEM run (calibration.json "setup")."""
         other = self.law != laws.DEFAULT         # the default law's records stay as they were
-        return SetupRecord(nx=self.nx, nz=self.nz, Lx=self.Lx, H=self.H, V=self.V, Q0=self.Q0,
-                           W_top=self.W_top, H_fit=self.H_fit, alpha=self.alpha, W_min=self.W_min,
-                           convention=self.convention, initial=self.initial, profile=self.profile,
-                           law=self.law if other else None, law_params=dict(self.law_params) if other else None)
+        problem = {k: getattr(self, k) for k in CellProblem.problem_fields()}
+        problem.update(law=self.law if other else None, law_params=dict(self.law_params) if other else None)
+        return SetupRecord(nx=self.nx, nz=self.nz, initial=self.initial, profile=self.profile, **problem)
 
 
 def band_rows(dem, z, W_min: float, profile: str = "auto") -> tuple[np.ndarray, str]:
@@ -136,11 +131,9 @@ def solve_setup(setup: ContinuumSetup, times, *, C_liq: float = 1.0, scheme: str
     """The full model (3.1) of ``setup`` at ``times`` -> continuum.solvers.ContinuumResult
     (fast scheme at relative tolerance ``rtol``: tighter than the package default, since the
     calibration differentiates the solution with respect to C_liq)."""
-    return solve_full(times=np.asarray(times, float), C_liq=C_liq, Q0=setup.Q0, nx=setup.nx, nz=setup.nz,
-                      Lx=setup.Lx, H=setup.H, gdot=setup.gdot, scheme=scheme, dt=dt, V=setup.V,
-                      W_top=setup.W_top, alpha=setup.alpha, W_min=setup.W_min,
-                      convention=setup.convention, Q_init=setup.Q_init, law=setup.law, law_params=setup.law_params,
-                      law_data=setup.law_data, clock_times=clock_times, **({"rtol": rtol} if scheme == "fast" else {}))
+    return solve_full(times=np.asarray(times, float), C_liq=C_liq, nx=setup.nx, nz=setup.nz, H=setup.H,
+                      gdot=setup.gdot, scheme=scheme, dt=dt, Q_init=setup.Q_init, law_data=setup.law_data,
+                      clock_times=clock_times, **setup.solve_kwargs(), **({"rtol": rtol} if scheme == "fast" else {}))
 
 
 def law_clock(setup: ContinuumSetup):

@@ -37,7 +37,7 @@ from workflow.errors import UserError
 QUANTITIES = ("x_c", "phi", "profile")
 
 
-@dataclass
+@dataclass(kw_only=True)
 class Problem(CellProblem):
     """The calibrated, non-dimensional problem every tier solves."""
 
@@ -47,8 +47,6 @@ class Problem(CellProblem):
     z_rows: np.ndarray = None       # band width W on rows (calibration's profile), interpolated
     W_rows: np.ndarray = None
     dem: dict = field(default_factory=dict)   # per height: x, Q (nt, nx) DEM, Q0_z, eps_z
-    law: str = "paper"                        # the calibration's transport law (continuum.laws)
-    law_params: dict = field(default_factory=dict)
     n_of_z: tuple | None = None               # (z, n) of a law that needs n_rows (law depth)
 
     def law_data(self, z_cells) -> dict | None:
@@ -91,9 +89,8 @@ def tier_full(p: Problem, nx: int, nz: int, scheme: str, dt=None, name=None) -> 
     x, z = centres(nx, p.Lx), centres(nz, p.H)
     gd = p.gdot(x, z)
     t0 = time.perf_counter()
-    res = solve_full(times=p.t, C_liq=p.C, Q0=p.Q0, nx=nx, nz=nz, Lx=p.Lx, H=p.H, gdot=gd, scheme=scheme,
-                     dt=dt, V=p.V, W_top=p.W_top, alpha=p.alpha, W_min=p.W_min, convention=p.convention,
-                     law=p.law, law_params=p.law_params, law_data=p.law_data(z))
+    res = solve_full(times=p.t, C_liq=p.C, nx=nx, nz=nz, H=p.H, gdot=gd, scheme=scheme, dt=dt,
+                     law_data=p.law_data(z), **p.solve_kwargs())
     wall = time.perf_counter() - t0
     Q = np.asarray(res.Q, float)
     # linear interpolation in z to each height exactly (nearest rows would differ from grid to grid)
@@ -112,9 +109,8 @@ def tier_simplified(p: Problem, nx: int) -> TierOutput:
     for h in p.heights:
         gd = p.gdot(x, np.array([h]))[0]
         t0 = time.perf_counter()
-        res = solve_simplified(times=p.t, gdot=gd, C_liq=p.C, Q0=p.Q0, nx=nx, Lx=p.Lx, scheme="fast", V=p.V,
-                               convention=p.convention, law=p.law, law_params=p.law_params,
-                               law_data=p.law_data_1d(h))
+        kw = {k: v for k, v in p.solve_kwargs().items() if k not in ("W_top", "alpha", "W_min")}
+        res = solve_simplified(times=p.t, gdot=gd, C_liq=p.C, nx=nx, scheme="fast", law_data=p.law_data_1d(h), **kw)
         wall += time.perf_counter() - t0
         prof[h] = (x, np.asarray(res.Q, float))
     return TierOutput(f"simplified-1D {nx}", "simplified", {"nx": nx}, wall, prof)

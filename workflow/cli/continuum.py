@@ -24,6 +24,7 @@ from continuum.solvers import PAPER_DT
 from workflow.atomic import dumps
 from workflow.cli.args import (ALPHA_RANGE, BAND_WIDTH_RANGE, add_convention, floats,
                                in_range, output_file, output_times, require_positive)
+from workflow.analysis.cell_problem import CellProblem
 from workflow.errors import UserError
 
 #: the paper's comparison heights z = 3.6, 5.4 and final time (docs/model.md §5: x_c(t) up to t = 72)
@@ -31,10 +32,12 @@ DEFAULT_Z = tuple(f * pr.H_FILL for f in pr.COMPARISON_HEIGHT_FRACTIONS)
 T_END = 72.0
 
 #: options of the standalone solver and their defaults (a RUN takes none of them)
+#: the cell's defaults are the paper's problem (workflow.analysis.cell_problem.CellProblem.paper)
+_PAPER = CellProblem.paper()
 STANDALONE = dict(model=None, scheme="fast", nx=400, nz=100, dt=None, t_end=T_END, times=None, z=None, W=None,
-                  C_liq=pr.C_LIQ, Q0=pr.Q0_PAPER, V=pr.V_PAPER, W_top=pr.W_TOP, H=pr.H_FILL, alpha=pr.ALPHA,
-                  W_min=pr.W_MIN, Lx=pr.HALF_WIDTH, convention="paper", theta=0.5, rtol=3e-2, out=None,
-                  json=False, law="paper", param=[])
+                  C_liq=pr.C_LIQ, Q0=_PAPER.Q0, V=_PAPER.V, W_top=_PAPER.W_top, H=_PAPER.H, alpha=_PAPER.alpha,
+                  W_min=_PAPER.W_min, Lx=_PAPER.Lx, convention=_PAPER.convention, theta=0.5, rtol=3e-2, out=None,
+                  json=False, law=_PAPER.law, param=[])
 
 
 def add_arguments(p) -> None:
