@@ -13,7 +13,7 @@ Each hostile case ends in one line, exit 2, with nothing outside a run read, wri
 - a run folder with any characters in its name works in every command; a full disk when the lock
   writes its PID is one line.
 
-The real DEM runs use the small scene of tests/dem/test_run_lock.py (7 chunks of 0.1 s).
+The real DEM runs use the small scene of tests/dem/test_run_lock.py (7 chunks of 0.1 s, SMALL).
 """
 from __future__ import annotations
 
@@ -39,8 +39,22 @@ ROOT = Path(__file__).resolve().parents[2]
 REF = ROOT / "validation" / "paper72"
 WETSHEAR = [sys.executable, "-m", "workflow.cli"]
 TINY = ROOT / "dem_inputs" / "scenes" / "tiny.toml"
-sys.path.insert(0, str(ROOT / "tests" / "dem"))
-from test_run_lock import small_scene  # noqa: E402
+#: the small scene of tests/dem/test_run_lock.py (the tiny scene's particles and contacts in a
+#: 10 x 3 x 4 d_p cell, 7 chunks of 0.1 s), set key by key whatever tiny.toml's values are
+SMALL = {"width_dp": "10", "periodic_length_dp": "3", "fill_height_dp": "4", "timestep_fraction_tc": "0.2",
+         "fill_duration_s": "0.09", "settle_duration_s": "0.09", "shear_duration_s": "0.49",
+         "dump_interval_s": "0.1", "checkpoint_interval_s": "0.1", "burst_duration_s": "0.0"}
+
+
+def small_scene(path: Path, **values) -> Path:
+    import re
+
+    text = TINY.read_text()
+    for key, value in {**SMALL, **values}.items():
+        text, n = re.subn(rf"(?m)^{key}\s*=.*$", f"{key} = {value}", text)
+        assert n == 1, key
+    path.write_text(text)
+    return path
 
 
 def _ws(args, runs: Path, **kw) -> subprocess.CompletedProcess:
@@ -261,9 +275,7 @@ def test_kill_9_of_dem_run_stops_its_mpirun(tmp_path, liggghts, plugin_lib):
     """SIGKILL to the runner alone, during a shear chunk of 3 s: mpirun and LIGGGHTS end before the
     chunk does (its checkpoint is never written), the lock is free, and --resume completes the run
     (the restart LIGGGHTS writes when a signal stops it removed), every file of it listed in state.json."""
-    scene = small_scene(tmp_path / "small.toml")
-    text = scene.read_text().replace("shear_duration_s = 0.49", "shear_duration_s = 3.0")
-    scene.write_text(text.replace("checkpoint_interval_s = 0.1", "checkpoint_interval_s = 3.0"))
+    scene = small_scene(tmp_path / "small.toml", shear_duration_s="3.0", checkpoint_interval_s="3.0")
     runs = tmp_path / "runs"
     run = runs / "small"
     first = subprocess.Popen(WETSHEAR + ["dem", "run", str(scene), "--np", "1"], cwd=ROOT, start_new_session=True,
