@@ -7,7 +7,6 @@ kg/(m^2 s), v_y = p_y / rho in m/s, shear rate dv_y/dx in 1/s.
 from __future__ import annotations
 
 import math
-import warnings
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -42,6 +41,11 @@ class RunExpectation:
     liquid_rtol: float = 1e-9
     source: str = "the run"
     complete: bool = False      # a finished run: a truncated last snapshot is an error, not skipped
+    #: False: the run has no wall bridges (wetshear's walls are glued particles, its safety walls
+    #: have no cohesion), so every atom's share is exactly half its pair bridges and any other
+    #: wall-bridge part means the bridge volumes disagree with the shares; None: not known
+    wall_bridges: bool | None = None
+    hint: str = ""              # appended to the atom-count and total-liquid errors (e.g. an option)
 
 
 @dataclass(frozen=True)
@@ -186,7 +190,7 @@ def check_snapshot(snap: Snapshot, setup: Setup, cfg: CGConfig, with_bridges: bo
     exp = cfg.expect
     if exp is not None and exp.n_atoms is not None and snap.n != exp.n_atoms:
         raise DumpFormatError(f"{snap.where()}: holds {snap.n} atoms, {exp.source} has {exp.n_atoms} "
-                              "(atoms missing from the snapshot, or a snapshot of another run)")
+                              f"(atoms missing from the snapshot, or a snapshot of another run){exp.hint}")
 
 
 def check_liquid_total(snap: Snapshot, total: float, cfg: CGConfig) -> None:
@@ -198,7 +202,8 @@ def check_liquid_total(snap: Snapshot, total: float, cfg: CGConfig) -> None:
     if not rel <= exp.liquid_rtol:
         raise DumpFormatError(f"{snap.where()}: total liquid {total:.12g} m^3, {exp.source} holds {exp.liquid_total:.12g} "
                               f"(relative difference {rel:.2g}, more than {exp.liquid_rtol:g}; a run conserves its "
-                              "liquid): the snapshot is of another run, damaged, or its film/share columns are missing")
+                              f"liquid): the snapshot is of another run, damaged, or its film/share columns are missing"
+                              f"{exp.hint}")
 
 
 def make_setup(snap: Snapshot, cfg: CGConfig) -> Setup:
@@ -294,6 +299,59 @@ def _subtract_pair_bridges(centre: np.ndarray, atoms: Snapshot, bridges: Snapsho
     return both
 
 
+#: the share-vs-bridges tolerance, relative to the snapshot's largest share: the dumps' 15-digit
+#: text and the sums of a few halves differ by ~1e-15 of it (5e-15 on the tiny scene's dumps)
+SHARE_RTOL = 1e-9
+
+
+def check_bridge_pairs(bridges: Snapshot, br: Bridges) -> None:
+    """No pair of particles is listed twice (rows i-j and j-i are the same pair; LIGGGHTS lists each
+    contact once, on any number of ranks): a duplicated row would count its liquid twice in
+    Q_bridge (docs/coarse_graining.md, "Checks")."""
+    if br.id_i.size < 2:
+        return
+    pairs = np.stack([np.minimum(br.id_i, br.id_j), np.maximum(br.id_i, br.id_j)], axis=1)
+    uniq, inverse, counts = np.unique(pairs, axis=0, return_inverse=True, return_counts=True)
+    if uniq.shape[0] != pairs.shape[0]:
+        dup = int(np.flatnonzero(counts > 1)[0])
+        rows = np.flatnonzero(inverse.ravel() == dup)
+        i, j = uniq[dup]
+        raise DumpFormatError(f"{bridges.row_where(int(rows[1]))}: the contact of atoms {int(i)} and {int(j)} is listed "
+                              f"again (first at {bridges.row_where(int(rows[0])).rsplit(', ', 1)[-1]}; "
+                              f"{int(pairs.shape[0] - uniq.shape[0])} duplicated rows in this snapshot): a damaged "
+                              "or concatenated bridge dump, whose liquid would count twice")
+
+
+def check_shares(atoms: Snapshot, bridges: Snapshot, share: np.ndarray, wall_part: np.ndarray,
+                 cfg: CGConfig) -> None:
+    """The atoms' liquid-bridge shares against the bridge volumes: a share holds half of each of
+    its pair bridges plus its wall bridges (>= 0), so a share smaller than half its pair bridges
+    is a contradiction, and for a run without wall bridges (RunExpectation.wall_bridges False)
+    so is any other difference."""
+    tol = SHARE_RTOL * max(float(np.abs(share).max(initial=0.0)), 1e-300)
+    low = wall_part < -tol
+    if low.any():
+        k = int(np.flatnonzero(low)[0])
+        raise DumpFormatError(f"{bridges.where()}: liquid-bridge share smaller than half its pair bridges for "
+                              f"{int(low.sum())} atoms (first: atom id {_atom_id(atoms, k)}, share "
+                              f"{share[k]:.6g} m^3, half its bridges {share[k] - wall_part[k]:.6g} m^3): the bridges "
+                              f"do not belong to these atoms ({atoms.where()})")
+    exp = cfg.expect
+    if exp is not None and exp.wall_bridges is False:
+        off = np.abs(wall_part) > tol
+        if off.any():
+            k = int(np.flatnonzero(off)[0])
+            raise DumpFormatError(f"{bridges.where()}: bridge volumes disagree with the atoms' shares for "
+                                  f"{int(off.sum())} atoms (first: atom id {_atom_id(atoms, k)}, share "
+                                  f"{share[k]:.6g} m^3, half its bridges {share[k] - wall_part[k]:.6g} m^3); "
+                                  f"{exp.source} has no wall bridges, so each share is half its pair bridges: "
+                                  "the bridges do not belong to these atoms, or the dump is damaged")
+
+
+def _atom_id(atoms: Snapshot, k: int) -> str:
+    return str(int(atoms.column("id")[k])) if atoms.has("id") else f"of row {k + 1}"
+
+
 def snapshot_sums(atoms: Snapshot, bridges: Snapshot | None, setup: Setup, cfg: CGConfig):
     """Fields (dict name -> (nz, nx)) and scalar totals (dict) of one snapshot.
 
@@ -326,15 +384,11 @@ def snapshot_sums(atoms: Snapshot, bridges: Snapshot | None, setup: Setup, cfg: 
     if bridges is not None:
         br = read_bridges(bridges, cfg.bridge_columns, pos_tol=setup.pos_tol)
         keep = br.volume != 0.0
+        check_bridge_pairs(bridges, br)
         if share is not None and keep.any():
             keep &= _subtract_pair_bridges(centre_bridge, atoms, bridges, br, keep, strict=cfg.types is None)
             scal["wall_bridge_total"] = float(centre_bridge.sum())
-            if centre_bridge.min(initial=0.0) < -1e-6 * max(np.abs(share).max(), 1e-300):
-                what = (f"{bridges.where()}: liquid-bridge share smaller than half its pair bridges for "
-                        f"{int((centre_bridge < 0).sum())} atoms: the bridges do not belong to these atoms")
-                if cfg.expect is not None:           # the dumps of one run: a contradiction is proof
-                    raise DumpFormatError(what)
-                warnings.warn(what + " (inconsistent dumps?)", stacklevel=2)
+            check_shares(atoms, bridges, share, centre_bridge, cfg)
         scal["n_bridges"] = float(np.count_nonzero(keep))
         scal["bridge_total"] = float(br.volume[keep].sum())
         bpts, bvol = gauss_legendre_points(Bridges(br.pos_i[keep], br.pos_j[keep], br.id_i[keep],

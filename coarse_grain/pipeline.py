@@ -113,7 +113,7 @@ def coarse_grain(atoms_paths: Sequence[str], bridges_paths: Sequence[str] | None
     grid = setup.grid
     collect = sink is None
     sink = _Collect() if collect else sink
-    state = {"acc": None, "done": {}, "error": None, "round": 0, "delivered": 0}
+    state = {"acc": None, "done": {}, "error": None, "round": 0, "delivered": 0, "sink_error": None}
     bar = Progress(len(atoms_paths), "cg", enabled=progress if rank == 0 else False)
     files_done = set()
 
@@ -139,7 +139,15 @@ def coarse_grain(atoms_paths: Sequence[str], bridges_paths: Sequence[str] | None
                 mine = {k: v for part in parts for k, v in part.items()}
         if rank == 0:
             for k in sorted(mine):
-                sink(k, *mine[k])
+                if state["sink_error"] is not None:
+                    break
+                try:
+                    sink(k, *mine[k])
+                except Exception as exc:  # noqa: BLE001  (e.g. a full disk: the other ranks must not
+                    if comm is None:      # wait for rank 0 in the next round; it is raised at the end)
+                        raise
+                    state["sink_error"] = exc
+                    break
                 state["delivered"] += 1
 
     strict = cfg.expect is not None and cfg.expect.complete
@@ -156,6 +164,8 @@ def coarse_grain(atoms_paths: Sequence[str], bridges_paths: Sequence[str] | None
         bar.close()
     if rank != 0:
         return None
+    if state["sink_error"] is not None:
+        raise state["sink_error"]
     if state["delivered"] == 0:
         raise DumpFormatError(f"no complete snapshot in {atoms_paths[0]}")
     attrs = run_attrs(setup, cfg, atoms_paths, bridges_paths, size)

@@ -89,6 +89,26 @@ def band_fit_sane(W_top, H_fit, alpha, H_bed, W_meas, z_meas) -> tuple[bool, str
     return True, "ok"
 
 
+#: how far below zero a Q value may lie, relative to the largest |Q|: a field of `wetshear cg` is a
+#: sum of non-negative volumes, >= 0 to the round-off of the shares' wall-bridge parts (1e-9,
+#: coarse_grain.fields.SHARE_RTOL); a field made otherwise (a continuum solution with CG-like
+#: noise, as the workflow tests' synthetic runs, 5e-5) may dip by its noise.  1e-3 leaves both and
+#: refuses a field of the wrong sign
+Q_NEGATIVE_RTOL = 1e-3
+
+
+def check_liquid_sign(path: Path, Q: np.ndarray, x: np.ndarray, z: np.ndarray) -> None:
+    """UserError when the liquid content Q (nt, nz, nx) is negative beyond round-off, naming the
+    first window and cell: a liquid volume cannot be, and a negative field is not "a dry run"."""
+    scale = float(np.max(np.abs(Q))) if Q.size else 0.0
+    bad = Q < -Q_NEGATIVE_RTOL * scale
+    if bad.any():
+        k, i, j = (int(v) for v in np.unravel_index(int(np.argmax(bad)), Q.shape))
+        raise UserError(f"{path}: dataset Q is negative in {int(bad.sum())} cells (first: window {k}, z = "
+                        f"{float(z[i]):.4g} m, x = {float(x[j]):.4g} m, Q = {float(Q[k, i, j]):.4g}; largest |Q| "
+                        f"{scale:.4g}): a liquid content cannot be; the file is damaged, coarse-grain the run again")
+
+
 def load(run: Path, fit: FitRecord | None = None, fit_source: str | None = None) -> DemData:
     """Read run.json, cg/fields.h5 and cg/fit.json of ``run`` and convert them (docs/model.md §2).
 
@@ -120,6 +140,8 @@ def load(run: Path, fit: FitRecord | None = None, fit_source: str | None = None)
     W_scale = W_top if sane else surface_width(W_list, Wz, H)
     scales = Scales(d_p=d_p, V=V, W_top=W_scale)
 
+    from coarse_grain.hdf5 import check_axis, check_numbers, check_window
+
     try:
         with h5py.File(cg_path, "r") as f:
             missing = [k for k in ("x", "z", "t", "Q") if k not in f]
@@ -132,8 +154,20 @@ def load(run: Path, fit: FitRecord | None = None, fit_source: str | None = None)
             vy = f["vy"][()] if "vy" in f else None
             phi_all = f["solid_fraction"][()] if "solid_fraction" in f else None
             t_unit = str(f.attrs.get("t_unit", "s"))
+            attrs = dict(f.attrs)
     except OSError as exc:
         raise UserError(f"{cg_path}: cannot read HDF5 ({exc})") from None
+    # what the analysis would otherwise misread (docs/coarse_graining.md, "HDF5 schema"): text for
+    # numbers, a reversed or uneven axis (a mirrored field: migration read as inward), a window of 0
+    try:
+        for name, data in (("t", t_all), ("Q", Q_all), ("vy", vy), ("solid_fraction", phi_all)):
+            if data is not None:
+                check_numbers(cg_path, name, data)
+        check_axis(cg_path, "x", x_full, attrs.get("dx"))
+        check_axis(cg_path, "z", z_all, attrs.get("dz"))
+        check_window(cg_path, attrs)
+    except ValueError as exc:
+        raise UserError(str(exc)) from None
     if t_unit == "timestep":             # CG written without dt: convert with the run's time step
         t_all = t_all * rj.require("dt")
     if Q_all.shape != (t_all.size, z_all.size, x_full.size):
@@ -141,6 +175,7 @@ def load(run: Path, fit: FitRecord | None = None, fit_source: str | None = None)
                         f"{(t_all.size, z_all.size, x_full.size)}")
     if not np.all(np.isfinite(Q_all)):
         raise UserError(f"{cg_path}: dataset Q holds non-finite values")
+    check_liquid_sign(cg_path, Q_all, x_full, z_all)
     if not (np.all(np.isfinite(t_all)) and np.all(np.diff(t_all) > 0)):
         bad = int(np.argmax(~(np.diff(t_all) > 0))) if t_all.size > 1 else 0
         raise UserError(f"{cg_path}: dataset t is not increasing (window {bad + 1}: {t_all[bad + 1] if t_all.size > 1 else t_all[0]!r} "
@@ -178,8 +213,8 @@ def load(run: Path, fit: FitRecord | None = None, fit_source: str | None = None)
     if not bz.any() or not bx.any():
         bz, bx = np.ones_like(z_nd, bool), np.ones_like(x_nd, bool)
     Q0 = float(Qh[0][np.ix_(bz, bx)].mean())
-    if not Q0 > 0:
-        raise UserError(f"{cg_path}: the initial state holds no liquid (mean Q = {Q0}); a dry run "
+    if not Q0 > 0:      # Q >= 0 (check_liquid_sign): no liquid in the bulk
+        raise UserError(f"{cg_path}: the initial state holds no liquid in the bulk (mean Q = {Q0}); a dry run "
                         "cannot calibrate C_liq")
 
     errs = {k: fit.error(k) or float("nan") for k in ("W_top", "H", "alpha")}

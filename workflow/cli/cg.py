@@ -36,8 +36,14 @@ def add_arguments(p) -> None:
     p.add_argument("--n-gl", type=int, default=3, help="Gauss-Legendre points per bridge (default 3)")
     p.add_argument("--wall", default="mirror", help="kernel at non-periodic grid edges: mirror (default: "
                    "reflected back in) or renormalise (per point over its in-domain cells)")
-    p.add_argument("--film-column", default="f_liquidFilmVolume", help="per-atom film volume column")
-    p.add_argument("--share-column", default="f_liquidBridgeShare", help="per-atom liquid-bridge share column")
+    p.add_argument("--film-column", default=None, metavar="NAME",
+                   help="per-atom film volume column (default f_liquidFilmVolume; none: the dumps have no films)")
+    p.add_argument("--share-column", default=None, metavar="NAME",
+                   help="per-atom liquid-bridge share column (default f_liquidBridgeShare; none: no bridges)")
+    p.add_argument("--open-system", action="store_true",
+                   help="the atom count or the total liquid may change between snapshots (insertion, outflow, a "
+                        "liquid model that does not conserve); by default every snapshot of --atoms must hold "
+                        "the first one's atom count and total liquid")
     p.add_argument("--bridge-columns", metavar="xi=1,...,vb=10",
                    help="1-based columns of the bridge dump (keys xi yi zi xj yj zj idi idj vb; "
                         "defaults xi=1,yi=2,zi=3,xj=4,yj=5,zj=6,idi=7,idj=8,vb=10)")
@@ -93,24 +99,136 @@ def _run_defaults(args):
     return atoms, bridges, out, dt, ztop
 
 
-def _check_against_run(args, atoms: list[str], bridges: list[str] | None, cfg, setup):
+def _check_against_run(args, atoms: list[str], bridges: list[str] | None, cfg, setup, first):
     """RUN_DIR with its own dumps: the dump steps, and what every snapshot must hold
     (workflow/dem/dump_check.py); returns cfg with the expectation."""
     from dataclasses import replace
 
     from workflow import layout
-    from workflow.dem.dump_check import check_run_dumps, expectation
+    from workflow.dem.dump_check import check_run_dumps, expectation, wall_bridges
 
     run, rj = args.run_record
     complete = CompletionRecord.from_json(layout.dem_complete(run)) if layout.dem_complete(run).exists() else None
     check_run_dumps(rj, complete, atoms, bridges, str(layout.dumps_dir(run)))
     mode = rj.liquid_mode
     if mode != "off":
-        absent = [c for c in (cfg.film_column, cfg.share_column) if c not in setup.liquid_columns]
+        absent = [c or n for c, n in ((cfg.film_column, "--film-column none"), (cfg.share_column, "--share-column none"))
+                  if c not in setup.liquid_columns]
         if absent:
             raise UserError(f"{atoms[0]}: no column {', '.join(absent)} in the dumps of a run with liquid (mode "
                             f"{mode}); the fields would lack that liquid (check --film-column / --share-column)")
-    return replace(cfg, expect=expectation(rj, complete, f"the run {run.name} (run.json, complete.json)"))
+    return replace(cfg, expect=expectation(rj, complete, f"the run {run.name} (run.json, complete.json)",
+                                           first_atoms=first.n, walls=wall_bridges(layout.input_copy(run))))
+
+
+#: the liquid columns of a wetshear dump (docs/coarse_graining.md, "Inputs")
+LIQUID_DEFAULTS = {"film": "f_liquidFilmVolume", "share": "f_liquidBridgeShare"}
+
+
+def _liquid_column(value: str | None, kind: str) -> str:
+    """The column of --film-column / --share-column: the default name, or '' for `none` (not read)."""
+    if value is None:
+        return LIQUID_DEFAULTS[kind]
+    if value.strip().lower() == "none":
+        return ""
+    if not value.strip() or any(c.isspace() for c in value):
+        raise UserError(f"--{kind}-column {value!r}: give a column name of the dump's ITEM: ATOMS line, or none")
+    return value
+
+
+def _check_liquid_columns(args, first, cfg) -> None:
+    """The liquid columns the options name are the dumps' (--atoms): a named column that the first
+    snapshot lacks, or a wetshear dump with one of its two liquid columns only, would be read as
+    zero liquid (a misspelt --film-column drops the film liquid)."""
+    for kind, given, col in (("film", args.film_column, cfg.film_column), ("share", args.share_column, cfg.share_column)):
+        if given is not None and col and not first.has(col):
+            near = [c for c in first.columns if c.lower().startswith("f_") or "liquid" in c.lower()]
+            raise UserError(f"{first.where()}: no column {col} (--{kind}-column): the {kind} liquid would be read as "
+                            f"zero (columns that could be meant: {', '.join(near) or 'none'}; all: "
+                            f"{' '.join(first.columns)})")
+    present = {k: first.has(v) for k, v in LIQUID_DEFAULTS.items()}
+    defaults = {"film": args.film_column is None, "share": args.share_column is None}
+    if present["film"] != present["share"] and all(defaults.values()):
+        have, lack = ("film", "share") if present["film"] else ("share", "film")
+        raise UserError(f"{first.where()}: has the liquid column {LIQUID_DEFAULTS[have]} but no "
+                        f"{LIQUID_DEFAULTS[lack]}: the {lack} liquid would be read as zero; name its column with "
+                        f"--{lack}-column NAME, or give --{lack}-column none if the dumps have no {lack} liquid")
+
+
+def _run_of_dumps(atoms: list[str]):
+    """The wetshear run whose dump folder (RUN/dem/dumps, workflow/layout.py) holds every file of
+    --atoms, when RUN/dem/run.json is beside it; else None."""
+    from pathlib import Path
+
+    from workflow import layout
+
+    folders = {Path(a).resolve().parent for a in atoms}
+    if len(folders) != 1:
+        return None
+    d = folders.pop()
+    run = d.parent.parent
+    if d != layout.dumps_dir(run) or not layout.run_json(run).is_file():
+        return None
+    return run
+
+
+def _dumps_expectation(atoms: list[str], first, args):
+    """--atoms without RUN_DIR: what every snapshot must hold, unless --open-system.  The atom count
+    of the first snapshot (a closed cell neither gains nor loses atoms: lost atoms are an error);
+    and for the dumps of a wetshear run (its dem/dumps folder, with run.json beside it) the run's
+    atom count and total liquid, as `wetshear cg RUN` checks them (docs/coarse_graining.md,
+    "Checks").  Dumps of unknown origin may change their liquid (another liquid model): their
+    total liquid is reported, not checked."""
+    from coarse_grain.fields import RunExpectation
+    from workflow import layout
+    from workflow.dem.dump_check import LIQUID_RTOL, expectation, wall_bridges
+
+    if args.open_system:
+        return None
+    hint = "; give --open-system if the dumps' atoms or liquid may change"
+    run = _run_of_dumps(atoms)
+    if run is not None:
+        from dataclasses import replace
+
+        rj = RunRecord.from_json(layout.run_json(run))
+        complete = CompletionRecord.from_json(layout.dem_complete(run)) if layout.dem_complete(run).exists() else None
+        exp = expectation(rj, complete, f"the run {run.name} ({layout.run_json(run)})", first_atoms=first.n,
+                          walls=wall_bridges(layout.input_copy(run)))
+        return replace(exp, complete=False, hint=hint)     # a glob may take the first files of a run only
+    return RunExpectation(n_atoms=first.n, liquid_rtol=LIQUID_RTOL,
+                          source=f"the first snapshot ({first.path}, timestep {first.step})", hint=hint)
+
+
+#: bytes per cell and window of fields.h5: the field datasets of coarse_grain.pipeline.finish_window
+FIELDS_PER_WINDOW = 10
+
+
+def _free_bytes(path) -> float | None:
+    """Free bytes of the file system that will hold ``path`` (its nearest existing folder)."""
+    import shutil
+    from pathlib import Path
+
+    d = Path(path).absolute().parent
+    while not d.exists() and d != d.parent:
+        d = d.parent
+    try:
+        return float(shutil.disk_usage(d).free)
+    except OSError:
+        return None
+
+
+def _check_disk(out, n_files: int, cfg, compress: bool) -> None:
+    """Refuse before the long work when fields.h5 cannot fit: at least one snapshot per dump file,
+    so ceil(files / window) windows of FIELDS_PER_WINDOW fields of nz x nx doubles."""
+    if compress:
+        return                      # gzip's ratio is not known in advance (the write errors still stop it)
+    windows = -(-n_files // cfg.window)
+    need = float(windows) * FIELDS_PER_WINDOW * cfg.nx * cfg.nz * 8.0
+    free = _free_bytes(out)
+    if free is not None and need > free:
+        raise UserError(f"{out}: the fields need at least {need / 1e6:.3g} MB ({windows} windows of "
+                        f"{FIELDS_PER_WINDOW} fields on {cfg.nx} x {cfg.nz} cells), the file system has "
+                        f"{free / 1e6:.3g} MB free")
 
 
 def _lock_run(arg: str, comm, rank: int) -> None:
@@ -140,11 +258,12 @@ def build_config(args, ztop=None, dt=None):
             types = tuple(int(t) for t in args.types.split(","))
         except ValueError:
             raise UserError(f"--types: expected comma-separated integers, got '{args.types}'") from None
+    film, share = _liquid_column(args.film_column, "film"), _liquid_column(args.share_column, "share")
     with user_errors(ValueError):                   # CGConfig / BridgeColumns check their values
         return CGConfig(width=args.width, nx=grid[0], nz=grid[1], half=args.half,
                         xlim=pair(args.xlim, "--xlim"), zlim=pair(args.zlim, "--zlim"),
-                        window=args.window, n_gl=args.n_gl, film_column=args.film_column,
-                        share_column=args.share_column, bridge_columns=BridgeColumns.parse(args.bridge_columns),
+                        window=args.window, n_gl=args.n_gl, film_column=film,
+                        share_column=share, bridge_columns=BridgeColumns.parse(args.bridge_columns),
                         dt=dt, types=types, wall=args.wall), ztop
 
 
@@ -161,7 +280,7 @@ def run(args) -> int:
 
 def _run(args, comm, rank) -> int:
     from coarse_grain.dump_reader import DumpFormatError, expand_glob
-    from coarse_grain.hdf5 import FieldWriter
+    from coarse_grain.hdf5 import FieldWriter, WriteError
     from coarse_grain.pipeline import coarse_grain, first_snapshot, preflight, window_time
 
     ztop = None
@@ -169,6 +288,9 @@ def _run(args, comm, rank) -> int:
     if args.run and (args.atoms or args.bridges):
         raise UserError(f"give RUN_DIR ({args.run}) or --atoms/--bridges, not both: the run names its own dumps")
     own_dumps = bool(args.run)       # RUN_DIR: the run's own dumps, checked against the run
+    if args.open_system and own_dumps:
+        raise UserError(f"--open-system: the dumps of RUN_DIR ({args.run}) are checked against the run that wrote "
+                        "them; --open-system is for --atoms dumps")
     if args.run:
         atoms_glob, bridges_glob, out, dt, ztop = _run_defaults(args)
         _lock_run(args.run, comm, rank)  # one cg per run folder (workflow/locks.py)
@@ -190,34 +312,43 @@ def _run(args, comm, rank) -> int:
         inside = str(args.run_record[0]) if own_dumps else None   # RUN: its own regular files only
         atoms = expand_glob(atoms_glob, "atoms dump", inside=inside)
         bridges = expand_glob(bridges_glob, "bridges dump", inside=inside) if bridges_glob else None
+        first = first_snapshot(atoms)
         if ztop is not None and cfg.zlim is None:
             from dataclasses import replace
-            first = first_snapshot(atoms)
             cfg = replace(cfg, zlim=(float(first.box[2, 0]), min(float(first.box[2, 1]), ztop)))
         setup = preflight(atoms, bridges, cfg)    # + the values of the first snapshots, a non-empty grid
         grid = setup.grid
         if own_dumps:
-            cfg = _check_against_run(args, atoms, bridges, cfg, setup)
+            cfg = _check_against_run(args, atoms, bridges, cfg, setup, first)
+        else:
+            from dataclasses import replace
+            _check_liquid_columns(args, first, cfg)
+            cfg = replace(cfg, expect=_dumps_expectation(atoms, first, args))
+    if rank == 0:
+        _check_disk(out, len(atoms), cfg, args.compress)
     writer = None
-    if rank == 0:  # windows are written as they come: memory independent of the run length
-        writer = FieldWriter(out, grid.nz, grid.nx, grid.cell_volume,
-                             window_time=lambda steps: window_time(steps, cfg), compress=args.compress)
-    try:
-        with user_errors(DumpFormatError):        # a later snapshot's format (on any rank)
-            attrs = coarse_grain(atoms, bridges, cfg, comm=comm, progress=args.progress,
-                                 sink=writer if rank == 0 else (lambda *a: None))
-    except BaseException:
-        if writer is not None:
-            writer.abort()
-        raise
-    if rank != 0:
-        return 0
-    nt = writer.nt
-    if args.run and bridges:  # the run's wet-contact numbers N_c(z), for the C_liq(depth) variant
-        from workflow.analysis import contacts
-        from workflow.cli.run_arg import resolve_run
-        contacts.store(writer, resolve_run(args.run, need=None), atoms, bridges, cfg.bridge_columns)
-    writer.close(grid.x, grid.z, attrs, xdmf=not args.no_xdmf)
+    # every write error of the fields (a full disk, a quota, a file size limit) is one line, and the
+    # temporary file is removed: nothing half-written (coarse_grain.hdf5.FieldWriter)
+    with user_errors(WriteError):
+        if rank == 0:  # windows are written as they come: memory independent of the run length
+            writer = FieldWriter(out, grid.nz, grid.nx, grid.cell_volume,
+                                 window_time=lambda steps: window_time(steps, cfg), compress=args.compress)
+        try:
+            with user_errors(DumpFormatError):        # a later snapshot's format (on any rank)
+                attrs = coarse_grain(atoms, bridges, cfg, comm=comm, progress=args.progress,
+                                     sink=writer if rank == 0 else (lambda *a: None))
+            if rank != 0:
+                return 0
+            nt = writer.nt
+            if args.run and bridges:  # the run's wet-contact numbers N_c(z), for the C_liq(depth) variant
+                from workflow.analysis import contacts
+                from workflow.cli.run_arg import resolve_run
+                contacts.store(writer, resolve_run(args.run, need=None), atoms, bridges, cfg.bridge_columns)
+            writer.close(grid.x, grid.z, attrs, xdmf=not args.no_xdmf)
+        except BaseException:
+            if writer is not None:
+                writer.abort()
+            raise
     from coarse_grain.hdf5 import liquid_summary
 
     liq = liquid_summary(out)
@@ -236,6 +367,14 @@ def _run(args, comm, rank) -> int:
         liquid = (f"|int Q - liquid| / liquid = {rel:.2e} (liquid from the dumps' "
                   f"{', '.join(attrs['liquid_columns'] + (['bridges'] if bridges else []))}; "
                   f"{100 * in_grid:.1f} % of it in the grid)")
+        change = liq.get("liquid_change")
+        if cfg.expect is not None and cfg.expect.liquid_total is None and change is not None and change > 1e-9:
+            liquid += (f"; the total liquid changes by up to {100 * change:.3g} % between windows (not checked: "
+                       "dumps of no known run)")
+        wall = liq.get("wall_bridge_fraction")
+        if bridges and wall is not None and abs(wall) > 1e-9:   # 0 to round-off in wetshear's scenes
+            liquid += (f"; wall-bridge liquid {100 * wall:.3g} % (shares beyond half their pair bridges, put at "
+                       "the particle centres)")
     if args.json:
         print(dumps(summary))
     else:

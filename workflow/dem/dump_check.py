@@ -9,7 +9,8 @@
   (complete.json) and its total liquid Q0 L L_y H_bed (run.json, docs/scenes.md "Liquid content
   Q0"), which a run conserves to 1e-12 (the runner stops beyond LIQUID_TOLERANCE): duplicated
   or missing atoms, a snapshot of another run in a window, missing film columns and bridge rows
-  that contradict the atoms' shares are then errors, not silent fields.
+  that contradict the atoms' shares (in a run without wall bridges: any share that is not half
+  its pair bridges) are then errors, not silent fields.
 """
 from __future__ import annotations
 
@@ -77,12 +78,33 @@ def check_run_dumps(rj: RunRecord, complete, atoms: list[str], bridges: list[str
             raise UserError(f"{where}: atoms and bridges dumps at different timesteps ({_steps_text(a ^ b)})")
 
 
-def expectation(rj: RunRecord, complete, source: str) -> RunExpectation:
-    """What every snapshot of the run must hold (atom count, total liquid); ``complete`` the run's
-    records.CompletionRecord (None: an unfinished run)."""
-    n_atoms = complete.atoms if complete is not None else None
+def wall_bridges(deck: Path) -> bool | None:
+    """Whether the run's LIGGGHTS input ``deck`` (dem/in.liggghts) gives a wall a cohesion model,
+    i.e. whether liquid wall bridges can exist; None when the deck is missing or unreadable.  The
+    shipped templates never do (docs/coarse_graining.md, "Liquid bookkeeping": the walls are glued
+    particles, the safety walls have no cohesion), so every share is half its pair bridges."""
+    try:
+        text = Path(deck).read_text(errors="replace")
+    except OSError:
+        return None
+    for line in text.splitlines():
+        words = line.split("#", 1)[0].split()
+        if len(words) > 3 and words[0] == "fix" and words[3].startswith("wall/gran") and "cohesion" in words:
+            return True
+    return False
+
+
+def expectation(rj: RunRecord, complete, source: str, *, first_atoms: int | None = None,
+                walls: bool | None = None) -> RunExpectation:
+    """What every snapshot of the run must hold (atom count, total liquid, shares equal to half
+    the pair bridges when the run has no wall bridges); ``complete`` the run's
+    records.CompletionRecord (None: an unfinished run, whose atom count is then its first
+    snapshot's ``first_atoms``: a shear stage neither inserts nor loses atoms); ``walls``:
+    wall_bridges() of its deck."""
+    n_atoms = complete.atoms if complete is not None else first_atoms
     total = None
     if rj.liquid_mode != "off" and None not in (rj.Q0, rj.L, rj.L_y, rj.H_bed):
         total = rj.Q0 * rj.L * rj.L_y * rj.H_bed
     return RunExpectation(n_atoms=n_atoms, liquid_total=total, liquid_rtol=LIQUID_RTOL, source=source,
-                          complete=complete is not None)
+                          complete=complete is not None,
+                          wall_bridges=None if total is None else walls)
