@@ -14,6 +14,11 @@ requirements.txt):
 - coarse graining of the tiny scene's dumps (5 snapshots): 270 B/cell between 800 x 200 and
   1600 x 400                                                             -> CG_BYTES_PER_CELL.
 Each output time adds the stored fields (8 bytes per cell and field).
+- a forecast continued past the DEM (`forecast --until`): 1.4 x 8 bytes per continuum cell and
+  output time (tiny, 120 x 48 cells: +315 MB for 5,000 more times)    -> FORECAST_BYTES_PER_CELL_TIME;
+- the bootstrap of the C_liq fits (`--bootstrap N`): 1.27 kB per sample on tiny (7 windows, the
+  161-point fine grid of estimators/fitting.py: one (N, points) objective, the (N, windows)
+  weights and index arrays)                                                -> bootstrap_bytes.
 """
 from __future__ import annotations
 
@@ -25,6 +30,7 @@ from workflow.errors import UserError
 FULL_BYTES_PER_CELL = 2.0e3
 SIMPLIFIED_BYTES_PER_CELL = 1.5e3
 CG_BYTES_PER_CELL = 400.0
+FORECAST_BYTES_PER_CELL_TIME = 2 * 8.0
 
 
 def available_memory() -> float | None:
@@ -46,9 +52,34 @@ def gb(b: float) -> str:
     return f"{b / 1e9:.3g} GB"
 
 
-def require(needed: float, what: str) -> None:
-    """UserError if ``needed`` bytes exceed the available memory (``what`` names the option)."""
+def require(needed: float, what: str, fix: str = "use a coarser grid") -> None:
+    """UserError if ``needed`` bytes exceed the available memory (``what`` names the option,
+    ``fix`` says what to change)."""
     avail = available_memory()
     if avail is not None and not needed <= avail:
-        raise UserError(f"{what} needs ~{gb(needed)} of memory, more than the {gb(avail)} available; "
-                        "use a coarser grid")
+        raise UserError(f"{what} needs ~{gb(needed)} of memory, more than the {gb(avail)} available; {fix}")
+
+
+def bootstrap_bytes(n_boot: float, n_windows: int) -> float:
+    """Peak bytes of a bootstrap of ``n_boot`` samples over ``n_windows`` CG windows: per sample the
+    objective on the larger of the fine grid and the scan (workflow/analysis/estimators/fitting.py,
+    which an unsmoothed fit resamples), the weights, indices and their temporaries (4 per window),
+    with a quarter for the profile fit's per-value arrays (measured: see the module docstring)."""
+    from workflow.analysis.estimators.fitting import BOOTSTRAP_POINTS, SCAN_POINTS
+
+    return float(n_boot) * 8.0 * (max(BOOTSTRAP_POINTS, SCAN_POINTS) + 4 * max(int(n_windows), 1) + 16) * 1.25
+
+
+def require_bootstrap(n_boot: int, n_windows: int, option: str = "--bootstrap") -> None:
+    """UserError before a bootstrap of ``n_boot`` samples that cannot fit in memory."""
+    require(bootstrap_bytes(n_boot, n_windows), f"{option} {n_boot} ({n_windows} CG windows)",
+            f"give fewer samples (the error of a bootstrap error falls as 1/sqrt(2 N): 200 give 5 %)")
+
+
+def require_output_times(n_times: float, nx: int, nz: int, what: str, fix: str) -> None:
+    """UserError before a continuum solution stored at ``n_times`` output times on nx x nz cells
+    (FORECAST_BYTES_PER_CELL_TIME per cell and time, plus the solver: FULL_BYTES_PER_CELL) that
+    cannot fit in memory; an infinite or NaN count is refused the same way."""
+    cells = float(nx) * float(nz)
+    need = cells * (FULL_BYTES_PER_CELL + FORECAST_BYTES_PER_CELL_TIME * float(n_times))
+    require(need if need == need else float("inf"), what, fix)

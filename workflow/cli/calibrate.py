@@ -82,6 +82,8 @@ def run(args) -> int:
     run_dir = resolve_run(args.run, need=layout.fit_file, what="W(z) fit; run `wetshear fit RUN_DIR`")
     acquire(run_dir, "calibrate")  # one calibrate per run folder (workflow/locks.py)
     dem = load(run_dir)
+    from workflow.memory import require_bootstrap
+    require_bootstrap(args.bootstrap, int(dem.t.size))     # before the fits (workflow/memory.py)
     from workflow.analysis.estimators import NAMES, parse_names
 
     t_range = None

@@ -114,6 +114,36 @@ def run_closure(args) -> int:
     return 0
 
 
+def _check_memory(args, target: Path, other: Path, tname: str) -> None:
+    """--until and --bootstrap estimated before the work (workflow/memory.py): the forecast keeps
+    the continuum at every output time to --until (one per CG window interval past the run's
+    end), and the bootstrap resamples the calibration's windows."""
+    import h5py
+    import inspect
+
+    from workflow.analysis.calibrate import calibrate
+    from workflow.memory import require_bootstrap, require_output_times
+
+    with h5py.File(layout.cg_file(other), "r") as f:
+        n_windows = int(f["t"].shape[0]) if "t" in f else 1
+    require_bootstrap(args.bootstrap, n_windows)
+    if args.until is None:
+        return
+    import numpy as np
+
+    from workflow.analysis.forecast import check_until, paper_times
+    from workflow.analysis.inputs import load
+
+    tp = paper_times(load(target))
+    check_until(args.until, float(tp[-1]), tname)
+    step = float(np.median(np.diff(tp))) if tp.size > 1 else 1.0
+    extra = (args.until - float(tp[-1])) / step if step > 0 else float("inf")
+    grid = {k: inspect.signature(calibrate).parameters[k].default for k in ("nx", "nz")}   # the forecast's grid
+    require_output_times(tp.size + extra, grid["nx"], grid["nz"],
+                         f"--until {args.until:g} ({extra:.3g} output times past t* = {float(tp[-1]):.4g}, one per "
+                         f"{step:.3g} of t*, on {grid['nx']} x {grid['nz']} cells)", "give an earlier --until")
+
+
 def run(args) -> int:
     from workflow.analysis.forecast import calibrate_until, forecast
     from workflow.locks import acquire
@@ -139,11 +169,7 @@ def run(args) -> int:
             same_cell(target, other)
         else:
             other, oname = target, tname
-        if args.until is not None:          # refused before the calibration starts
-            from workflow.analysis.forecast import check_until, paper_times
-            from workflow.analysis.inputs import load
-
-            check_until(args.until, float(paper_times(load(target))[-1]), tname)
+        _check_memory(args, target, other, tname)      # refused before the calibration starts
         out = layout.forecast_file(out_run, T, args.estimator, oname, law=law)
         layout.check_inside(out_run)
         acquire(out_run, "forecast")       # one forecast per run folder at a time (workflow/locks.py)

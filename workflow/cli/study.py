@@ -23,12 +23,20 @@ def add_arguments(p):
                    help="skip paper-scheme tiers needing more time steps (default 40000)")
 
 
+#: the most time steps a paper-scheme tier may take: --max-paper-steps is the study's time bound (the
+#: paper scheme costs ~20 ns per cell and step, 587 s for 720,000 steps at 400 x 100 in the measured costs
+#: of docs/continuum.md, so the study's largest paper tier, 100 x 25, takes ~9 min for 1e7 steps)
+MAX_PAPER_STEPS = 10_000_000
+
+
 def run(args) -> int:
     from workflow.cli.run_arg import resolve_run
     from workflow.analysis.study import run_study
 
-    if args.max_paper_steps < 0:
-        raise UserError(f"--max-paper-steps must be >= 0, got {args.max_paper_steps}")
+    if not 0 <= args.max_paper_steps <= MAX_PAPER_STEPS:
+        raise UserError(f"--max-paper-steps must lie in 0 .. {MAX_PAPER_STEPS:,}, got {args.max_paper_steps} "
+                        "(a paper-scheme tier of more steps runs for hours; the fast-scheme tiers agree with it, "
+                        "docs/continuum.md)")
     dem_settings = None
     if args.dem_settings:                 # checked before the study's solver runs start
         from workflow.analysis.dem_settings import summary_for_study
