@@ -73,10 +73,9 @@ def _run_forecast(args) -> int:
 
     if not args.run:
         raise UserError("--quantity forecast: give RUN (a run, a reference directory or a forecast.json)")
-    docs = [_forecast_doc(a) for a in args.run]
-    for a, d in zip(args.run, docs):
-        if not isinstance(d.get("x_c_error"), dict) or not isinstance(d.get("cost"), dict):
-            raise UserError(f"{a}: not a forecast trade (fields 'x_c_error' and 'cost' missing)")
+    from workflow.analysis.predict import check_trade
+
+    docs = [check_trade(_forecast_doc(a), a) for a in args.run]   # every field choose() reads, typed
     merged = docs[0] if len(docs) == 1 else {
         "x_c_error": {}, "cross_seed": {}, "cost": {}, "seed_spread": {},
         "cheap_cell": [r for d in docs for r in d.get("cheap_cell", [])]}

@@ -155,7 +155,10 @@ def forecast_section(doc: dict | None, rdir: Path, run_name: str | None = None) 
     """The section (figure, HTML, metrics) of a forecast.json document, or None without one."""
     if not doc:
         return None
+    from workflow.analysis.predict import check_trade
     from workflow.report.forecast_figure import fig_forecast
+
+    check_trade(doc, f"forecast.json of {run_name or 'the run'} (forecast trade)", report=True)   # not a KeyError
 
     rec = recommendation(doc, run_name)
     fig = fig_forecast(doc, Path(rdir) / "forecast.png")
