@@ -1,10 +1,14 @@
 # SPDX-License-Identifier: GPL-2.0-or-later
 """A hostile environment ends in one line, exit 2, not a traceback: a read-only runs root, a
 scene file that is not UTF-8, a calibration.json whose C_liq is null, negative or text."""
+import contextlib
+import errno
 import json
 import os
 import shutil
+import subprocess
 import sys
+import tempfile
 from pathlib import Path
 
 import pytest
@@ -25,19 +29,72 @@ def staged(tmp_path, monkeypatch):
     return root, stage_run(root, "paper72", files)
 
 
-@pytest.mark.skipif(os.geteuid() == 0, reason="root writes into read-only folders")
-def test_read_only_runs_root(capsys, staged):
-    root, run = staged
-    for d in [root, *root.rglob("*")]:
-        if d.is_dir():
+@contextlib.contextmanager
+def read_only(root: Path, monkeypatch):
+    """``root`` made read-only for this process, whoever runs the tests; yields how.  Another user:
+    the folders' write bits removed.  Root, who writes through modes: a read-only bind mount of
+    ``root`` on itself (the kernel answers EROFS), or, where mounting is not permitted (a container
+    without CAP_SYS_ADMIN), every creation under ``root`` failing with EROFS as that mount would
+    make it (os.open with O_CREAT or a write mode, os.mkdir, tempfile.mkstemp)."""
+    if os.geteuid() != 0:
+        dirs = [d for d in [root, *root.rglob("*")] if d.is_dir()]
+        for d in dirs:
             d.chmod(0o555)
-    try:
-        for argv in (["fit", "paper72"], ["calibrate", "paper72"], ["continuum", "paper72"]):
-            refused(capsys, argv, ["cannot create"], root)
-    finally:
-        for d in [root, *root.rglob("*")]:
-            if d.is_dir():
+        try:
+            yield "modes"
+        finally:
+            for d in dirs:
                 d.chmod(0o755)
+        return
+    bind = subprocess.run(["mount", "--bind", str(root), str(root)], capture_output=True)
+    if bind.returncode == 0:
+        try:
+            ro = subprocess.run(["mount", "-o", "remount,ro,bind", str(root)], capture_output=True)
+            if ro.returncode == 0:
+                yield "mount"
+                return
+        finally:
+            subprocess.run(["umount", str(root)], capture_output=True)
+    base = str(root.resolve())
+
+    def under(path) -> bool:
+        return os.path.realpath(os.fspath(path)).startswith(base)
+
+    def erofs(path):
+        return OSError(errno.EROFS, os.strerror(errno.EROFS), os.fspath(path))
+
+    real_open, real_mkdir, real_mkstemp = os.open, os.mkdir, tempfile.mkstemp
+
+    def fake_open(path, flags, *a, **k):
+        if under(path) and flags & (os.O_CREAT | os.O_WRONLY | os.O_RDWR | os.O_TRUNC):
+            raise erofs(path)
+        return real_open(path, flags, *a, **k)
+
+    def fake_mkdir(path, *a, **k):
+        if under(path):
+            raise erofs(path)
+        return real_mkdir(path, *a, **k)
+
+    def fake_mkstemp(*a, dir=None, **k):
+        if dir is not None and under(dir):
+            raise erofs(dir)
+        return real_mkstemp(*a, dir=dir, **k)
+
+    with monkeypatch.context() as m:
+        m.setattr(os, "open", fake_open)
+        m.setattr(os, "mkdir", fake_mkdir)
+        m.setattr(tempfile, "mkstemp", fake_mkstemp)
+        yield "EROFS"
+
+
+def test_read_only_runs_root(capsys, staged, monkeypatch):
+    """Runs as any user, root included (CI runs as root): see read_only."""
+    root, run = staged
+    with read_only(root, monkeypatch) as how:
+        for argv in (["fit", "paper72"], ["calibrate", "paper72"], ["continuum", "paper72"]):
+            line = refused(capsys, argv, ["cannot create"], root)
+            if how != "modes":
+                assert "Read-only file system" in line, (how, line)
 
 
 def test_lock_file_that_cannot_be_created(capsys, staged):
