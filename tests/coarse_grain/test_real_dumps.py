@@ -105,14 +105,10 @@ def test_real_dump_totals_are_exact(pour):
 
 
 @pytest.mark.dem
-def test_tiny_scene_liquid_total_of_Q(request, tmp_path):
-    """Q of the tiny wetshear run integrates to sum(film + share) of its snapshots."""
-    try:
-        run = request.getfixturevalue("tiny_run")
-    except BaseException as exc:  # noqa: BLE001  (a DEM/plugin failure is not a CG failure)
-        if isinstance(exc, KeyboardInterrupt):
-            raise
-        pytest.skip(f"tiny scene unavailable: {str(exc).splitlines()[0][:200] if str(exc) else type(exc).__name__}")
+def test_tiny_scene_liquid_total_of_Q(tiny_run, tmp_path):
+    """Q of the tiny wetshear run integrates to sum(film + share) of its snapshots.  The run is the
+    session's real DEM (tests/conftest.py): a broken DEM or plugin fails this test, it is not skipped."""
+    run = tiny_run
     out = tmp_path / "fields.h5"
     p = subprocess.run([sys.executable, "-m", "workflow.cli", "cg", str(run), "--out", str(out), "--grid", "100,30",
                         "--window", "1", "--json"], cwd=ROOT, capture_output=True, text=True, timeout=300)
