@@ -105,14 +105,25 @@ def test_dry_and_very_wet_starts():
 
 @pytest.mark.parametrize("model", ["simplified", "full"])
 def test_long_time_approaches_steady_state(model):
+    """The steady state of (3.1)/(5.1) with no flux is gdot Q = u* uniform, Q_ss = u*/gdot with
+    u* = M / sum(1/gdot) (the same liquid M).  Its distance D = sum gdot (Q - Q_ss)^2 is the
+    Lyapunov functional of C lap(gdot Q) (dD/dt = -2 C sum |grad(gdot Q)|^2 <= 0, zero only at
+    the steady state): it falls at every output time, by two decades from t = 72 to 1e4 (as 1/t:
+    the far field, where gdot is tiny, fills slowly), and in the simplified model gdot Q is then
+    uniform over the band (gdot >= 1 % of its peak) to 1e-3."""
     kw = dict(times=[72.0, 1e3, 1e4], nx=60)
     r = solve_simplified(W=3.0, **kw) if model == "simplified" else solve_full(nz=8, **kw)
     check_ok(r, bound_rtol=1e-3)
-    u = r.gdot * r.Q
-    axis = -1
-    spread = (u.max(axis=axis) - u.min(axis=axis)) / u.max(axis=axis)
-    # the steady state has gdot Q uniform; it is approached (slowly where gdot is tiny)
-    assert np.all(np.diff(spread, axis=0) <= 1e-12)
+    g = np.broadcast_to(r.gdot, r.Q.shape[1:])
+    M = r.Q.reshape(len(r.t), -1).sum(axis=1)
+    u_star = M / np.sum(1.0 / g)
+    D = np.array([np.sum(g * (q - us / g) ** 2) for q, us in zip(r.Q, u_star)])
+    assert np.all(np.diff(D) < 0), D
+    assert D[-1] < 0.02 * D[0], D
+    if model == "simplified":
+        band = g >= 0.01 * g.max()
+        u = g[band] * r.Q[-1][band]
+        assert (u.max() - u.min()) / u.max() < 1e-3
 
 
 @pytest.mark.parametrize("nx", [25, 1600])

@@ -2,6 +2,8 @@
 """Missing or invalid liquid/migration parameters stop LIGGGHTS with a message naming them."""
 from __future__ import annotations
 
+import re
+
 import pytest
 
 import plugin_harness as H
@@ -117,11 +119,41 @@ def test_bad_keyword_stops_with_its_name(tmp_path, words, message):
     assert "Loop time" not in res.output
 
 
+#: the same settings in the two orders of the keywords
+ORDERS = {"trim_on": ("stopOnLostLiquid off trimDryPairs on", "trimDryPairs on stopOnLostLiquid off"),
+          "trim_off": ("stopOnLostLiquid off trimDryPairs off", "trimDryPairs off stopOnLostLiquid off"),
+          "stop_on": ("stopOnLostLiquid on trimDryPairs on", "trimDryPairs on stopOnLostLiquid on")}
+
+
+def _with(text: str, words: str) -> str:
+    return text.replace("cohesion liquid/migration", "cohesion liquid/migration " + words, 1)
+
+
 def test_the_keywords_are_accepted_in_any_order(tmp_path):
-    for k, words in enumerate(["stopOnLostLiquid on trimDryPairs off", "trimDryPairs on stopOnLostLiquid off"]):
-        res = H.run(script(GOOD).replace("cohesion liquid/migration", "cohesion liquid/migration " + words, 1),
-                    tmp_path / str(k))
-        assert res.returncode == 0 and "Loop time" in res.output, res.output[-2000:]
+    """The same settings in either order give the same run, and each setting takes effect in both:
+    the stirred scene (thousands of bridges) writes byte-identical dumps and LIGGGHTS lists the
+    same neighbours for either order, trimming on lists fewer than off; the pull that loses liquid
+    (test_plugin_lost_liquid.py) stops in both orders with stopOnLostLiquid on, at the same step."""
+    from test_plugin_lost_liquid import script as lost_script
+
+    out = {}
+    for setting in ("trim_on", "trim_off"):
+        for k, words in enumerate(ORDERS[setting]):
+            wd = tmp_path / f"{setting}_{k}"
+            res = H.run(_with(H.stirred_script(2, 2e-11), words), wd)
+            assert res.returncode == 0 and "Loop time" in res.output, res.output[-2000:]
+            out[setting, k] = ((wd / "atoms.dump").read_bytes(), (wd / "pairs.dump").read_bytes(),
+                               [int(v) for v in re.findall(r"Total # of neighbors = (\d+)", res.log)])
+        assert out[setting, 0] == out[setting, 1], f"{setting}: the two keyword orders ran differently"
+    assert out["trim_on", 0][:2] == out["trim_off", 0][:2]                # trimming changes no result ...
+    assert sum(out["trim_on", 0][2]) < 0.9 * sum(out["trim_off", 0][2])   # ... only the pair list
+    stopped = []
+    for k, words in enumerate(ORDERS["stop_on"]):
+        wd = tmp_path / f"stop_on_{k}"
+        res = H.run(_with(lost_script(), words), wd)
+        assert res.returncode != 0 and "lost bridge liquid" in res.output, res.output[-2000:]
+        stopped.append((wd / "atoms.dump").read_bytes())
+    assert stopped[0] == stopped[1] and stopped[0]
 
 
 @pytest.mark.parametrize("flag", ["stopOnLostLiquid", "trimDryPairs"])

@@ -121,13 +121,38 @@ def test_formation_capped_at_vmax_with_proportional_shares(tmp_path, np_):
     np.testing.assert_allclose(final[:, 4].sum(), f1 + f2, rtol=1e-14)
 
 
+def dry_reference_script() -> str:
+    """The same approach and retreat without the liquid model (pair_style gran hertz alone): the
+    force of the contact law only."""
+    text = script(0.0, 0.0, 8e-11, 1).replace(" cohesion liquid/migration", "")
+    drop = ("set atom 1 property/atom", "set atom 2 property/atom", "compute tot ", "thermo_style ")
+    lines = [ln for ln in text.splitlines() if not ln.startswith(drop)]
+    lines = [ln.replace(" f_liquidFilmVolume f_liquidBridgeShare", "").replace(' "%d %.17g %.17g %.17g %.17g %.17g"',
+                                                                                ' "%d %.17g %.17g %.17g"')
+             for ln in lines]
+    return "\n".join(lines) + "\n"
+
+
 def test_dry_particles_feel_no_capillary_force(tmp_path):
-    """No liquid: no bridge, no force rows while separated, films stay zero."""
-    res, pairs, atoms = run_pair(tmp_path, 0.0, 0.0, 8e-11, 1)
-    for s, rows in pairs.items():
-        if len(rows):
-            assert rows[0, 12] == 0.0
-            assert separation(atoms[s]) <= 0.0  # rows only while touching (contact force)
+    """No liquid: no bridge ever (V_b = 0), no force while separated, films and shares stay zero,
+    and while touching the pair force is the contact law's alone: equal, step by step, to the
+    force of the same motion without the liquid model."""
+    res, pairs, atoms = run_pair(tmp_path / "wet_model", 0.0, 0.0, 8e-11, 1)
+    ref = H.run(dry_reference_script(), tmp_path / "no_model")
+    assert ref.returncode == 0, ref.output[-3000:]
+    ref_pairs = {step: rows for step, rows in H.read_dump_local(tmp_path / "no_model" / "pairs.dump")}
+    touching = 0
+    for s in sorted(atoms):
+        np.testing.assert_array_equal(atoms[s][:, 4:6], 0.0)      # film and bridge share
+        rows, want = pairs.get(s, np.zeros((0, 0))), ref_pairs.get(s, np.zeros((0, 0)))
+        assert len(rows) == len(want), s
+        if not len(rows):
+            continue
+        assert rows[0, 12] == 0.0
+        assert separation(atoms[s]) <= 0.0                        # rows only while touching
+        np.testing.assert_allclose(rows[0, 9:12], want[0, 9:12], rtol=1e-12, atol=1e-15)
+        touching += 1
+    assert touching > 10           # the contact was reached and its force compared
 
 
 EXTRA = {

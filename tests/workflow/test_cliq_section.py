@@ -28,6 +28,9 @@ def test_load_ensemble_drops_the_seed_suffix(tmp_path):
 
 
 def test_xc_at_t72_grows_like_ln_C(tmp_path):
+    """Once the peak has left the band centre (C t >> 1: the drift regime, C* from 0.3 to 10 over
+    the synthetic run's 2 s), x_c is linear in ln C: equal steps per half decade of C (to 20 %),
+    about 1.1-1.5 d_p per decade as the section says of the paper's run (0.8-2 asserted)."""
     import sys
 
     import numpy as np
@@ -39,10 +42,18 @@ def test_xc_at_t72_grows_like_ln_C(tmp_path):
     from workflow.report.cliq_section import xc_vs_C_t72
 
     dem = load(make_run(tmp_path / "syn"))
-    c = xc_vs_C_t72(dem, t_shear_s=2.0, Cs=np.geomspace(0.01, 1.0, 5))
-    for key in [k for k in c if k.startswith("z=")]:
+    Cs = np.geomspace(0.3, 10.0, 7)                       # half-decade steps
+    c = xc_vs_C_t72(dem, t_shear_s=2.0, Cs=Cs)
+    keys = [k for k in c if k.startswith("z=")]
+    assert len(keys) == 2
+    for key in keys:
         xc = np.asarray(c[key])
-        assert np.all(np.diff(xc[np.isfinite(xc)]) > 0), (key, xc)   # x_c moves out as C grows
+        assert np.all(np.isfinite(xc)), (key, xc)
+        steps = np.diff(xc)                               # per half decade of C
+        assert np.all(steps > 0), (key, xc)               # x_c moves out as C grows
+        assert np.ptp(steps) <= 0.2 * steps.mean(), (key, steps)      # ... by equal steps in ln C
+        per_decade = (xc[-1] - xc[0]) / np.log10(Cs[-1] / Cs[0])
+        assert 0.8 <= per_decade <= 2.0, (key, per_decade)
     sec = cliq_section(json.loads((ROOT / "validation" / "paper72" / "calibration.json").read_text()),
                        tmp_path, None, dem=dem)
     assert "x_c_t72_vs_C" in sec.metrics

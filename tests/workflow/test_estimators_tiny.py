@@ -34,8 +34,8 @@ def tiny_estimates(tiny_run, tmp_path_factory):
 
 
 def test_four_estimators_on_tiny(tiny_estimates):
-    # measured on tiny (paper convention): field 0.0555 +- 0.0014, drain 0.0638 +- 0.0024,
-    # xc 0.22 +- 0.07, micro 0.0603 +- 0.0073
+    # measured on tiny (paper convention, commit 2c2369b): field 0.0363 +- 0.0022, drain 0.0462 +- 0.0045,
+    # xc 0.30 +- 0.09, micro 0.0506 +- 0.0065 (docs/workflow.md quotes an older run: 0.0555, 0.0638, 0.22, 0.0603)
     out, cal = tiny_estimates
     assert out["convention"] == "paper" and set(out["estimators"]) == {"field", "drain", "xc", "micro"}
     assert out["estimators"] == cal["estimators"]                 # calibration.json holds the same
@@ -44,8 +44,15 @@ def test_four_estimators_on_tiny(tiny_estimates):
         assert math.isfinite(e["C_liq_err"]) and 0 < e["C_liq_err"] < e["C_liq"], name
         assert {"W*1.1", "W*0.9"} <= set(e["conditioning"]), name
     assert {"xc+0.3dp", "xc-0.3dp"} <= set(out["estimators"]["xc"]["conditioning"])
-    well = [out["estimators"][n]["C_liq"] for n in ("field", "drain", "micro")]
-    assert max(well) / min(well) < 3                               # the well-conditioned three agree
+    C = {n: out["estimators"][n]["C_liq"] for n in ("field", "drain", "micro")}
+    # field and drain fit the same continuum model to the same CG fields (the whole field, the band
+    # centre): they differ by the model's misfit only, drain 10-27 % above field on every shipped
+    # run (validation/*/calibration.json), so within 1.5 here
+    assert 1 / 1.5 < C["drain"] / C["field"] < 1.5, C
+    # micro measures another thing (the hops of the burst at the run's end); the mobility falls with
+    # the shear time, so it meets the whole-run fits only on a run as short as tiny's 6 s (docs/workflow.md,
+    # "Is C_liq constant?": 0.060 vs 0.055 here, 0.0033 vs 0.013 on paper72's 200 s): within 2
+    assert 0.5 < C["micro"] / C["field"] < 2, C
     cond = {n: max(abs(v) for v in out["estimators"][n]["conditioning"].values()) for n in ("field", "xc")}
     assert cond["xc"] > cond["field"]                              # x_c(t) is the ill-conditioned one
     assert cal["C_liq"] == out["estimators"]["field"]["C_liq"] and cal["smoothing"]["applied"]

@@ -76,8 +76,16 @@ def test_paper_comparison_recorded():
         times = [t for t, _ in pc["x_c_dem"][k]]
         assert times == [t for t, _ in pc["x_c_paper_model"][k]] == [t for t, _ in pc["x_c_calibrated"][k]]
         assert times[-1] == pytest.approx(pc["t_max"])
-    for v in pc["criteria"].values():
-        assert v["holds"] in (True, False, None) and "rule" in v
+    # every verdict is its rule applied to its recorded number: re-derived from the recorded
+    # per-height numbers and the locus they equal the shipped ones, and paper72 measures them all
+    from workflow.analysis.paper_comparison import criteria
+    from workflow.atomic import json_safe
+    assert json_safe(criteria(pc)) == pc["criteria"]
+    assert len(pc["criteria"]) == 8 * len(pc["per_height"]) + 2
+    for name, v in pc["criteria"].items():
+        assert isinstance(v["holds"], bool) and isinstance(v["value"], float) and v["rule"], (name, v)
+    # the calibrated model follows the DEM's x_c(t) within XC_TOL at both heights (docs/model.md §5)
+    assert all(pc["criteria"][f"x_c_agrees_with_calibrated_{k}"]["holds"] for k in pc["per_height"])
 
 
 def test_export_of_the_shipped_data_reproduces_it(tmp_path):
