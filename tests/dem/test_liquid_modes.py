@@ -19,11 +19,9 @@ pytestmark = pytest.mark.dem
 
 
 def _one_second_of_shear(text: str) -> str:
-    """tiny with 1 s of shear and no burst; fill and settle as whole dump intervals (0.2 s), so
-    that the preflight's rounding check (at most 5 % of the run) holds for the shorter run."""
+    """tiny with 1 s of shear and no burst (its fill and settle are whole dump intervals, so the
+    preflight's rounding check, at most 5 % of the run, holds for the shorter run)."""
     for old, new in (("shear_duration_s = 6.0", "shear_duration_s = 1.0"),
-                     ("fill_duration_s = 0.15", "fill_duration_s = 0.2"),
-                     ("settle_duration_s = 0.25", "settle_duration_s = 0.4"),
                      ("burst_duration_s = 0.5", "burst_duration_s = 0.0")):
         assert old in text, old
         text = text.replace(old, new)

@@ -30,8 +30,7 @@ def _poly_tiny(extra_particles: str, initial_film: str = "volume") -> str:
     for old, new in (("density_kg_m3 = 2000.0", "density_kg_m3 = 2000.0\n" + extra_particles),
                      ("mode = \"full\"", f"mode = \"full\"\ninitial_film = \"{initial_film}\""),
                      ("shear_duration_s = 6.0", "shear_duration_s = 1.0"),
-                     ("fill_duration_s = 0.15", "fill_duration_s = 0.2"),
-                     ("settle_duration_s = 0.25", "settle_duration_s = 0.2"),
+                     ("settle_duration_s = 0.4", "settle_duration_s = 0.2"),
                      ("burst_duration_s = 0.5", "burst_duration_s = 0.0")):
         assert old in text, old
         text = text.replace(old, new, 1)

@@ -77,10 +77,8 @@ def test_liquid_total_constant_2_ranks(tmp_path):
     """A shortened tiny scene (1 s of shear) on 2 MPI ranks: total liquid constant to 1e-9."""
     text = (ROOT / "dem_inputs" / "scenes" / "tiny.toml").read_text()
     text = text.replace("shear_duration_s = 6.0", "shear_duration_s = 1.0")
-    # fill and settle as the whole dump intervals they are rounded to (the same run): rounded up
-    # they would add more than 5 % to this short run, which `dem run` refuses (preflight.py)
-    text = text.replace("fill_duration_s = 0.15", "fill_duration_s = 0.2").replace(
-        "settle_duration_s = 0.25", "settle_duration_s = 0.4")
+    # tiny's fill and settle are whole dump intervals, so this short run needs no rounding (preflight.py)
+    assert "fill_duration_s = 0.2" in text and "settle_duration_s = 0.4" in text
     scene = tmp_path / "tiny2.toml"
     scene.write_text(text)
     runs = tmp_path / "runs"

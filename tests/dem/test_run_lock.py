@@ -34,7 +34,7 @@ pytestmark = pytest.mark.dem
 
 SMALL = {"width_dp = 20": "width_dp = 10", "periodic_length_dp = 5": "periodic_length_dp = 3",
          "fill_height_dp = 6": "fill_height_dp = 4", "timestep_fraction_tc = 0.1": "timestep_fraction_tc = 0.2",
-         "fill_duration_s = 0.15": "fill_duration_s = 0.09", "settle_duration_s = 0.25": "settle_duration_s = 0.09",
+         "fill_duration_s = 0.2": "fill_duration_s = 0.09", "settle_duration_s = 0.4": "settle_duration_s = 0.09",
          "shear_duration_s = 6.0": "shear_duration_s = 0.49", "dump_interval_s = 0.2": "dump_interval_s = 0.1",
          "checkpoint_interval_s = 1.0": "checkpoint_interval_s = 0.1", "burst_duration_s = 0.5": "burst_duration_s = 0.0"}
 

@@ -37,7 +37,7 @@ CASES = [
      ["time.shear_duration_s = 0.3 s becomes 0.4"]),
     ("fill-settle-rounded-up", _edit(("dump_interval_s = 0.2", "dump_interval_s = 1.0"),
                                      ("shear_duration_s = 6.0", "shear_duration_s = 5.9")), [],
-     ["time.fill_duration_s + time.settle_duration_s = 0.4 s become 1.9999 s", "of the whole run"]),
+     ["time.fill_duration_s + time.settle_duration_s = 0.6 s become 1.9999 s", "of the whole run"]),
     ("thermo-below-dt", _edit(("dump_interval_s = 0.2", "dump_interval_s = 0.2\nthermo_interval_s = 1e-6")), [],
      ["time.thermo_interval_s = 1e-06 s becomes"]),
     ("burst-rounded-up", _edit(("burst_dump_interval_s = 0.01", "burst_dump_interval_s = 0.3")), [],

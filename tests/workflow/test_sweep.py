@@ -77,8 +77,26 @@ BAD = [
     (["--vary", "friction=0.1", "--seeds", "1,1"], ["distinct"]),
     (["--vary", "friction=0.1", "--shear-s", "-2"], ["--shear-s"]),
     (["--vary", "friction=0.1", "--partial"], ["--partial goes with --analyse-only"]),
-    (["--vary", "friction=0.1", "--shear-s", "2"], ["point base (seed 1)", "fill_duration_s", "more than 5 %"]),
+    (["--vary", "friction=0.1", "--shear-s", "0.3"], ["point base (seed 1)", "time.shear_duration_s = 0.3 s becomes"]),
 ]
+
+
+def test_the_shipped_tiny_scene_takes_a_short_shear(tmp_path, monkeypatch, capsys):
+    """tiny's fill and settle are whole dump intervals (its own rule), so a 2 s sweep is accepted."""
+    runs = env_runs(monkeypatch, tmp_path / "runs")
+    assert main(["sweep", "tiny", "--vary", "friction=0.3", "--seeds", "1", "--shear-s", "2",
+                 "--emit-slurm", str(tmp_path / "slurm")]) == 0
+    assert len((tmp_path / "slurm" / "jobs.txt").read_text().splitlines()) == 2
+
+
+def test_every_shipped_scene_fits_its_dump_interval():
+    """Fill, settle and shear of the scenes that tests and sweeps shorten are whole dump intervals."""
+    from workflow.dem.scene import load_scene
+
+    s = load_scene("tiny")
+    for key in ("fill_duration_s", "settle_duration_s", "shear_duration_s"):
+        n = getattr(s, key) / s.dump_interval_s
+        assert abs(n - round(n)) < 1e-9, key
 
 
 @pytest.mark.parametrize("extra,words", BAD, ids=[" ".join(c[0]) or "none" for c in BAD])
