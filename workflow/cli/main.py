@@ -37,6 +37,8 @@ COMMANDS: dict[str, tuple[str, str]] = {
                        "over a scene's seed runs (forecast.json and its figure)"),
     "closure": ("workflow.cli.closure", "C_liq* and W(z) of a material without a DEM: the closure fitted over a "
                 "design of DEM runs (closure fit), and a scene's prediction with its interval (closure predict)"),
+    "grounds": ("workflow.cli.grounds", "what grounds the transport laws: rupture rate per unit strain, grain "
+                "self-diffusion against the local shear rate and band solid fraction over the shear (laws/grounds.json)"),
     "laws": ("workflow.cli.laws", "which transport law runs require: every law fitted and scored on held-out "
              "windows in x_c and the band-centre liquid D(t), the simplest good enough selected (laws/laws.json)"),
     "sweep": ("workflow.cli.sweep", "one-parameter-at-a-time sensitivity of W(z) and C_liq to the scene's "

@@ -78,6 +78,15 @@ def law_metrics(run: Path, cal: dict) -> dict | None:
         sel = doc.get("selection") or {}
         out["selection"] = {"law": sel.get("law"), "best": sel.get("best"), "reason": sel.get("reason"),
                             "T_s": doc.get("T_s"), "runs": doc.get("runs"), "file": str(trial)}
+    gf = layout.laws_dir(run) / "grounds.json"
+    if gf.exists():                       # wetshear grounds: what the laws rest on, over the shear
+        g = read_json(gf, "grounds; run `wetshear grounds RUN`")
+        q = g.get("quarters") or []
+        if q:
+            out["grounds"] = {"nu_first": q[0].get("nu"), "nu_first_err": q[0].get("nu_err"),
+                              "nu_last": q[-1].get("nu"), "nu_last_err": q[-1].get("nu_err"),
+                              "k_centre": [r.get("k_centre") for r in q], "k_flank": [r.get("k_flank") for r in q],
+                              "band_solid_fraction": g.get("band_solid_fraction"), "file": str(gf)}
     if out:
         out.setdefault("name", law)
     return out or None

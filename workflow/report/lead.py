@@ -120,6 +120,17 @@ def lead(m: dict, cmp: dict, study: dict | None, ensemble: dict | None, complete
     if sel.get("reason"):
         words.append(f"Transport law: {numbers_in(sel['reason'])} (<code>wetshear laws</code>).")
         hl["law_selection"] = sel.get("law")
+    gr = ((m.get("law") or {}).get("grounds") or {})
+    if _finite(gr.get("nu_first")) and _finite(gr.get("nu_last")):
+        ks = [k for k in gr.get("k_centre") or [] if _finite(k)]
+        phi = gr.get("band_solid_fraction") or {}
+        words.append(f"What the laws rest on (<code>wetshear grounds</code>): the bridges' rupture rate per unit strain "
+                     f"went from {pm(gr['nu_first'], gr.get('nu_first_err'))} in the first quarter of the shear to "
+                     f"{pm(gr['nu_last'], gr.get('nu_last_err'))} in the last (seen at the dump interval)"
+                     + (f"; the grains' self-diffusion across the band is k = D<sub>self</sub>/(γ̇ d<sub>p</sub>²) = "
+                        f"{num(min(ks))}-{num(max(ks))}" if ks else "")
+                     + (f"; the band's solid fraction went from {num(phi['first'])} to {num(phi['last_quarter'])}"
+                        if _finite(phi.get("first")) and _finite(phi.get("last_quarter")) else "") + ".")
     if forecast and _finite(forecast.get("C_liq")):
         words.append(f"For prediction{'' if _finite(until) else ', though,'} take "
                      f"<b>C<sub>liq</sub>* = {num(forecast['C_liq'])}</b> "
