@@ -105,7 +105,7 @@ def _law(law, C_liq, law_params):
     return lw, lw.with_C(lw.params(**dict(law_params or {})), C_liq)
 
 
-def _clocked(lw, lp, t, clock_times=False):
+def _clocked(lw, lp, t, clock_times=False, data=None):
     """(times to integrate, Params to integrate with): a time-dependent law integrates its C = 1
     operator on its clock (continuum.laws.base; ``clock_times``: t are clock times already, the
     unit solution); every other law its own at t."""
@@ -113,7 +113,7 @@ def _clocked(lw, lp, t, clock_times=False):
         return t, lp
     if clock_times:
         return t, lw.with_C(lp, 1.0)
-    tau = np.asarray(lw.clock(lp, t), float)
+    tau = np.asarray(lw.clock(lp, t, data), float)
     if np.any(np.diff(tau) <= 0):
         raise ValueError(f"law {lw.name}: its clock does not increase over the output times")
     return tau, lw.with_C(lp, 1.0)
@@ -203,7 +203,7 @@ def solve_full(*, times, C_liq=pr.C_LIQ, Q0=pr.Q0_PAPER, nx=400, nz=100, Lx=pr.H
     if fixed is not None:
         q0 = q0 - fixed
     t0 = time.perf_counter()
-    ts, ls = _clocked(lw, lp, t, clock_times)
+    ts, ls = _clocked(lw, lp, t, clock_times, law_data)
     M, parts = None, None
     if scheme == "paper" and split:
         parts = lw.split_2d(ls, g, gz.h, gx.h, law_data)
@@ -257,7 +257,7 @@ def solve_simplified(*, times, W=None, gdot=None, C_liq=pr.C_LIQ, Q0=pr.Q0_PAPER
     if fixed is not None:
         q0 = q0 - fixed
     t0 = time.perf_counter()
-    ts, ls = _clocked(lw, lp, t)
+    ts, ls = _clocked(lw, lp, t, data=law_data)
     M = lw.matrix_1d(ls, g, gx.h, law_data)
     parts = [(*tridiagonals(M), None)] if scheme == "paper" else None
     Q, info = _run(M, parts, q0, ts, scheme, dt, f, on_violation, rtol, ls.C_liq, g, gx.h, None,

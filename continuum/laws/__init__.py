@@ -16,9 +16,10 @@ from continuum.laws.grain import GrainLaw
 from continuum.laws.gravity import GravityLaw
 from continuum.laws.immobile import ImmobileLaw
 from continuum.laws.paper import PaperLaw
+from continuum.laws.rupture import RuptureLaw
 
 #: every law, the default first
-LAWS: dict[str, type[TransportLaw]] = {c.name: c for c in (PaperLaw, ImmobileLaw, GrainLaw, AgingLaw, DepthLaw, GravityLaw)}
+LAWS: dict[str, type[TransportLaw]] = {c.name: c for c in (PaperLaw, ImmobileLaw, GrainLaw, AgingLaw, RuptureLaw, DepthLaw, GravityLaw)}
 DEFAULT = "paper"
 
 

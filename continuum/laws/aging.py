@@ -34,7 +34,7 @@ class AgingLaw(PaperLaw):
     Params = AgingParams
     time_dependent = True
 
-    def clock(self, p, t):
+    def clock(self, p, t, data=None):
         t = np.asarray(t, float)
         return p.C_liq * p.t_age * np.log1p(t / p.t_age)
 

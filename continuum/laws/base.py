@@ -89,9 +89,9 @@ class TransportLaw:
     #: the mobility changes with time as C h(t), the same everywhere (see ``clock``)
     time_dependent: ClassVar[bool] = False
 
-    def clock(self, p, t):
+    def clock(self, p, t, data: dict | None = None):
         """The time of the C = 1 solution that the law reaches at time t: C int_0^t h(t') dt'
-        (C t for a law whose mobility does not change with time)."""
+        (C t for a law whose mobility does not change with time; ``data``: the law's measured data)."""
         return p.C_liq * t
 
     # -- parameters --------------------------------------------------------------------

@@ -21,7 +21,12 @@ def _gdot():
 
 
 def _data(law, nz=NZ):
-    return {"n_rows": np.linspace(0.6, 1.4, nz)} if "n_rows" in law.needs else None
+    data = {}
+    if "n_rows" in law.needs:
+        data["n_rows"] = np.linspace(0.6, 1.4, nz)
+    if "nu_of_t" in law.needs:            # a rupture rate that falls to a third over the run
+        data["nu_of_t"] = {"t": [0.0, 1.0, 4.0], "nu_rel": [1.0, 0.6, 0.33]}
+    return data or None
 
 
 def _params(law, C=0.7):
@@ -52,7 +57,7 @@ def test_solution_scales_with_C_as_declared(name):
               rtol=1e-7)
     t = np.array([2.0, 6.0])
     a = solve_full(times=t, C_liq=0.3, **kw).Q
-    tau = law.clock(law.with_C(law.params(**shape), 0.3), t)            # C t unless the law ages
+    tau = law.clock(law.with_C(law.params(**shape), 0.3), t, _data(law))   # C t unless the law ages
     b = solve_full(times=tau, C_liq=1.0, clock_times=True, **kw).Q     # the unit solution on the clock
     assert np.abs(a - b).max() < 1e-5
 
@@ -148,3 +153,18 @@ def test_aging_law_runs_the_paper_law_on_its_clock():
     assert np.abs(aged - ref).max() < 1e-6
     young = solve_full(times=t, C_liq=0.5, law="aging", law_params={"t_age": 1e6}, **kw).Q
     assert np.abs(young - solve_full(times=t, C_liq=0.5, **kw).Q).max() < 1e-4    # t_age -> inf: the paper's law
+
+
+def test_rupture_law_runs_the_paper_law_on_the_measured_rate():
+    """C(t) = C nu(t)/nu(0): a rate that halves at t = 5 halves the clock's speed after it."""
+    g = _gdot()
+    data = {"nu_of_t": {"t": [0.0, 5.0, 5.001, 100.0], "nu_rel": [1.0, 1.0, 0.5, 0.5]}}
+    kw = dict(nx=NX, nz=NZ, Lx=NX * DX, H=NZ * DZ, gdot=g, Q0=1.0, rtol=1e-7)
+    t = np.array([2.0, 10.0])
+    q = solve_full(times=t, C_liq=0.4, law="rupture", law_data=data, **kw).Q
+    from continuum.laws.rupture import clock_of
+
+    tau = 0.4 * clock_of(t, data["nu_of_t"]["t"], data["nu_of_t"]["nu_rel"])
+    assert tau[1] == pytest.approx(0.4 * (5.0 + 2.5), rel=1e-3)      # half speed after t = 5
+    ref = solve_full(times=tau, C_liq=1.0, **kw).Q
+    assert np.abs(q - ref).max() < 1e-6

@@ -142,7 +142,7 @@ def law_clock(setup: ContinuumSetup):
     if not lw.time_dependent:
         return None
     p = lw.params(**setup.law_params)
-    return lambda C, t: lw.clock(lw.with_C(p, C), t)
+    return lambda C, t: lw.clock(lw.with_C(p, C), t, setup.law_data)
 
 
 def require_scaling(setup: ContinuumSetup, what: str) -> None:

@@ -31,8 +31,25 @@ def depth_profile(run: Path, dem, z_cells: np.ndarray) -> dict:
     return {"z_bins": centres.tolist(), "N_c": nc.tolist(), "n_rows": (n / n.mean()).tolist()}
 
 
+def rupture_rate(run: Path, dem, z_cells) -> dict:
+    """{"t": non-dimensional times, "nu_rel": nu/nu(first)} of the band centre's rupture rate per
+    quarter of the shear (workflow.analysis.grounds; laws/grounds.json reused when it is there),
+    each quarter's rate at its mid-time."""
+    from workflow.analysis.grounds import grounds
+    from workflow.records import read_json
+
+    gf = layout.laws_dir(run) / "grounds.json"
+    g = read_json(gf, "grounds") if gf.exists() else grounds(run)
+    q = g["quarters"]
+    nu = np.array([r["nu"] for r in q], float)
+    if not (nu.size and np.all(np.isfinite(nu)) and nu[0] > 0 and np.all(nu > 0)):
+        raise UserError(f"{run}: no positive rupture rate to follow (wetshear grounds)")
+    t_mid = np.array([0.5 * (r["t_s"][0] + r["t_s"][1]) for r in q], float)
+    return {"t": dem.scales.time_to_nd(t_mid).tolist(), "nu_rel": (nu / nu[0]).tolist(), "source": str(gf)}
+
+
 #: need name -> function(run, dem, z_cells) -> value
-MEASURES = {"n_rows": lambda run, dem, z: depth_profile(run, dem, z)["n_rows"]}
+MEASURES = {"n_rows": lambda run, dem, z: depth_profile(run, dem, z)["n_rows"], "nu_of_t": rupture_rate}
 
 
 def law_data(law: str, run: Path | None, dem, z_cells: np.ndarray) -> dict | None:
