@@ -88,6 +88,8 @@ class TransportLaw:
     needs: ClassVar[tuple[str, ...]] = ()
     #: the mobility changes with time as C h(t), the same everywhere (see ``clock``)
     time_dependent: ClassVar[bool] = False
+    #: its data are measured over the whole run (a forecast from the first T s would see the future)
+    data_over_run: ClassVar[bool] = False
 
     def clock(self, p, t, data: dict | None = None):
         """The time of the C = 1 solution that the law reaches at time t: C int_0^t h(t') dt'

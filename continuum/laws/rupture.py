@@ -42,6 +42,7 @@ class RuptureLaw(PaperLaw):
     Params = RuptureParams
     time_dependent = True
     needs = ("nu_of_t",)
+    data_over_run = True          # nu(t) of the whole run: a diagnostic of the run, not a forecast
 
     def clock(self, p, t, data=None):
         d = self.data_check(data)["nu_of_t"]

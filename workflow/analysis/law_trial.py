@@ -125,6 +125,10 @@ def trial(runs: list[TrialRun], T_s: float, law_names: list[str], *, n_boot: int
              "whole_run": {r.name: whole[(law, r.name)] for r in runs}, "own_seed": {}, "cross_seed": {}}
         for r in runs:
             fixed, prior = {}, None
+            if lw.data_over_run:           # its data come from the whole run: no honest forecast from T s
+                e["own_seed"][r.name] = {"error": f"law {law} follows data measured over the whole run; "
+                                                  "it explains a run, it cannot forecast one", "prior": None}
+                continue
             try:
                 cal = calibrate_until(r.path, T_s, n_boot=n_boot, name=r.name, law=law, fit_params=lw.shape_names())
             except UserError as exc:
@@ -147,7 +151,8 @@ def trial(runs: list[TrialRun], T_s: float, law_names: list[str], *, n_boot: int
             log(f"laws: {law} from {T_s:g} s of {r.name}: x_c {s['x_c_error']:.3g}, D {s['D_error']:.3g}"
                 + (" (prior)" if prior else ""))
         held = [v for v in list(e["own_seed"].values()) + list(e["cross_seed"].values()) if "x_c_error" in v]
-        e["held_out"] = {"x_c_error": max((v["x_c_error"] for v in held if v["x_c_error"] is not None), default=None),
+        e["held_out"] = {"diagnostic_only": bool(lw.data_over_run),
+                         "x_c_error": max((v["x_c_error"] for v in held if v["x_c_error"] is not None), default=None),
                          "D_error": max((v["D_error"] for v in held if v["D_error"] is not None), default=None),
                          "forecasts": len(held), "complete": len(held) == len(runs) ** 2}
         entries[law] = e

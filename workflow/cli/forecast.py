@@ -158,6 +158,9 @@ def run(args) -> int:
     from workflow.cli.law_args import law_from_args
 
     law, law_params = law_from_args(args)
+    if laws.get(law).data_over_run:
+        raise UserError(f"--law {law}: its data are measured over the whole run, so a forecast from the first T s "
+                        "would see the windows it is scored on; use it with `wetshear calibrate` or `wetshear laws`")
     fit_params = [n for n in laws.get(law).shape_names() if n not in law_params]
     T = args.calibrate_until
     if not T > 0:
