@@ -80,6 +80,10 @@ def run(args) -> int:
                 law_registry.get(n)
         except law_registry.LawError as exc:
             raise UserError(f"--laws: {exc}") from None
+        over_run = [n for n in law_list if law_registry.get(n).data_over_run]
+        if over_run:
+            raise UserError(f"--laws: {over_run[0]} follows data measured over the whole run; a forecast from "
+                            "the first T s would see the windows it is scored on")
         if not law_list or law_list[0] != "paper" or len(set(law_list)) != len(law_list):
             raise UserError(f"--laws {args.laws!r}: distinct laws, paper first (e.g. paper,immobile)")
         fig = Path(args.figure) if args.figure else out.with_suffix(".png")

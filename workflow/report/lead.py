@@ -50,6 +50,29 @@ def cheapest_tier(study: dict | None) -> dict | None:
     return {"tier": d["tier"], "wall_s": d["wall_s"], "error": d.get("error")} if d.get("tier") else None
 
 
+def law_table(name: str | None, params: dict, fit: dict, C, C_err) -> str:
+    """The transport law's parameter table, derived from its Params declaration (continuum.laws):
+    name, unit, valid range, value and (when fitted) error; empty for the paper's law."""
+    if not name or name == "paper":
+        return ""
+    from continuum import laws
+
+    try:
+        specs = laws.get(name).specs()
+    except laws.LawError:
+        return ""
+    rows = []
+    for s in specs:
+        if s.name == "C_liq":
+            val, err = C, C_err
+        else:
+            val, err = params.get(s.name), (fit.get(s.name) or {}).get("err")
+        rows.append(f"<tr><td>{s.name}</td><td>{s.unit}</td><td>{num(s.lo)} .. {num(s.hi)}</td>"
+                    f"<td>{pm(val, err) if _finite(err) else num(val)}</td><td>{s.doc}</td></tr>")
+    return (f"The transport law is <b>{name}</b> ({laws.get(name).section}):</p><table class=\"law\"><tr><th>parameter"
+            "</th><th>unit</th><th>range</th><th>value</th><th>meaning</th></tr>" + "".join(rows) + "</table><p class=\"lead\">")
+
+
 def lead(m: dict, cmp: dict, study: dict | None, ensemble: dict | None, complete: CompletionRecord | None,
          forecast: dict | None = None) -> Lead:
     """The lead paragraph (HTML) and its numbers, from metrics.json ``m``, compare_fields ``cmp``,
@@ -116,7 +139,11 @@ def lead(m: dict, cmp: dict, study: dict | None, ensemble: dict | None, complete
                      f"<b>{num(bc['mean_abs_error'])} Q<sub>0</sub></b> over the windows)"
                      + (f", with the transport law {bc['law']}" if bc.get("law") not in (None, "paper") else "") + ".")
         hl["D_error"], hl["D_dem_last"], hl["D_model_last"] = bc["mean_abs_error"], bc["D_dem_last"], bc["D_model_last"]
-    sel = ((m.get("law") or {}).get("selection") or {})
+    lawm = m.get("law") or {}
+    table = law_table(lawm.get("name"), lawm.get("params") or {}, lawm.get("fit") or {}, m.get("C_liq"), m.get("C_liq_err"))
+    if table:
+        words.append(table)
+    sel = (lawm.get("selection") or {})
     if sel.get("reason"):
         words.append(f"Transport law: {numbers_in(sel['reason'])} (<code>wetshear laws</code>).")
         hl["law_selection"] = sel.get("law")
