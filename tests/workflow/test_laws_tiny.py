@@ -98,3 +98,17 @@ def test_law_trial_scores_x_c_and_D_and_selects(root):
         assert doc["entries"][sel["law"]]["held_out"]["passes"]
     ws(["calibrate", "tiny", "--estimators", "field"] + (["--law", "auto"] if sel["law"] else []), root,
        ok=sel["law"] is not None)
+
+
+def test_forecast_takes_an_undetermined_parameter_from_a_named_prior(root, tmp_path):
+    prior = tmp_path / "laws.json"
+    prior.write_text(json.dumps({"entries": {"aging": {"whole_run": {
+        "tiny": {"params": {"t_age": 999.0}},                     # the forecast's own run: never its own prior
+        "tiny-s2": {"params": {"t_age": 4.0}}, "tiny-s3": {"params": {"t_age": 8.0}}}}}}))
+    r = ws(["forecast", "tiny", "--calibrate-until", "3", "--law", "aging", "--bootstrap", "20"], root, ok=False)
+    assert r.returncode == 2 and "t_age is not determined" in r.stderr
+    ws(["forecast", "tiny", "--calibrate-until", "3", "--law", "aging", "--bootstrap", "20", "--prior", prior], root)
+    rec = json.loads((root / "tiny" / "forecast" / "forecast_T3_law-aging.json").read_text())
+    assert rec["law_prior"]["params"] == {"t_age": 6.0} and rec["law_prior"]["from"] == ["tiny-s2", "tiny-s3"]
+    assert rec["law_params"] == {"t_age": 6.0} and "not determined" in rec["law_prior"]["why"]
+    assert rec["drain"]["mean_abs_error"] is not None             # D(t) scored beside x_c

@@ -39,7 +39,10 @@ def add_arguments(p) -> None:
     p.add_argument("--bootstrap", type=int, default=200, help="bootstrap samples of the C_liq error (default 200)")
     from workflow.cli.law_args import add_law_arguments
 
-    add_law_arguments(p)
+    add_law_arguments(p, auto=True)
+    p.add_argument("--prior", metavar="LAWS.json", default=None,
+                   help="a law trial of other runs of the same material (`wetshear laws`, laws/laws.json): a law "
+                        "parameter the first T s cannot determine is taken from its whole-run fits there (recorded)")
     p.add_argument("--json", action="store_true", help="print the forecast record (without its curves) as JSON")
 
 
@@ -76,6 +79,23 @@ def same_cell(target, other) -> None:
         if va is None or vb is None or not math.isclose(va, vb, rel_tol=1e-6):
             raise UserError(f"--calibrate-on: {other.name} has {what} {key} = {vb!r}, {target.name} {va!r}; "
                             "a forecast needs the same particles, shear velocity and fill height")
+
+
+def prior_params(path: Path, law: str, names: list[str], exclude: str) -> dict:
+    """{"params", "from", "file"}: the mean whole-run fits of ``names`` of ``law`` in the law trial
+    ``path`` over its runs other than ``exclude`` (the forecast's own calibration run)."""
+    from workflow.records import read_json
+
+    doc = read_json(path, "law trial (`wetshear laws`)")
+    entry = (doc.get("entries") or {}).get(law)
+    if not entry:
+        raise UserError(f"--prior {path}: holds no trial of law {law} (its laws: {', '.join(doc.get('entries') or {})})")
+    runs = {r: v for r, v in (entry.get("whole_run") or {}).items() if r != exclude and isinstance(v.get("params"), dict)}
+    vals = {n: [v["params"][n] for v in runs.values() if isinstance(v["params"].get(n), (int, float))] for n in names}
+    missing = [n for n, v in vals.items() if not v]
+    if missing:
+        raise UserError(f"--prior {path}: no whole-run fit of {missing[0]} of law {law} on a run other than {exclude}")
+    return {"params": {n: float(sum(v) / len(v)) for n, v in vals.items()}, "from": sorted(runs), "file": str(path)}
 
 
 def run_closure(args) -> int:
@@ -157,7 +177,11 @@ def run(args) -> int:
     from continuum import laws
     from workflow.cli.law_args import law_from_args
 
-    law, law_params = law_from_args(args)
+    law_run = None
+    if args.law == "auto":                   # the law the calibration run's trial selected
+        with contextlib.ExitStack() as st:
+            law_run = open_run(args.calibrate_on or args.run, st)[2]
+    law, law_params = law_from_args(args, law_run)
     if laws.get(law).data_over_run:
         raise UserError(f"--law {law}: its data are measured over the whole run, so a forecast from the first T s "
                         "would see the windows it is scored on; use it with `wetshear calibrate` or `wetshear laws`")
@@ -176,10 +200,21 @@ def run(args) -> int:
         out = layout.forecast_file(out_run, T, args.estimator, oname, law=law)
         layout.check_inside(out_run)
         acquire(out_run, "forecast")       # one forecast per run folder at a time (workflow/locks.py)
-        cal = calibrate_until(other, T, estimator=args.estimator, n_boot=args.bootstrap, name=oname, band=args.band,
-                              law=law, law_params=law_params, fit_params=fit_params)
+        prior = None
+        try:
+            cal = calibrate_until(other, T, estimator=args.estimator, n_boot=args.bootstrap, name=oname, band=args.band,
+                                  law=law, law_params=law_params, fit_params=fit_params)
+        except UserError as exc:
+            if not (args.prior and fit_params and "is not determined" in str(exc)):
+                raise
+            prior = prior_params(Path(args.prior), law, fit_params, exclude=oname)
+            prior["why"] = str(exc)
+            cal = calibrate_until(other, T, estimator=args.estimator, n_boot=args.bootstrap, name=oname, band=args.band,
+                                  law=law, law_params={**law_params, **prior["params"]})
         fc = forecast(target, cal, until_star=args.until, target_name=tname)
         rec = fc.record
+        if prior is not None:
+            rec["law_prior"] = prior
         write_json(out, rec)
     if args.json:
         print(dumps({k: v for k, v in rec.items() if k != "curves"}, indent=2))
@@ -187,7 +222,10 @@ def run(args) -> int:
         errs = ", ".join(f"{k} {v:.3g}" for k, v in rec["x_c_error"].items())
         print(f"wetshear forecast: {tname} from the first {T:g} s of {oname} ({rec['calibration']['windows']} CG "
               f"windows, {cal.estimator} C_liq* = {rec['C_liq']:.4g} +- {rec['C_liq_err']:.2g}): x_c error {errs} "
-              f"over t* {rec['score_window_star'][0]:.3g}-{rec['score_window_star'][1]:.3g}"
+              f"over t* {rec['score_window_star'][0]:.3g}-{rec['score_window_star'][1]:.3g}, D(t) error "
+              f"{rec['drain']['mean_abs_error'] if rec['drain']['mean_abs_error'] is not None else float('nan'):.3g} Q0"
+              + (f"; {', '.join(f'{k} = {v:.3g}' for k, v in rec['law_prior']['params'].items())} from the prior "
+                 f"{rec['law_prior']['file']} ({', '.join(rec['law_prior']['from'])})" if rec.get("law_prior") else "")
               + (f"; extrapolated to t* = {rec['until_star']:.4g}" if rec["extrapolated"] else ""))
         print(out)
     return 0
