@@ -14,14 +14,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from continuum.laws.base import C_RANGE, param
+from continuum.laws.base import c_param, param
 from continuum.laws.paper import PaperLaw
 
 
 @dataclass(frozen=True)
 class AgingParams:
-    C_liq: float = param(3.099, unit="C_liq / d_p^2 (non-dimensional)", lo=C_RANGE[0], hi=C_RANGE[1],
-                         doc="transport coefficient of the fresh band (t = 0)")
+    C_liq: float = c_param("transport coefficient of the fresh band (t = 0)")
     t_age: float = param(1e6, unit="1/gdot_c^s (strain at the reference shear rate)", lo=1e-3, hi=1e6,
                          doc="strain over which the mobility halves",
                          scan=(0.01, 0.02, 0.05, 0.1, 0.25, 0.5, 1.0, 2.0, 4.0, 8.0, 16.0, 32.0, 64.0, 128.0, 512.0, 4096.0))

@@ -75,6 +75,11 @@ def param(default: float, *, unit: str, lo: float, hi: float, doc: str, scan: tu
 C_RANGE = (1e-8, 1e3)
 
 
+def c_param(doc: str = "liquid transport coefficient C*"):
+    """The C_liq field every law's Params declares first (the paper's 3.099 as its default)."""
+    return param(3.099, unit="C_liq / d_p^2 (non-dimensional)", lo=C_RANGE[0], hi=C_RANGE[1], doc=doc)
+
+
 class TransportLaw:
     """Base class of the laws (see the module docstring for the contract)."""
 

@@ -13,14 +13,13 @@ from dataclasses import dataclass
 import numpy as np
 
 from continuum import grid as fv
-from continuum.laws.base import C_RANGE, TransportLaw, param
+from continuum.laws.base import TransportLaw, c_param
 from continuum.operators import depth_operator
 
 
 @dataclass(frozen=True)
 class DepthParams:
-    C_liq: float = param(3.099, unit="C_liq / d_p^2 (non-dimensional)", lo=C_RANGE[0], hi=C_RANGE[1],
-                         doc="liquid transport coefficient at the mean wet-contact number")
+    C_liq: float = c_param("liquid transport coefficient at the mean wet-contact number")
 
 
 class DepthLaw(TransportLaw):

@@ -16,14 +16,13 @@ import numpy as np
 import scipy.sparse as sp
 
 from continuum import grid as fv
-from continuum.laws.base import C_RANGE, TransportLaw, param
+from continuum.laws.base import TransportLaw, c_param, param
 from continuum.operators import face_gradient
 
 
 @dataclass(frozen=True)
 class GrainParams:
-    C_liq: float = param(3.099, unit="C_liq / d_p^2 (non-dimensional)", lo=C_RANGE[0], hi=C_RANGE[1],
-                         doc="liquid transport coefficient C*")
+    C_liq: float = c_param("liquid transport coefficient C*")
     r_grain: float = param(0.0, unit="1 (D / C)", lo=0.0, hi=100.0,
                            doc="grain-carried diffusivity D gdot over the hop mobility C gdot",
                            scan=(0.0, 0.25, 0.5, 1.0, 1.5, 2.0, 3.0, 4.0, 6.0, 8.0, 12.0, 16.0, 32.0, 64.0))

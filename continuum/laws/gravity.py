@@ -13,14 +13,13 @@ from dataclasses import dataclass
 import numpy as np
 
 from continuum import grid as fv
-from continuum.laws.base import C_RANGE, TransportLaw, param
+from continuum.laws.base import TransportLaw, c_param, param
 from continuum.operators import depth_operator, gravity_operator
 
 
 @dataclass(frozen=True)
 class GravityParams:
-    C_liq: float = param(3.099, unit="C_liq / d_p^2 (non-dimensional)", lo=C_RANGE[0], hi=C_RANGE[1],
-                         doc="liquid transport coefficient C*")
+    C_liq: float = c_param("liquid transport coefficient C*")
     kappa: float = param(0.0, unit="1/d_p (u_g / C)", lo=0.0, hi=10.0,
                          doc="downward drift speed per unit C",
                          scan=(0.0, 0.001, 0.005, 0.025, 0.125, 0.625, 3.125))

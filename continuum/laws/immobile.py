@@ -13,14 +13,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from continuum.laws.base import C_RANGE, param
+from continuum.laws.base import c_param, param
 from continuum.laws.paper import PaperLaw
 
 
 @dataclass(frozen=True)
 class ImmobileParams:
-    C_liq: float = param(3.099, unit="C_liq / d_p^2 (non-dimensional)", lo=C_RANGE[0], hi=C_RANGE[1],
-                         doc="transport coefficient of the mobile liquid")
+    C_liq: float = c_param("transport coefficient of the mobile liquid")
     f_immobile: float = param(0.0, unit="1 (fraction of the initial liquid)", lo=0.0, hi=0.95,
                               doc="fraction of the initial liquid that never moves",
                               scan=(0.0, 0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9))

@@ -13,14 +13,13 @@ from dataclasses import dataclass
 import scipy.sparse as sp
 
 from continuum import grid as fv
-from continuum.laws.base import C_RANGE, TransportLaw, param
+from continuum.laws.base import TransportLaw, c_param
 from continuum.schemes import tridiagonals
 
 
 @dataclass(frozen=True)
 class PaperParams:
-    C_liq: float = param(3.099, unit="C_liq / d_p^2 (non-dimensional)", lo=C_RANGE[0], hi=C_RANGE[1],
-                         doc="liquid transport coefficient C*")
+    C_liq: float = c_param("liquid transport coefficient C*")
 
 
 class PaperLaw(TransportLaw):

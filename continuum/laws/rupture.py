@@ -15,14 +15,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from continuum.laws.base import C_RANGE, param
+from continuum.laws.base import c_param
 from continuum.laws.paper import PaperLaw
 
 
 @dataclass(frozen=True)
 class RuptureParams:
-    C_liq: float = param(3.099, unit="C_liq / d_p^2 (non-dimensional)", lo=C_RANGE[0], hi=C_RANGE[1],
-                         doc="transport coefficient at the first rupture rate")
+    C_liq: float = c_param("transport coefficient at the first rupture rate")
 
 
 def clock_of(t, t_data, h_data) -> np.ndarray:

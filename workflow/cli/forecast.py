@@ -81,6 +81,14 @@ def same_cell(target, other) -> None:
                             "a forecast needs the same particles, shear velocity and fill height")
 
 
+def scores_text(rec: dict) -> str:
+    """'x_c error z=3.6 0.034, z=5.4 0.027, D(t) error 0.27 Q0 over t* 10-72': both scores of a forecast."""
+    errs = ", ".join(f"{k} {v:.3g}" for k, v in rec["x_c_error"].items())
+    d = rec["drain"]["mean_abs_error"]
+    return (f"x_c error {errs}, D(t) error {d if d is not None else float('nan'):.3g} Q0 over t* "
+            f"{rec['score_window_star'][0]:.3g}-{rec['score_window_star'][1]:.3g}")
+
+
 def prior_params(path: Path, law: str, names: list[str], exclude: str) -> dict:
     """{"params", "from", "file"}: the mean whole-run fits of ``names`` of ``law`` in the law trial
     ``path`` over its runs other than ``exclude`` (the forecast's own calibration run)."""
@@ -126,10 +134,8 @@ def run_closure(args) -> int:
     if args.json:
         print(dumps({k: v for k, v in rec.items() if k != "curves"}, indent=2))
     else:
-        errs = ", ".join(f"{k} {v:.3g}" for k, v in rec["x_c_error"].items())
         print(f"wetshear forecast: {tname} from the closure (C_liq* = {rec['C_liq']:.4g}, no DEM of the material): "
-              f"x_c error {errs}, D(t) error {rec['drain']['mean_abs_error']:.3g} Q0 over t* "
-              f"{rec['score_window_star'][0]:.3g}-{rec['score_window_star'][1]:.3g}")
+              + scores_text(rec))
         print(out)
     return 0
 
@@ -219,11 +225,8 @@ def run(args) -> int:
     if args.json:
         print(dumps({k: v for k, v in rec.items() if k != "curves"}, indent=2))
     else:
-        errs = ", ".join(f"{k} {v:.3g}" for k, v in rec["x_c_error"].items())
         print(f"wetshear forecast: {tname} from the first {T:g} s of {oname} ({rec['calibration']['windows']} CG "
-              f"windows, {cal.estimator} C_liq* = {rec['C_liq']:.4g} +- {rec['C_liq_err']:.2g}): x_c error {errs} "
-              f"over t* {rec['score_window_star'][0]:.3g}-{rec['score_window_star'][1]:.3g}, D(t) error "
-              f"{rec['drain']['mean_abs_error'] if rec['drain']['mean_abs_error'] is not None else float('nan'):.3g} Q0"
+              f"windows, {cal.estimator} C_liq* = {rec['C_liq']:.4g} +- {rec['C_liq_err']:.2g}): " + scores_text(rec)
               + (f"; {', '.join(f'{k} = {v:.3g}' for k, v in rec['law_prior']['params'].items())} from the prior "
                  f"{rec['law_prior']['file']} ({', '.join(rec['law_prior']['from'])})" if rec.get("law_prior") else "")
               + (f"; extrapolated to t* = {rec['until_star']:.4g}" if rec["extrapolated"] else ""))
