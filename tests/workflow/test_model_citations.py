@@ -101,6 +101,6 @@ def test_the_check_catches_wrong_citations():
     assert citation_problems(ok, sections, equations) == []
     s = "\u00a7"                                        # written escaped: this file is scanned too
     assert len(citation_problems(f"see {OLD_NAME} 3.2", sections, equations)) == 1
-    assert len(citation_problems(f"docs/model.md {s}7 and {s}3.9", sections, equations)) == 2
+    assert len(citation_problems(f"docs/model.md {s}9 and {s}3.9", sections, equations)) == 2
     assert len(citation_problems("docs/model.md eqs. (2.1), (3" + ".2)", sections, equations)) == 1
     assert "(3.2)" not in {f"({e})" for e in equations} and "3.2" in sections   # the collision of the issue
