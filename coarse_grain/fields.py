@@ -25,6 +25,8 @@ SCALARS = ("liquid_total", "liquid_in_domain", "film_total", "share_total", "bri
 
 #: the most Gauss-Legendre points per bridge line integral (docs/coarse_graining.md)
 MAX_GL_POINTS = 64
+#: the largest window and atom type: LIGGGHTS' int, and what an HDF5 attribute stores
+MAX_INT = 2 ** 31 - 1
 
 
 @dataclass(frozen=True)
@@ -80,8 +82,10 @@ class CGConfig:
     def __post_init__(self):
         if self.width is not None and not self.width > 0:
             raise ValueError(f"--width must be > 0, got {self.width}")
-        if self.window < 1:
-            raise ValueError(f"--window must be >= 1, got {self.window}")
+        if not 1 <= self.window <= MAX_INT:
+            raise ValueError(f"--window must lie in 1 .. {MAX_INT} (snapshots per window), got {self.window}")
+        if self.types is not None and not all(0 < t <= MAX_INT for t in self.types):
+            raise ValueError(f"--types must be atom types in 1 .. {MAX_INT}, got {','.join(map(str, self.types))}")
         if not 1 <= self.n_gl <= MAX_GL_POINTS:
             raise ValueError(f"--n-gl {self.n_gl}: Gauss-Legendre points per bridge must lie in 1 .. {MAX_GL_POINTS} "
                              "(a bridge is shorter than the kernel width: 3 are exact to its 5th moment; numpy's "
@@ -337,8 +341,8 @@ def check_shares(atoms: Snapshot, bridges: Snapshot, share: np.ndarray, wall_par
                               f"{share[k]:.6g} m^3, half its bridges {share[k] - wall_part[k]:.6g} m^3): the bridges "
                               f"do not belong to these atoms ({atoms.where()})")
     exp = cfg.expect
-    if exp is not None and exp.wall_bridges is False:
-        off = np.abs(wall_part) > tol
+    if exp is not None and exp.wall_bridges is False and cfg.types is None:   # --types: the bridges to the
+        off = np.abs(wall_part) > tol                                         # other types stay in the shares
         if off.any():
             k = int(np.flatnonzero(off)[0])
             raise DumpFormatError(f"{bridges.where()}: bridge volumes disagree with the atoms' shares for "

@@ -218,7 +218,8 @@ def mean_velocity(cg, t_min: float | None = None, t_max: float | None = None) ->
     if t_max is not None:
         sel &= cg.t <= t_max
     if not sel.any():
-        raise ValueError(f"no window with t in [{t_min}, {t_max}] (t from {cg.t.min()} to {cg.t.max()})")
+        raise ValueError(f"no window with t in [t-min, t-max] = [{t_min}, {t_max}] (t from {cg.t.min()} to "
+                         f"{cg.t.max()})")
     rho = cg.fields["rho"][sel].sum(axis=0)
     py = cg.fields["py"][sel].sum(axis=0)
     vy = np.full_like(rho, np.nan)

@@ -97,7 +97,8 @@ def lost_atoms(run, s2):
     _edit_rows(_dump(run, "atoms", s), drop)
     _edit_rows(_dump(run, "bridges", s), lambda rows: [r for r in rows if str(int(float(r[6]))) not in gone
                                                        and str(int(float(r[7]))) not in gone])
-    return [], [f"atoms.{s}.txt: snapshot at timestep {s}", "holds 877 atoms", "has 888"]
+    n = json.loads(layout.dem_complete(run).read_text())["atoms"]
+    return [], [f"atoms.{s}.txt: snapshot at timestep {s}", f"holds {n - 11} atoms", f"has {n}"]
 
 
 def mixed_seeds(run, s2):
@@ -192,13 +193,26 @@ def test_the_undamaged_dumps_coarse_grain_in_every_mode(dem_copy, tmp_path, caps
         assert np.all(np.abs(f["scalars/wall_bridge_total"][()]) < 1e-9 * f["scalars/share_total"][()].max())
 
 
+def test_types_keep_the_halves_of_the_other_types_bridges(dem_copy, capsys):
+    """--types 1 (the free particles): their bridges to the glued ones are left out and their halves
+    stay in the shares, so a share is more than half its kept bridges: no false alarm."""
+    assert main(["cg", str(dem_copy), "--no-progress", "--types", "1"]) == 0, capsys.readouterr().err
+
+
+@pytest.mark.parametrize("option,value,words", [("--window", "999999999999999999999", "--window must lie in 1 .."),
+                                               ("--types", "1,999999999999999999999", "--types must be atom types")])
+def test_out_of_range_integers_are_refused(dem_copy, capsys, option, value, words):
+    """Values beyond what LIGGGHTS and an HDF5 attribute hold (a traceback before)."""
+    refused(capsys, ["cg", dem_copy, "--no-progress", option, value], [words], layout.dem_dir(dem_copy))
+
+
 def test_open_system_lifts_the_atom_count(dem_copy, tmp_path, capsys):
     """--open-system: dumps whose atoms may change (a pouring): the lost atoms are then fields."""
     lost_atoms(dem_copy, None)
     argv, out = _cg_argv(dem_copy, "plain", tmp_path)
     assert main([str(a) for a in argv] + ["--open-system"]) == 0, capsys.readouterr().err
     with h5py.File(out) as f:
-        assert f["scalars/n_atoms"][()].min() < 888
+        assert f["scalars/n_atoms"][()].min() < json.loads(layout.dem_complete(dem_copy).read_text())["atoms"]
     refused(capsys, ["cg", dem_copy, "--open-system"], ["--open-system", "checked against the run"])
 
 
@@ -346,7 +360,8 @@ def test_cg_on_a_full_disk(tiny_done, tmp_path):
         filler.write_bytes(b"\0" * max(free - (2 << 20), 0))
         before = snapshot(run / "dem")
         line = _only_line(_cli(["cg", "tiny", "--no-progress"], mnt / "runs"))
-        assert "the fields need at least 22.4 MB" in line and "MB free" in line, line
+        windows = -(-len(list(layout.dumps_dir(run).glob("atoms.*.txt"))) // 5)      # window 5, 400 x 100 cells
+        assert f"the fields need at least {windows * 10 * 400 * 100 * 8 / 1e6:.3g} MB" in line and "MB free" in line, line
         line = _only_line(_cli(["cg", "tiny", "--no-progress", "--compress"], mnt / "runs"))
         assert "cg/fields.h5: cannot write the fields (No space left on device); nothing was written" in line, line
         assert snapshot(run / "dem") == before

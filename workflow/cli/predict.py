@@ -34,9 +34,18 @@ def _run_dem_settings(args) -> int:
     path = Path(args.dem_settings)
     if path.is_dir():
         raise UserError(f"--dem-settings {path}: is a directory, not a dem_settings.json file")
-    doc = load_file(path)
+    doc = _named("--dem-settings", load_file, path)
     out = predict_dem_setting(doc, args.tolerance, args.quantity or "C_liq", where=args.dem_settings)
     return _print_choice(out, "setting", args.json)
+
+
+def _named(option: str, read, *a):
+    """read(*a), its refusal (a missing or unreadable file) naming the option that gave the file."""
+    try:
+        return read(*a)
+    except UserError as exc:
+        msg = str(exc)
+        raise UserError(msg if msg.startswith(option) else f"{option}: {msg}") from None
 
 
 def _print_choice(out: dict, key: str, as_json: bool) -> int:
@@ -128,7 +137,8 @@ def run(args) -> int:
     if path.is_dir():
         raise UserError(f"--study {path}: is a directory, not a study.json file")
     from workflow.records import read_json
-    study = read_json(path, "speed-accuracy study; run `wetshear study RUN`")
+    study = _named("--study", read_json, path, "speed-accuracy study; run `wetshear study RUN`") if args.study else \
+        read_json(path, "speed-accuracy study; run `wetshear study RUN`")
     from workflow.analysis.study import QUANTITIES
     if args.quantity not in QUANTITIES and "dem_settings" in study:
         # a DEM score (C_liq, drain_late, ...): the DEM settings the study was given (--dem-settings)
