@@ -107,10 +107,13 @@ def calibration_scores(run: Path) -> dict:
     cal = CalibrationRecord.from_json(layout.calibration_file(run))
     out = {"convention": cal.convention, "C_liq": float(cal.require("C_liq")),
            "C_liq_err": float(cal.require("C_liq_err"))}
+
+    def number(v) -> float:            # an error the fit could not give is null: NaN, a score not given
+        return float("nan") if v is None else float(v)
     for name, est in cal.estimators.items():
         if isinstance(est, dict) and "C_liq" in est:
-            out[f"C_liq_{name}"] = float(est["C_liq"])
-            out[f"C_liq_{name}_err"] = float(est.get("C_liq_err", float("nan")))
+            out[f"C_liq_{name}"] = number(est["C_liq"])
+            out[f"C_liq_{name}_err"] = number(est.get("C_liq_err"))
     return out
 
 

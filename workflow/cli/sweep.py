@@ -96,6 +96,11 @@ def run(args) -> int:
         raise UserError("--dem-only and --analyse-only exclude each other")
     if args.partial and not args.analyse_only:
         raise UserError("--partial goes with --analyse-only (a sweep that runs its DEM finishes every run)")
+    if args.emit_slurm is not None and not args.emit_slurm.strip():
+        raise UserError("--emit-slurm '': give the folder to write the SLURM script into (nothing was run)")
+    if args.emit_slurm is not None and args.analyse_only:
+        raise UserError("--emit-slurm and --analyse-only exclude each other (--emit-slurm writes the DEM jobs and "
+                        "their scenes; --analyse-only analyses finished runs and writes no scene)")
     if design is not None:
         points = dz.make_design_points(args.base, design, ranges, args.shear_s, holdout=args.holdout)
     else:
@@ -114,11 +119,10 @@ def run(args) -> int:
     unique = {p.name: p for p in points}
     job_list = [jb.Job(name, seed, pt.scene_file(out, p)) for seed in seeds for name, p in unique.items()]
     for j in job_list:   # a finished run of another scene (another --shear-s, an edited base) is not reused
-        want = dataclasses.replace(unique[j.point].scene, seed=j.seed, name=j.run_name).digest()
-        jb.check_same_scene(out, j.run_name, want)
+        jb.check_same_scene(out, j.run_name, dataclasses.replace(unique[j.point].scene, seed=j.seed, name=j.run_name))
     header = (f"point of `wetshear sweep {base_name}`, written by the sweep (do not edit: the runs are checked "
               "against it)")
-    for p in unique.values():
+    for p in unique.values() if not args.analyse_only else ():   # the analysis reads the runs, not the scenes
         path = pt.scene_file(out, p)
         text = pt.toml_text(p.raw, header)
         if not path.exists() or path.read_text(encoding="utf-8") != text:

@@ -3,7 +3,8 @@
 every parameter (columns), the mean over seeds with its seed spread as error bars, the base
 point filled black; a panel's title gives the elasticity d ln(score)/d ln(parameter) where its
 sign is resolved beyond 2 sigma.  Values are placed by rank (a sweep's values are few and span
-decades, and some are 0 or words), labelled with the value."""
+decades, and some are 0 or words), labelled with the value; a point of a --partial sweep none of
+whose runs is scored keeps its place, labelled "(not run)", without markers."""
 from __future__ import annotations
 
 from pathlib import Path
@@ -40,6 +41,8 @@ def fig_sweep(doc: dict, out: Path) -> Path:
         for i, key in enumerate(keys):
             ax = axs[i][j]
             for k, (v, p, is_base) in enumerate(series):
+                if not p.get("runs", True):   # a point of a --partial sweep none of whose runs is scored
+                    continue
                 m, s = p["scores"].get(key), p["spread"].get(key)
                 if m is None:        # at the panel's foot, not on its scale: red an unresolved C, grey another gap
                     ax.plot([k], [0.03], "x", color="tab:red" if key.startswith("C_liq") else "0.6", ms=5,
@@ -48,7 +51,8 @@ def fig_sweep(doc: dict, out: Path) -> Path:
                 ax.errorbar([k], [m], yerr=[s or 0.0], fmt="o", color="k" if is_base else "tab:blue",
                             ms=3.5, capsize=2, lw=0.8)
             ax.set_xticks(range(len(series)))
-            ax.set_xticklabels([_label(v) for v, _, _ in series], fontsize=6)
+            ax.set_xticklabels([_label(v) + ("" if p.get("runs", True) else "\n(not run)") for v, p, _ in series],
+                               fontsize=6)
             ax.tick_params(axis="y", labelsize=6)
             el = doc["elasticities"].get(par, {}).get(key) or {}
             if el.get("resolved"):

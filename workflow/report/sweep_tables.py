@@ -50,7 +50,9 @@ def points_table(doc: dict) -> str:
         par = "base" if p["parameter"] is None else p["parameter"].split(".")[-1]
         seeds = ",".join(str(s) for s in p["seeds"])
         cells = [_fmt(p["scores"].get(c), p["spread"].get(c), c) for c in cols]
-        lines.append(f"| {par} | {_value(p['value'])} | {seeds} | {p['direction']} / {p.get('saturation_direction')} | " + " | ".join(cells) + " |")
+        ways = (f"{p['direction']} / {p.get('saturation_direction')}" if p.get("runs") or "runs" not in p
+                else "not run (seeds " + ",".join(str(s) for s in p.get("seeds_not_finished", [])) + ")")
+        lines.append(f"| {par} | {_value(p['value'])} | {seeds} | {ways} | " + " | ".join(cells) + " |")
     return "\n".join(lines)
 
 

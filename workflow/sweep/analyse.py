@@ -54,7 +54,9 @@ def run_stages(sweep_dir: Path, run_name: str) -> str | None:
 def analyse_sweep(sweep_dir: Path, base_name: str, points, seeds: list[int], shear_s: float | None,
                   n_jobs: int = 1, command: str = "", partial: bool = False, design: dict | None = None) -> Path:
     """Stages, scores, sweep.json and sweep.png of a sweep whose DEM runs have finished
-    (``partial``: of the finished runs only; a point's missing seeds are listed in it)."""
+    (``partial``: of the finished runs only; a point's missing seeds are listed in it, a point none
+    of whose runs has finished or could be scored with no scores, summary.point_summary of no run;
+    a design lists its scored points only)."""
     from workflow.report.sweep_figure import fig_sweep
     from workflow.sweep.scores import run_scores
     from workflow.sweep.summary import build, point_summary
@@ -96,9 +98,12 @@ def analyse_sweep(sweep_dir: Path, base_name: str, points, seeds: list[int], she
             continue                       # a value equal to the base's: the base point itself
         mine = [scores[layout.seed_run_name(p.name, s)] for s in seeds if layout.seed_run_name(p.name, s) in scores]
         if not mine:
-            if partial:
-                continue
-            raise UserError(f"point {p.name}: no run could be scored ({'; '.join(failed.get(layout.seed_run_name(p.name, s), '') for s in seeds)})")
+            if not partial:
+                raise UserError(f"point {p.name}: no run could be scored "
+                                f"({'; '.join(failed.get(layout.seed_run_name(p.name, s), '') for s in seeds)})")
+            if design is not None:
+                continue        # a design's sweep.json holds its scored points (the closure's data)
+            # --partial: the point is listed without scores, its seeds as not finished or failed
         entry = {"name": p.name, "parameter": p.parameter, "value": p.value, "token": p.token, **point_summary(mine)}
         unfinished = [s for s in seeds if layout.seed_run_name(p.name, s) in missing]
         if unfinished:

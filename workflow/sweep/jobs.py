@@ -48,22 +48,90 @@ def is_finished(sweep_dir: Path, run_name: str) -> bool:
     return layout.dem_complete(Path(sweep_dir) / run_name).exists()
 
 
-def check_same_scene(sweep_dir: Path, run_name: str, digest: str) -> None:
-    """UserError when the sweep folder holds a run of this name made from another scene."""
+#: the values of run.json that the scene alone sets (workflow/dem/runner.py run_record), compared
+#: with the point's scene when the run's state.json is gone (check_same_scene)
+RECORDED = ("d_p", "density", "V", "L", "L_y", "H", "gravity", "dt", "timestep_fraction_tc", "particles",
+            "contact", "liquid", "steps", "shear_start_step", "dump_steps", "checkpoint_steps", "seed")
+
+
+def _differs(a, b) -> bool:
+    """Whether two JSON values differ (numbers to 1e-9 relative; dicts on the keys both hold)."""
+    import math
+
+    if isinstance(a, dict) and isinstance(b, dict):
+        return any(_differs(a[k], b[k]) for k in a.keys() & b.keys())
+    if isinstance(a, list) and isinstance(b, list):
+        return len(a) != len(b) or any(_differs(x, y) for x, y in zip(a, b))
+    num = (int, float)
+    if isinstance(a, num) and isinstance(b, num) and not isinstance(a, bool) and not isinstance(b, bool):
+        return not math.isclose(a, b, rel_tol=1e-9, abs_tol=0.0)
+    return a != b
+
+
+def recorded_differences(scene, recorded: dict) -> list[str]:
+    """The run.json fields (RECORDED, the burst's dumps, the liquid given as Q0 or a film) in which
+    ``recorded`` (a run.json) is not what a run of ``scene`` records."""
+    from workflow.dem.deck import plan_chunks, stage_bounds
+    from workflow.dem.runner import run_record
+
+    chunks = plan_chunks(scene)
+    want = run_record(scene, Path("RUN"), {}, chunks, stage_bounds(chunks)).to_json()
+    bad = [k for k in RECORDED if k in recorded and k in want and _differs(recorded[k], want[k])]
+    rb, wb = ((b or {}).get("dump_steps") for b in (recorded.get("burst"), want.get("burst")))
+    if "burst" in recorded and ((rb is None) != (wb is None) or (rb is not None and _differs(rb, wb))):
+        bad.append("burst")
+    given = (("Q0", scene.liquid_content_m3_m3) if scene.film_volume_per_particle_m3 is None
+             else ("film_volume_per_particle", scene.film_volume_per_particle_m3))
+    if scene.liquid_mode != "off" and given[1] is not None and isinstance(recorded.get(given[0]), (int, float)):
+        import math
+        if not math.isclose(recorded[given[0]], given[1], rel_tol=1e-6):
+            bad.append(given[0])
+    return bad
+
+
+def check_same_scene(sweep_dir: Path, run_name: str, scene) -> None:
+    """UserError when the sweep folder holds a run of this name made from another scene than
+    ``scene`` (the point's scene with the run's seed and name): the runner state's scene digest
+    (dem/state.json), a digest run.json records, and without a state the run.json values a scene
+    sets (RECORDED: the geometry, particles, contact and liquid model, the time step, the stages'
+    steps and dumps, the seed, the liquid content).  A finished run with neither record cannot be
+    checked and is refused too (docs/workflow.md, "Sensitivity sweeps")."""
     import json
 
     from workflow.errors import UserError
 
-    state = layout.state_file(Path(sweep_dir) / run_name)
-    if not state.exists():
+    run = Path(sweep_dir) / run_name
+    digest = scene.digest()
+    other = (f"{run}: this run was made from another scene than the sweep's point now (another --shear-s or "
+             "base?); remove that run folder or sweep into another runs root")
+    state = layout.state_file(run)
+    if state.exists():
+        try:
+            recorded = json.loads(state.read_text()).get("scene_digest")
+        except (OSError, ValueError, AttributeError):
+            raise UserError(f"{state}: unreadable runner state of the sweep run {run_name}") from None
+        if recorded != digest:
+            raise UserError(other)
+    rj = layout.run_json(run)
+    if not rj.exists():
+        if not state.exists() and is_finished(sweep_dir, run_name):
+            raise UserError(f"{run}: a finished DEM run without its state.json and run.json: which scene it was "
+                            "made from cannot be checked; remove that run folder or sweep into another runs root")
         return
     try:
-        recorded = json.loads(state.read_text()).get("scene_digest")
+        doc = json.loads(rj.read_text())
     except (OSError, ValueError):
-        raise UserError(f"{state}: unreadable runner state of the sweep run {run_name}") from None
-    if recorded != digest:
-        raise UserError(f"{Path(sweep_dir) / run_name}: this run was made from another scene than the sweep's point now "
-                        f"(another --shear-s or base?); remove that run folder or sweep into another runs root")
+        raise UserError(f"{rj}: unreadable run record of the sweep run {run_name}") from None
+    if not isinstance(doc, dict):
+        raise UserError(f"{rj}: not a run record (a JSON object expected) of the sweep run {run_name}")
+    if "scene_digest" in doc and doc["scene_digest"] != digest:
+        raise UserError(other)
+    if not state.exists():
+        bad = recorded_differences(scene, doc)
+        if bad:
+            raise UserError(f"{run}: this run was made from another scene than the sweep's point now (run.json "
+                            f"differs in {', '.join(bad)}; its state.json is gone); remove that run folder or "
+                            "sweep into another runs root")
 
 
 def command(job: Job) -> list[str]:

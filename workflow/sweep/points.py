@@ -179,8 +179,20 @@ def base_raw(base: str, shear_s: float | None) -> tuple[dict, Scene]:
     return raw, scene_from_dict(raw, name=BASE_POINT, source=f"{path} (base of the sweep)")
 
 
+#: keys that change nothing on some beds (docs/scenes.md [liquid]): a sweep over one of them there
+#: would run the same DEM twice under two names; key -> (the bed it needs, the test on the point's Scene)
+NEEDS = {("liquid", "initial_film"): ("a polydisperse bed (particles.size_distribution uniform_radius or "
+                                      "lognormal)", lambda scene: scene.polydisperse)}
+
+
 def make_points(base: str, varies: list[Vary], shear_s: float | None) -> list[Point]:
-    """The base point, then one point per value of each --vary (scene-checked, de-duplicated)."""
+    """The base point, then one point per value of each --vary (scene-checked, de-duplicated).
+
+    A value that gives the base scene is the base point: its name, its tables and its Scene are
+    the base's (its own tables would name the run after the value and it would run under another
+    name than the one it is looked for).  Refused: a --vary all of whose values give the base scene
+    (it varies nothing), two values whose point names are the same (a run name holds only
+    [A-Za-z0-9_.-]: other characters become "_"), and a key the point's bed does not use (NEEDS)."""
     if not varies:
         raise UserError("give at least one --vary KEY=v1,v2,...")
     params = [v.parameter for v in varies]
@@ -189,7 +201,9 @@ def make_points(base: str, varies: list[Vary], shear_s: float | None) -> list[Po
     raw0, scene0 = base_raw(base, shear_s)
     points = [Point(BASE_POINT, None, None, None, None, raw0, scene0)]
     by_digest = {scene0.digest(): points[0]}
+    by_name: dict[str, str] = {}               # point name -> the --vary value that made it
     for vary in varies:
+        own = 0                                # points of this --vary that are not the base
         for token in vary.tokens:
             value = _value(vary, token, scene0, raw0)
             raw = {sec: dict(v) if isinstance(v, dict) else v for sec, v in raw0.items()}
@@ -206,13 +220,31 @@ def make_points(base: str, varies: list[Vary], shear_s: float | None) -> list[Po
                                 "run name; shorten the value")
             raw["name"] = name
             scene = scene_from_dict(raw, name=name, source=f"--vary {vary.parameter}={token}")
+            need = NEEDS.get((vary.section, vary.key))
+            if need is not None and not need[1](scene):
+                raise UserError(f"--vary {vary.parameter}={token}: {vary.key} changes nothing on the point's "
+                                f"bed (particles.size_distribution = {scene.size_distribution}); it needs "
+                                f"{need[0]}: vary it around a base scene with such a bed")
             same = by_digest.get(scene.digest())
             if same is not None and same.name != BASE_POINT:
                 raise UserError(f"--vary {vary.parameter}={token}: gives the same scene as point {same.name}")
-            point = Point(BASE_POINT if same else name, vary.parameter, value, token,
-                          base_value_of(vary, scene0, raw0), raw, scene)
-            by_digest.setdefault(scene.digest(), point)
+            if same is not None:             # the base scene: the base point, under the base's name and tables
+                points.append(Point(BASE_POINT, vary.parameter, value, token, base_value_of(vary, scene0, raw0),
+                                    raw0, scene0))
+                continue
+            if name in by_name:
+                raise UserError(f"--vary {vary.parameter}={token}: its point name {name} is the name of "
+                                f"{vary.parameter}={by_name[name]} (a run name keeps only A-Z, a-z, 0-9, _ . -); "
+                                "write the values in ASCII digits and letters")
+            by_name[name] = token
+            point = Point(name, vary.parameter, value, token, base_value_of(vary, scene0, raw0), raw, scene)
+            by_digest[scene.digest()] = point
             points.append(point)
+            own += 1
+        if not own:
+            raise UserError(f"--vary {vary.parameter}={','.join(vary.tokens)}: every value gives the base scene "
+                            f"({vary.key} = {base_value_of(vary, scene0, raw0)!r} in {base}): the sweep would vary "
+                            "nothing; give other values")
     return points
 
 

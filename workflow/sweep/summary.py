@@ -33,9 +33,20 @@ SIGMAS = 2.0
 
 
 def point_summary(runs: list[dict]) -> dict:
-    """Mean, seed std, n and per-seed values of every score over the runs of one point."""
+    """Mean, seed std, n and per-seed values of every score over the runs of one point.  Of no
+    run (a point of a --partial sweep none of whose runs has finished or been scored) every score
+    is None with n 0 and the directions are None."""
     out = {"seeds": [r["seed"] for r in runs], "runs": [r["run"] for r in runs],
            "scores": {}, "spread": {}, "n": {}, "values": {}, "unresolved": {}}
+    if not runs:
+        for key in SCORES:
+            out["scores"][key] = out["spread"][key] = None
+            out["n"][key], out["values"][key] = 0, []
+        for key in ("direction", "saturation_direction"):
+            out[key], out[key + "s"] = None, []
+        out["scores"]["direction"] = None
+        out["cost"] = []
+        return out
     for key in SCORES:
         vals = [r.get(key) for r in runs]
         s = spread(vals)

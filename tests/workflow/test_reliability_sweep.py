@@ -1,0 +1,225 @@
+# SPDX-License-Identifier: GPL-2.0-or-later
+"""Issue 29, items 4-7 ("Reliability, round 3"): each case ends with one line and exit 2, or a
+correct result, with nothing half-written.
+
+- the sweep (workflow/sweep/, workflow/cli/sweep.py; docs/workflow.md "Sensitivity sweeps"): a
+  value equal to the base's, a --vary that varies nothing, point names that collide,
+  --emit-slurm '', a run of another scene without its state.json, --partial with a point never
+  run, a refused --analyse-only, initial_film on a monodisperse bed;
+- the forecast trade (docs/workflow.md "How much DEM is enough"): trades of two scenes merged,
+  an impossible error, --T inf, a --cheap cell that is a target;
+- seeds and ensembles (docs/workflow.md "Seeds and ensembles"): one seed counted twice,
+  `dem export --seed` beyond MAX_SEED;
+- one measurement, one builder: the sweep's estimator scores from the registry, the band-centre
+  row mean beside the drain estimator's D(t), the CG window groups built once.
+"""
+from __future__ import annotations
+
+import dataclasses
+import importlib
+import json
+import math
+import shutil
+import sys
+import tomllib
+from pathlib import Path
+
+import h5py
+import numpy as np
+import pytest
+
+from bad_input import env_runs, refused, snapshot
+from workflow.cli.main import main
+from workflow.errors import UserError
+from workflow.layout import ROOT
+from workflow.sweep import points as pt
+
+sys.path.insert(0, str(Path(__file__).parent))   # works with any pytest --import-mode
+from wf_cg_truth import make_cg_run  # noqa: E402
+
+TINY_FRICTION = 0.5           # tiny.toml [contact] friction (checked below)
+
+
+# ---- item 4: the sweep ---------------------------------------------------------------------------
+def test_tiny_friction_is_the_value_the_tests_take_for_the_base():
+    from workflow.dem.scene import load_scene
+    assert load_scene("tiny").friction == TINY_FRICTION
+
+
+def test_a_value_equal_to_the_base_is_the_base_point_with_the_base_scene_file(tmp_path, monkeypatch, capsys):
+    """The point friction=0.5 is the base: its scene file is base.toml naming the run 'base' (it
+    named the run friction-0.5, which was then looked for as base-s1)."""
+    points = pt.make_points("tiny", [pt.parse_vary(f"friction=0.3,{TINY_FRICTION}")], 2.0)
+    assert [p.name for p in points] == ["base", "friction-0.3", "base"]
+    assert points[2].raw["name"] == "base" and points[2].scene.digest() == points[0].scene.digest()
+    runs = env_runs(monkeypatch, tmp_path / "runs")
+    assert main(["sweep", "tiny", "--vary", f"friction=0.3,{TINY_FRICTION}", "--shear-s", "2",
+                 "--emit-slurm", str(tmp_path / "slurm")]) == 0
+    scene = tomllib.loads((runs / "tiny-sweep" / "scenes" / "base.toml").read_text())
+    assert scene["name"] == "base"
+    jobs = (tmp_path / "slurm" / "jobs.txt").read_text().splitlines()
+    assert sorted(Path(j.split()[5]).name for j in jobs) == ["base.toml", "friction-0.3.toml"]
+
+
+BAD = [
+    (["--vary", f"friction={TINY_FRICTION}"], ["--vary contact.friction=0.5", "every value gives the base scene",
+                                              "vary nothing"]),
+    (["--vary", "friction=0.3", "--vary", "restitution=0.5"], ["--vary contact.restitution=0.5", "vary nothing"]),
+    (["--vary", "friction=\uff10.\uff13,\uff10.\uff14"], ["friction-_._", "is the name of contact.friction=",
+                                                         "ASCII"]),
+    (["--vary", "friction=0.3", "--emit-slurm", ""], ["--emit-slurm ''", "give the folder"]),
+    (["--vary", "friction=0.3", "--emit-slurm", " "], ["--emit-slurm ''"]),
+    (["--vary", "friction=0.3", "--emit-slurm", "x", "--analyse-only"], ["--emit-slurm and --analyse-only"]),
+    (["--vary", "initial_film=surface"], ["--vary liquid.initial_film=surface", "initial_film changes nothing",
+                                          "size_distribution = mono", "polydisperse"]),
+]
+
+
+@pytest.mark.parametrize("extra,words", BAD, ids=[" ".join(c[0]) for c in BAD])
+def test_sweeps_that_vary_nothing_or_collide_are_refused(tmp_path, monkeypatch, capsys, extra, words):
+    runs = env_runs(monkeypatch, tmp_path / "runs")
+    refused(capsys, ["sweep", "tiny", "--shear-s", "2", *extra], words, runs)
+    assert not (runs / "tiny-sweep").exists()
+
+
+def test_a_sweep_that_varies_nothing_does_not_replace_an_earlier_sweep_json(tmp_path, monkeypatch, capsys):
+    runs = env_runs(monkeypatch, tmp_path / "runs")
+    sweep = runs / "tiny-sweep"
+    sweep.mkdir()
+    (sweep / "sweep.json").write_text('{"earlier": true}')
+    refused(capsys, ["sweep", "tiny", "--vary", f"friction={TINY_FRICTION}", "--shear-s", "2", "--analyse-only"],
+            ["vary nothing"], runs)
+
+
+def test_initial_film_is_a_point_of_a_polydisperse_bed():
+    points = pt.make_points("paper72_poly", [pt.parse_vary("initial_film=surface")], None)
+    assert [p.name for p in points] == ["base", "initial_film-surface"]
+    assert points[1].scene.initial_film == "surface" and points[1].scene.digest() != points[0].scene.digest()
+
+
+def test_a_refused_analyse_only_writes_nothing(tmp_path, monkeypatch, capsys):
+    """--analyse-only before any run: one line, and no scenes/, no logs/, no sweep folder."""
+    runs = env_runs(monkeypatch, tmp_path / "runs")
+    refused(capsys, ["sweep", "tiny", "--vary", "friction=0.3", "--shear-s", "2", "--analyse-only"],
+            ["2 of 2 DEM runs are not finished", "base-s1", "friction-0.3-s1"], runs)
+    assert not (runs / "tiny-sweep").exists()
+    refused(capsys, ["sweep", "tiny", "--vary", "friction=0.3", "--shear-s", "2", "--analyse-only", "--partial"],
+            ["none of the sweep's DEM runs has finished"], runs)
+    assert not (runs / "tiny-sweep").exists()
+
+
+def _fake_finished_run(sweep: Path, name: str, scene, **change) -> Path:
+    """A finished run folder without state.json: the run.json the runner writes for ``scene``
+    (with ``change`` applied to its contact table) and a complete.json."""
+    from workflow.dem.deck import plan_chunks, stage_bounds
+    from workflow.dem.runner import run_record
+
+    run = sweep / name
+    (run / "dem").mkdir(parents=True)
+    chunks = plan_chunks(scene)
+    rec = run_record(scene, run, {}, chunks, stage_bounds(chunks)).to_json()
+    rec["contact"].update(change)
+    (run / "dem" / "run.json").write_text(json.dumps(rec))
+    (run / "dem" / "complete.json").write_text(json.dumps({"wall_time_s": 1.0, "atoms": 10,
+                                                           "liquid_drift_max_rel": 0.0, "seed": 1}))
+    return run
+
+
+def test_a_run_of_another_scene_without_its_state_is_refused(tmp_path, monkeypatch, capsys):
+    """The runner's state.json is gone: run.json's values of the scene tell the run is of another
+    friction (it was scored as the point's); with the same values it is not refused for that."""
+    from workflow.sweep import jobs
+
+    runs = env_runs(monkeypatch, tmp_path / "runs")
+    sweep = runs / "tiny-sweep"
+    points = pt.make_points("tiny", [pt.parse_vary("friction=0.3")], 2.0)
+    scene = dataclasses.replace(points[1].scene, seed=1, name="friction-0.3-s1")
+    _fake_finished_run(sweep, "friction-0.3-s1", scene, friction=0.2)
+    refused(capsys, ["sweep", "tiny", "--vary", "friction=0.3", "--shear-s", "2", "--analyse-only", "--partial"],
+            ["friction-0.3-s1", "made from another scene", "run.json differs in contact", "state.json is gone"], runs)
+    assert not (sweep / "scenes").exists()
+    shutil.rmtree(sweep / "friction-0.3-s1")
+    _fake_finished_run(sweep, "friction-0.3-s1", scene)
+    jobs.check_same_scene(sweep, "friction-0.3-s1", scene)                        # its own scene
+    with pytest.raises(UserError, match="differs in seed"):
+        jobs.check_same_scene(sweep, "friction-0.3-s1", dataclasses.replace(scene, seed=2))
+    other = pt.make_points("tiny", [pt.parse_vary("friction=0.3")], 4.0)[1].scene
+    with pytest.raises(UserError, match="differs in steps, dump_steps"):
+        jobs.check_same_scene(sweep, "friction-0.3-s1", dataclasses.replace(other, seed=1))
+    (sweep / "friction-0.3-s1" / "dem" / "run.json").unlink()          # no record at all: cannot be checked
+    with pytest.raises(UserError, match="without its state.json and run.json"):
+        jobs.check_same_scene(sweep, "friction-0.3-s1", scene)
+
+
+def _doc_with_a_point_never_run():
+    from workflow.sweep.scores import SCORES
+    from workflow.sweep.summary import build, point_summary
+
+    def run(name, seed, C, W):
+        return {"run": f"{name}-s{seed}", "seed": seed, **{k: None for k in SCORES}, "C_liq_field": C, "W_top": W,
+                "direction": "outward", "saturation_direction": "outward", "unresolved": {},
+                "cost": {"wall_s": 10.0, "particle_steps": 1e6, "load_avg_1_5_15": [1.0, 1.0, 1.0], "ranks": 1}}
+    base = {"name": "base", "parameter": None, "value": None, "token": None,
+            **point_summary([run("base", 1, 0.05, 3.0), run("base", 2, 0.06, 3.2)])}
+    low = {"name": "friction-0.3", "parameter": "contact.friction", "value": 0.3, "token": "0.3",
+           **point_summary([run("friction-0.3", 1, 0.04, 2.9), run("friction-0.3", 2, 0.045, 2.8)])}
+    never = {"name": "friction-1", "parameter": "contact.friction", "value": 1, "token": "1",
+             **point_summary([]), "seeds_not_finished": [1, 2]}
+    return build("tiny", 2.0, [1, 2], [base, low, never], {"contact.friction": 0.5}, {"command": "test"})
+
+
+def test_a_point_never_run_is_listed_and_the_tables_and_figure_take_it(tmp_path):
+    from workflow.report.sweep_figure import fig_sweep
+    from workflow.report.sweep_tables import TABLES
+
+    doc = _doc_with_a_point_never_run()
+    never = doc["points"][2]
+    assert never["runs"] == [] and never["seeds_not_finished"] == [1, 2]
+    assert all(v is None for v in never["scores"].values()) and set(never["n"].values()) == {0}
+    assert doc["elasticities"]["contact.friction"]["C_liq_field"]["points"] == 2     # base and 0.3 only
+    table = TABLES["points"](doc)
+    assert "| friction | 1 |  | not run (seeds 1,2) |" in table
+    assert table.count("\n") == 4 and "None" not in table
+    for kind in ("elasticities", "cost"):
+        TABLES[kind](doc)
+    out = fig_sweep(doc, tmp_path / "sweep.png")
+    assert out.stat().st_size > 10_000
+
+
+@pytest.mark.dem
+def test_a_real_sweep_with_the_base_value_and_a_partial_analysis(tmp_path, monkeypatch, capsys, liggghts, plugin_lib):
+    """`sweep tiny --vary friction=0.3,0.5`: both DEM jobs run (base-s1 and friction-0.3-s1) and the
+    analysis takes them (it refused base-s1, which had run as friction-0.5-s1); then --partial with
+    a run gone lists its point as not finished; a run of another scene whose state.json is gone is
+    refused; a refused --analyse-only rewrites no scene file."""
+    runs = env_runs(monkeypatch, tmp_path / "runs")
+    argv = ["sweep", "tiny", "--vary", f"friction=0.3,{TINY_FRICTION}", "--seeds", "1", "--shear-s", "2",
+            "--jobs", "2"]
+    assert main(argv) == 0, capsys.readouterr().err[-3000:]
+    sweep = runs / "tiny-sweep"
+    assert sorted(p.name for p in sweep.iterdir() if p.name.endswith("-s1")) == ["base-s1", "friction-0.3-s1"]
+    doc = json.loads((sweep / "sweep.json").read_text())
+    assert [p["name"] for p in doc["points"]] == ["base", "friction-0.3"]
+    assert all(p["scores"]["C_liq_field"] is not None or "C_liq_field" in p["unresolved"] for p in doc["points"])
+    # --partial: a point whose run is gone is listed, without scores, its seed not finished
+    shutil.rmtree(sweep / "friction-0.3-s1" / "dem")
+    capsys.readouterr()
+    assert main(argv + ["--analyse-only", "--partial"]) == 0, capsys.readouterr().err[-2000:]
+    doc = json.loads((sweep / "sweep.json").read_text())
+    assert [p["name"] for p in doc["points"]] == ["base", "friction-0.3"]
+    gone = doc["points"][1]
+    assert gone["seeds_not_finished"] == [1] and gone["runs"] == [] and gone["scores"]["C_liq_field"] is None
+    assert doc["points"][0]["runs"] == ["base-s1"]
+    from workflow.report.sweep_tables import TABLES
+    assert "not run (seeds 1)" in TABLES["points"](doc)
+    # without --partial: refused, naming the run, and nothing written (the scene files neither)
+    shutil.rmtree(sweep / "scenes")
+    refused(capsys, argv + ["--analyse-only"], ["1 of 2 DEM runs are not finished (friction-0.3-s1)"], sweep)
+    assert not (sweep / "scenes").exists()
+    # base-s1 made of another scene, its state.json gone: refused before it is scored again
+    rj = sweep / "base-s1" / "dem" / "run.json"
+    rec = json.loads(rj.read_text())
+    rec["contact"]["friction"] = 0.2
+    rj.write_text(json.dumps(rec))
+    (sweep / "base-s1" / "dem" / "state.json").unlink()
+    refused(capsys, argv + ["--analyse-only", "--partial"], ["base-s1", "run.json differs in contact"], sweep)
