@@ -223,3 +223,82 @@ def test_a_real_sweep_with_the_base_value_and_a_partial_analysis(tmp_path, monke
     rj.write_text(json.dumps(rec))
     (sweep / "base-s1" / "dem" / "state.json").unlink()
     refused(capsys, argv + ["--analyse-only", "--partial"], ["base-s1", "run.json differs in contact"], sweep)
+
+
+# ---- item 5: the forecast trade --------------------------------------------------------------------
+TRADE72 = ROOT / "validation" / "paper72" / "forecast.json"
+TRADE_DEMO = ROOT / "validation" / "demo_forecast" / "forecast.json"
+
+
+def _edited(tmp_path, src: Path, name: str, edit) -> Path:
+    doc = json.loads(src.read_text())
+    edit(doc)
+    out = tmp_path / name
+    out.write_text(json.dumps(doc))
+    return out
+
+
+def test_predict_refuses_trades_of_two_scenes(tmp_path, capsys):
+    refused(capsys, ["predict", "--quantity", "forecast", "--tolerance", "0.1", TRADE72, TRADE_DEMO],
+            ["the trades forecast different scenes", "paper72", "demo"])
+    nameless = _edited(tmp_path, TRADE72, "nameless.json", lambda d: d.pop("runs"))
+    refused(capsys, ["predict", "--quantity", "forecast", "--tolerance", "0.1", TRADE72, nameless],
+            ["nameless.json: field 'runs'", "which scene"])
+
+
+def test_trades_of_one_scene_merge_with_their_d_scores(tmp_path, capsys):
+    """Two trades of one scene give the single trade's route (the D(t) rows are merged too: without
+    them no merged route passed) and the worse error of the two."""
+    copy = _edited(tmp_path, TRADE72, "copy.json", lambda d: None)
+    for tol in ("0.2", "0.3"):
+        capsys.readouterr()
+        assert main(["predict", "--quantity", "forecast", "--tolerance", tol, str(TRADE72), "--json"]) == 0
+        one = json.loads(capsys.readouterr().out)
+        assert main(["predict", "--quantity", "forecast", "--tolerance", tol, str(TRADE72), str(copy), "--json"]) == 0
+        both = json.loads(capsys.readouterr().out)
+        assert both["route"] == one["route"] and both["error"] == one["error"]
+
+    def worse(d):
+        d["x_c_error"]["field"]["20"] = 0.5
+    bad = _edited(tmp_path, TRADE72, "worse.json", worse)
+    capsys.readouterr()
+    main(["predict", "--quantity", "forecast", "--tolerance", "0.3", str(TRADE72), str(bad), "--json"])
+    out = json.loads(capsys.readouterr().out)
+    assert out["route"] != "first 20 s, field"
+    assert next(c for c in out["candidates"] if c["route"] == "first 20 s, field")["error"] == 0.5
+
+
+IMPOSSIBLE = [
+    (lambda d: d["x_c_error"]["field"].__setitem__("20", -5), "field 'x_c_error.field.20' is -5"),
+    (lambda d: d["cross_seed"]["drain"].__setitem__("20", float("nan")), "field 'cross_seed.drain.20' is nan"),
+    (lambda d: d["x_c_error"]["field"].__setitem__("soon", 0.1), "field 'x_c_error.field.soon'"),
+    (lambda d: d["cost"]["20"]["paper72"].__setitem__("particle_steps", -1.0),
+     "field 'cost.20.paper72.particle_steps' is -1.0"),
+    (lambda d: d["cheap_cell"][0].__setitem__("x_c_error_worst", -0.1), "field 'cheap_cell[0].x_c_error_worst'"),
+    (lambda d: d["forecasts"][0].__setitem__("drain_mean_abs_error", -1), "field 'forecasts[0].drain_mean_abs_error'"),
+    (lambda d: d["seed_spread"].__setitem__("z=3.6", -0.01), "field 'seed_spread.z=3.6'"),
+]
+
+
+@pytest.mark.parametrize("edit,words", IMPOSSIBLE, ids=[w for _, w in IMPOSSIBLE])
+def test_predict_refuses_an_impossible_value_naming_file_and_field(tmp_path, capsys, edit, words):
+    bad = _edited(tmp_path, TRADE72, "bad.json", edit)
+    for argv in ([bad], [TRADE72, bad]):
+        refused(capsys, ["predict", "--quantity", "forecast", "--tolerance", "0.1", *argv],
+                [f"{bad}: {words}", "not a forecast trade"])
+
+
+@pytest.mark.parametrize("T", ["inf", "10,inf", "nan", "1e400"])
+def test_forecast_trade_refuses_a_length_that_is_not_finite(tmp_path, capsys, T):
+    out = tmp_path / "trade.json"
+    refused(capsys, ["forecast-trade", ROOT / "validation" / "paper72", "--T", T, "--out", out],
+            ["--T", "positive finite numbers"], tmp_path)
+
+
+def test_forecast_trade_refuses_a_cheap_cell_that_is_a_target(tmp_path, capsys):
+    out = tmp_path / "trade.json"
+    ref = ROOT / "validation" / "paper72"
+    refused(capsys, ["forecast-trade", ref, "--T", "20", "--cheap", ref, "--out", out],
+            ["--cheap paper72 is the target paper72", "out of sample"], tmp_path)
+    refused(capsys, ["forecast-trade", ref, "--T", "20", "--cheap", f"{ref},{ref}", "--out", out],
+            ["--cheap paper72 is the target paper72"], tmp_path)

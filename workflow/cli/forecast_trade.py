@@ -6,6 +6,7 @@ RUN's forecast/ folder)."""
 from __future__ import annotations
 
 import contextlib
+import math
 from pathlib import Path
 
 from workflow import layout
@@ -39,8 +40,8 @@ def parse_list(text: str, what: str) -> list[float]:
         vals = [float(v) for v in text.split(",") if v.strip()]
     except ValueError:
         raise UserError(f"{what} {text!r}: give comma-separated numbers, e.g. 10,20,40") from None
-    if not vals or any(not (v > 0) or v != v for v in vals):
-        raise UserError(f"{what} {text!r}: give positive numbers (s of shear)")
+    if not vals or any(not (v > 0) or not math.isfinite(v) for v in vals):
+        raise UserError(f"{what} {text!r}: give positive finite numbers (s of shear)")
     return sorted(set(vals))
 
 
@@ -69,6 +70,15 @@ def run(args) -> int:
         if len(set(names)) != len(names):
             raise UserError(f"forecast-trade: a run is given twice ({', '.join(names)})")
         cheap = [opened(a.strip()) for a in args.cheap.split(",") if a.strip()]
+        seen = {}                 # a run once: a cheap cell that is a target would be scored in-sample
+        for t, role in [(t, "RUN") for t in targets] + [(c, "--cheap") for c in cheap]:
+            for key in (t[1], t[0].resolve(), t[3].resolve()):
+                if key in seen and seen[key] != (t, role):
+                    first = seen[key]
+                    raise UserError(f"forecast-trade: --cheap {t[1]} is {'the target' if first[1] == 'RUN' else 'given'} "
+                                    f"{first[0][1]} again: a cheap cell forecasts the targets out of sample, "
+                                    "so it is another run than every RUN and given once")
+                seen.setdefault(key, (t, role))
         for t in targets[1:] + cheap:
             same_cell(targets[0][0], t[0])
         out = Path(args.out) if args.out else layout.forecast_trade_file(targets[0][3])

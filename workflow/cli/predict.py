@@ -77,6 +77,117 @@ def _forecast_doc(arg: str) -> dict:
                      "forecast trade; run `wetshear forecast-trade RUN ...`")
 
 
+def _impossible(where: str, path: str, value, what: str) -> UserError:
+    return UserError(f"{where}: field '{path}' is {value!r:.40}: {what}; not a forecast trade as "
+                     "`wetshear forecast-trade` writes it; make it again")
+
+
+def _check_values(doc: dict, where: str) -> None:
+    """UserError naming the first value of a forecast trade (already type-checked by
+    analysis.predict.check_trade) that no trade can hold: an error or a seed spread that is not a
+    finite number >= 0 (or null), a cost that is negative or not finite, a calibration length T
+    (the keys of the error and cost tables) that is not a positive number of seconds."""
+    import math
+
+    def error(v, path):
+        if v is not None and not (math.isfinite(v) and v >= 0):
+            raise _impossible(where, path, v, "an error is a finite number >= 0 (or null)")
+
+    def length(T, path):
+        try:
+            ok = math.isfinite(float(T)) and float(T) > 0
+        except ValueError:
+            ok = False
+        if not ok:
+            raise _impossible(where, path, T, "a calibration length T is a positive number of seconds")
+
+    def cost(c, path):
+        for k in ("particle_steps", "wall_s", "shear_s"):
+            v = c.get(k)
+            if v is not None and not (math.isfinite(v) and (v >= 0 if k == "wall_s" else v > 0)):
+                raise _impossible(where, f"{path}.{k}", v, f"a cost's {k} is a finite number "
+                                  + (">= 0" if k == "wall_s" else "> 0"))
+
+    tables = [("", {"x_c_error": doc["x_c_error"], "cross_seed": doc["cross_seed"]})]
+    tables += [(f"by_law.{law}.", t) for law, t in (doc.get("by_law") or {}).items()]
+    for prefix, t in tables:
+        for key in ("x_c_error", "cross_seed", "D_error", "D_cross_seed"):
+            for est, by_T in (t.get(key) or {}).items():
+                if not isinstance(by_T, dict):
+                    continue
+                for T, v in by_T.items():
+                    length(T, f"{prefix}{key}.{est}.{T}")
+                    error(v if isinstance(v, (int, float)) and not isinstance(v, bool) else None,
+                          f"{prefix}{key}.{est}.{T}")
+    for T, by_run in doc["cost"].items():
+        length(T, f"cost.{T}")
+        for run, c in by_run.items():
+            cost(c, f"cost.{T}.{run}")
+    for i, r in enumerate(doc.get("forecasts") or []):
+        error(r.get("drain_mean_abs_error"), f"forecasts[{i}].drain_mean_abs_error")
+        if r.get("T_s") is not None:
+            length(r["T_s"], f"forecasts[{i}].T_s")
+    for i, r in enumerate(doc.get("cheap_cell") or []):
+        for k in ("x_c_error_worst", "drain_mean_abs_error"):
+            error(r.get(k), f"cheap_cell[{i}].{k}")
+        if r.get("dem_cost") is not None:
+            cost(r["dem_cost"], f"cheap_cell[{i}].dem_cost")
+    for k, v in (doc.get("seed_spread") or {}).items():
+        error(v, f"seed_spread.{k}")
+    d = doc.get("D_seed_spread")
+    if isinstance(d, (int, float)) and not isinstance(d, bool):
+        error(d, "D_seed_spread")
+
+
+def _scene_of(doc: dict, where: str) -> str:
+    """The scene of a forecast trade: its seed runs' scene (a run name's -sN dropped); one line
+    when the trade names no runs or runs of several scenes."""
+    from workflow import layout
+
+    runs = doc.get("runs")
+    if not (isinstance(runs, list) and runs and all(isinstance(r, str) and r for r in runs)):
+        raise UserError(f"{where}: field 'runs' is {runs!r:.60}, not the list of the trade's seed runs: which scene "
+                        "it forecasts is unknown, so it is not merged with another trade; make it again")
+    scenes = sorted({layout.base_scene(r) for r in runs})
+    if len(scenes) > 1:
+        raise UserError(f"{where}: field 'runs' names runs of several scenes ({', '.join(runs)}); a trade is "
+                        "over the seeds of one scene")
+    return scenes[0]
+
+
+def _max(a, b):
+    """The worse of two errors (None: not scored)."""
+    return b if a is None else (a if b is None else max(a, b))
+
+
+def _merge(docs: list[dict]) -> dict:
+    """Forecast trades of one scene as one: every route's worst error (x_c, cross-seed, per law)
+    over the documents, their forecasts and cheap cells (the rows candidates() takes the D(t)
+    scores from: without them no route of a merged trade would pass), the costs and the largest
+    seed spread."""
+    merged = {"x_c_error": {}, "cross_seed": {}, "cost": {}, "seed_spread": {},
+              "forecasts": [r for d in docs for r in d.get("forecasts") or []],
+              "cheap_cell": [r for d in docs for r in d.get("cheap_cell") or []]}
+    if any(d.get("by_law") for d in docs):
+        merged["by_law"] = {}
+    for d in docs:   # one route = (estimator, T): its worst error over every document
+        targets = [(merged, d)]
+        if "by_law" in merged:
+            laws = d.get("by_law") or {"paper": {"x_c_error": d["x_c_error"], "cross_seed": d["cross_seed"]}}
+            targets += [(merged["by_law"].setdefault(law, {}), t) for law, t in laws.items()]
+        for into, src in targets:
+            for key in ("x_c_error", "cross_seed"):      # what choose() reads (D(t): the rows)
+                for est, by_T in src[key].items():
+                    for T, v in by_T.items():
+                        cur = into.setdefault(key, {}).setdefault(est, {})
+                        cur[T] = _max(cur.get(T), v)
+        for T, c in d["cost"].items():
+            merged["cost"].setdefault(T, {}).update(c)
+        for k, v in (d.get("seed_spread") or {}).items():
+            merged["seed_spread"][k] = _max(merged["seed_spread"].get(k), v)
+    return merged
+
+
 def _run_forecast(args) -> int:
     from workflow.analysis.forecast_trade import choose
 
@@ -85,21 +196,14 @@ def _run_forecast(args) -> int:
     from workflow.analysis.predict import check_trade
 
     docs = [check_trade(_forecast_doc(a), a) for a in args.run]   # every field choose() reads, typed
-    merged = docs[0] if len(docs) == 1 else {
-        "x_c_error": {}, "cross_seed": {}, "cost": {}, "seed_spread": {},
-        "cheap_cell": [r for d in docs for r in d.get("cheap_cell", [])]}
-    if len(docs) > 1:   # one route = (estimator, T): its worst error over every document
-        for d in docs:
-            for key in ("x_c_error", "cross_seed"):
-                for est, by_T in d[key].items():
-                    for T, v in by_T.items():
-                        cur = merged[key].setdefault(est, {}).get(T)
-                        merged[key][est][T] = v if cur is None else (cur if v is None else max(cur, v))
-            for T, c in d["cost"].items():
-                merged["cost"].setdefault(T, {}).update(c)
-            for k, v in (d.get("seed_spread") or {}).items():
-                cur = merged["seed_spread"].get(k)
-                merged["seed_spread"][k] = v if cur is None else max(cur, v or 0)
+    for d, a in zip(docs, args.run):
+        _check_values(d, a)
+    if len(docs) > 1:       # trades of one scene only (their seeds, T or estimators may differ)
+        scenes = {a: _scene_of(d, a) for d, a in zip(docs, args.run)}
+        if len(set(scenes.values())) > 1:
+            raise UserError("--quantity forecast: the trades forecast different scenes ("
+                            + ", ".join(f"{a}: {s}" for a, s in scenes.items()) + "); give the trades of one scene")
+    merged = docs[0] if len(docs) == 1 else _merge(docs)
     out = choose(merged, args.tolerance)
     out["quantity"] = "forecast"
     out["candidates"] = out.get("candidates", [])
