@@ -14,6 +14,7 @@ from workflow.errors import UserError
 DEFAULT_DESIGN = "demo-lhs24-d1"
 SHIPPED = layout.ROOT / "validation" / "closure" / "closure.json"
 SHIPPED_SWEEP = layout.ROOT / "validation" / "sensitivity" / "sweep.json"
+SHIPPED_DESIGN = layout.ROOT / "validation" / "closure" / "sweep.json"
 
 
 def add_arguments(p) -> None:
@@ -21,7 +22,8 @@ def add_arguments(p) -> None:
     sub.required = True
     f = sub.add_parser("fit", help="fit the closure over a design's runs and the one-at-a-time sweep")
     f.add_argument("--design", action="append", default=None, metavar="FILE",
-                   help=f"a design's sweep.json (default RUNS_ROOT/{DEFAULT_DESIGN}/sweep.json)")
+                   help=f"a design's sweep.json (default the shipped validation/closure/sweep.json, else "
+                        f"RUNS_ROOT/{DEFAULT_DESIGN}/sweep.json)")
     f.add_argument("--sweep", action="append", default=None, metavar="FILE",
                    help="a one-at-a-time sweep.json around the same base (default validation/sensitivity/sweep.json)")
     f.add_argument("--out", default=None, metavar="DIR", help="output folder (default RUNS_ROOT/closure)")
@@ -39,28 +41,65 @@ def closure_file(arg: str | None) -> Path:
     return SHIPPED if SHIPPED.exists() else layout.runs_root() / "closure" / "closure.json"
 
 
+def check_out(out: Path) -> None:
+    """--out DIR checked before the fit (minutes of work): a folder, or a path whose nearest
+    existing parent is a writable folder (a file there, or a read-only file system, is one line)."""
+    import errno
+    import os
+
+    if out.exists() and not out.is_dir():
+        raise UserError(f"--out {out}: exists and is not a folder")
+    if (out / "closure.json").is_dir() or (out / "closure.png").is_dir():
+        raise UserError(f"--out {out}: its closure.json or closure.png is a folder")
+    anc = out
+    while not anc.exists():
+        if anc.is_symlink():
+            raise UserError(f"--out {out}: {anc} is a dangling symbolic link")
+        anc = anc.parent
+    if not anc.is_dir():
+        raise UserError(f"--out {out}: {anc} is a file, not a folder")
+    if not os.access(anc, os.W_OK):
+        ro = os.statvfs(anc).f_flag & os.ST_RDONLY
+        raise UserError(f"--out {out}: {anc} is not writable ({os.strerror(errno.EROFS) if ro else 'permission denied'})")
+
+
+def write_closure(out: Path, doc: dict) -> None:
+    """closure.json and closure.png written together: both or neither (each through its temporary
+    file, renamed when both are complete; a full disk is one line and removes both temporaries)."""
+    from workflow.atomic import atomic_path, dumps
+    from workflow.report.closure_figure import fig_closure
+
+    try:
+        with atomic_path(out / "closure.png") as png, atomic_path(out / "closure.json") as js:
+            js.write_text(dumps(doc, indent=2) + "\n", encoding="utf-8")
+            fig_closure(doc, png)
+    except OSError as exc:      # ENOSPC, EDQUOT, EIO while writing: the temporaries are gone (atomic_path)
+        raise UserError(f"--out {out}: cannot write the closure ({exc.strerror or exc}); is the file system full?") from None
+
+
 def run(args) -> int:
-    from workflow.atomic import dumps, write_json
+    from workflow.atomic import dumps
 
     if args.action == "fit":
         from workflow.closure.fit import fit_closure
-        from workflow.report.closure_figure import fig_closure
 
-        designs = args.design or [str(layout.run_dir(DEFAULT_DESIGN) / "sweep.json")]
+        designs = args.design or [str(SHIPPED_DESIGN if SHIPPED_DESIGN.exists()
+                                      else layout.run_dir(DEFAULT_DESIGN) / "sweep.json")]
         sweeps = args.sweep if args.sweep is not None else ([str(SHIPPED_SWEEP)] if SHIPPED_SWEEP.exists() else [])
-        for f in designs + sweeps:
-            if not Path(f).is_file():
-                raise UserError(f"{f}: missing (a sweep.json: run the design's sweep with --analyse-only first)")
         out = Path(args.out) if args.out else layout.runs_root() / "closure"
-        if out.exists() and not out.is_dir():
-            raise UserError(f"--out {out}: exists and is not a folder")
+        try:
+            check_out(out)
+        except OSError as exc:               # a name too long, a loop of links
+            raise UserError(f"--out {layout.short(out)}: not a usable folder ({exc.strerror or exc})") from None
+        from workflow.closure.data import table
+
+        table([Path(f) for f in designs], [Path(f) for f in sweeps])      # every input checked before the fit
         doc = fit_closure(designs, sweeps)
         doc["command"] = "wetshear closure " + " ".join(sys.argv[2:])
         from workflow.closure.record import seal
 
         doc = seal({k: v for k, v in doc.items() if k != "sha256"})
-        write_json(out / "closure.json", doc)
-        fig_closure(doc, out / "closure.png")
+        write_closure(out, doc)
         c = doc["targets"].get("C_liq_field", {}).get("loo", {})
         print(f"closure: {len(doc['points'])} points; C_liq* leave-one-out within 2 seed sigma: "
               f"{c.get('fraction_within_2_seed_sigma')}; {out / 'closure.json'}")
