@@ -302,3 +302,56 @@ def test_forecast_trade_refuses_a_cheap_cell_that_is_a_target(tmp_path, capsys):
             ["--cheap paper72 is the target paper72", "out of sample"], tmp_path)
     refused(capsys, ["forecast-trade", ref, "--T", "20", "--cheap", f"{ref},{ref}", "--out", out],
             ["--cheap paper72 is the target paper72"], tmp_path)
+
+
+# ---- item 6: seeds and ensembles --------------------------------------------------------------------
+SHIPPED_CAL = json.loads((ROOT / "validation" / "paper72" / "calibration.json").read_text())
+
+
+def _calibrated(root: Path, name: str, seed: int | None, C: float, ranks: int = 1) -> None:
+    (root / name / "calibrate").mkdir(parents=True)
+    (root / name / "calibrate" / "calibration.json").write_text(json.dumps(
+        {**SHIPPED_CAL, "estimators": {"field": {"C_liq": C, "C_liq_err": 0.001}}}))
+    if seed is not None:
+        (root / name / "dem").mkdir()
+        (root / name / "dem" / "run.json").write_text(json.dumps({"scene": name, "seed": seed}))
+        (root / name / "dem" / "complete.json").write_text(json.dumps(
+            {"wall_time_s": 1.0, "atoms": 10, "liquid_drift_max_rel": 0.0, "seed": seed, "ranks": ranks}))
+
+
+def test_an_ensemble_counts_each_seed_once(tmp_path, monkeypatch, capsys):
+    """tiny (the scene's seed 1) and tiny-s1 are one seed: refused, naming both; distinct seeds
+    are aggregated."""
+    runs = env_runs(monkeypatch, tmp_path / "runs")
+    _calibrated(runs, "tiny-s1", 1, 0.03)
+    _calibrated(runs, "tiny-s2", 2, 0.05)
+    _calibrated(runs, "tiny", 1, 0.04, ranks=2)
+    _calibrated(runs, "tiny-old", None, 0.04)
+    refused(capsys, ["ensemble", "tiny", "--seeds", "1,2", "--extra", "tiny"],
+            ["runs tiny-s1 and tiny are both seed 1", "on 1 and 2 ranks", "counts each seed once"], runs)
+    refused(capsys, ["ensemble", "tiny", "--seeds", "1", "--extra", "tiny-old"],
+            ["run tiny-old: its seed is unknown"], runs)
+    assert main(["ensemble", "tiny", "--seeds", "1,2"]) == 0
+    ens = json.loads((runs / "tiny-ensemble" / "ensemble.json").read_text())
+    assert ens["estimators"]["field"]["n"] == 2 and ens["estimators"]["field"]["mean"] == pytest.approx(0.04)
+
+
+@pytest.mark.parametrize("seed", ["100001", "99999999", "0", "-3"])
+def test_dem_export_takes_the_seeds_dem_run_takes(tmp_path, capsys, seed):
+    from workflow.dem.scene import MAX_SEED
+
+    out = tmp_path / "deck"
+    line = refused(capsys, ["dem", "export", "tiny", "--out", out, "--seed", seed],
+                   [f"--seed {seed}", f"1 .. {MAX_SEED}"], tmp_path)
+    assert not out.exists()
+    run_line = refused(capsys, ["dem", "run", "tiny", "--seed", seed], [f"--seed {seed}"])
+    assert line == run_line                                   # the same check, the same words
+
+
+def test_export_deck_refuses_a_seed_set_past_the_scene_checks(tmp_path):
+    from workflow.dem.export import export_deck
+    from workflow.dem.scene import MAX_SEED, load_scene
+
+    with pytest.raises(UserError, match=f"1 .. {MAX_SEED}"):
+        export_deck(dataclasses.replace(load_scene("tiny"), seed=MAX_SEED + 2), tmp_path / "d")
+    assert not (tmp_path / "d").exists()

@@ -16,6 +16,42 @@ from workflow.records import EnsembleRecord, EstimatorSpread
 
 
 
+def run_seed(run_dir, name: str, seed_of_name: int | None = None) -> tuple[int, int | None]:
+    """(insertion seed, MPI ranks or None) of a run: dem/run.json's seed (else complete.json's),
+    else ``seed_of_name`` (the N of SCENE-sN given by --seeds: `dem run --seed N` names its run so);
+    UserError when none tells it."""
+    from workflow import layout
+    from workflow.records import CompletionRecord, RunRecord
+
+    seed = ranks = None
+    if layout.dem_complete(run_dir).is_file():
+        done = CompletionRecord.from_json(layout.dem_complete(run_dir))
+        seed, ranks = done.seed, done.ranks
+    if layout.run_json(run_dir).is_file():
+        seed = RunRecord.from_json(layout.run_json(run_dir)).seed or seed
+    if seed is None:
+        seed = seed_of_name
+    if seed is None:
+        raise UserError(f"run {name}: its seed is unknown ({layout.run_json(run_dir)} missing or without a seed): an "
+                        "ensemble counts each seed once, so every run must say its seed")
+    return int(seed), ranks
+
+
+def check_distinct_seeds(seeds: dict) -> None:
+    """UserError when two runs of ``seeds`` ({run name: (seed, ranks)}) have one seed: they are one
+    realisation of the particle insertion (on other ranks the trajectory differs, but the bed is
+    the same), which an ensemble over seeds counts once (docs/workflow.md, "Seeds and ensembles")."""
+    first = {}
+    for name, (seed, ranks) in seeds.items():
+        if seed in first:
+            other, other_ranks = first[seed]
+            how = (f" (on {other_ranks} and {ranks} ranks: another trajectory of the same insertion)"
+                   if None not in (ranks, other_ranks) and ranks != other_ranks else "")
+            raise UserError(f"runs {other} and {name} are both seed {seed}{how}: an ensemble counts each seed once; "
+                            f"give one of them (drop {name} from --extra or --seeds)")
+        first[seed] = (name, ranks)
+
+
 def aggregate(cals: dict) -> dict:
     """The ensemble.json content of ``cals`` ({run name: calibration.json dict}, >= 1 run)."""
     if not cals:

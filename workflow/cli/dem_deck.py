@@ -48,8 +48,9 @@ def run(args) -> int:
 
         scene = load_scene(args.scene)
         if args.seed is not None:
-            if args.seed <= 0:
-                raise UserError(f"--seed {args.seed}: must be a positive integer")
+            from workflow.dem.export import check_seed
+
+            check_seed(args.seed, "--seed")        # the check of `dem run --seed` (workflow/cli/dem.py)
             scene = dataclasses.replace(scene, seed=args.seed, name=layout.seed_run_name(scene.name, args.seed))
         files = export_deck(scene, args.out, ranks=args.ranks, force=args.force)
         print(f"wetshear dem export: wrote {len(files)} files into {args.out}; run it there with: "

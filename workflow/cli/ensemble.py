@@ -2,7 +2,8 @@
 """`wetshear ensemble SCENE --seeds 1,2,3`: aggregate the calibrations of the seed runs
 runs/SCENE-sN (each calibrated by `wetshear calibrate`) into runs/SCENE-ensemble/ensemble.json:
 per estimator the mean, standard error and spread over seeds beside the per-run fit errors
-(workflow.analysis.ensemble)."""
+(workflow.analysis.ensemble).  Each seed counts once: two runs of one seed (tiny and tiny-s1 of a
+scene whose seed is 1) are refused (analysis.ensemble.check_distinct_seeds)."""
 from __future__ import annotations
 
 from workflow import layout
@@ -37,6 +38,10 @@ def run(args) -> int:
         if real in seen:
             raise UserError(f"run {name} is {seen[real]} again ({real}): an ensemble counts each run once")
         seen[real] = name
+    from workflow.analysis.ensemble import check_distinct_seeds, run_seed
+
+    named = {layout.seed_run_name(args.scene, s): s for s in seeds}
+    check_distinct_seeds({name: run_seed(layout.run_dir(name), name, named.get(name)) for name in names})
     cals = {}
     for name in names:
         path = layout.calibration_file(layout.run_dir(name))

@@ -155,10 +155,23 @@ def deck_files(scene: Scene, ranks: int = 1) -> dict[str, str]:
             README_NAME: readme_text(scene, record, ranks)}
 
 
+def check_seed(seed, what: str = "run.seed") -> None:
+    """UserError unless ``seed`` is an insertion seed a run can have, 1 .. workflow.dem.scene.MAX_SEED
+    (`dem run --seed` checks the same: a larger seed would share a smaller one's insertion random
+    streams, workflow/dem/deck.py)."""
+    from workflow.dem.scene import MAX_SEED
+
+    if isinstance(seed, bool) or not isinstance(seed, int) or not 0 < seed <= MAX_SEED:
+        raise UserError(f"{what} {seed!r}: must be an integer in 1 .. {MAX_SEED} (larger seeds would share "
+                        "a smaller one's insertion random streams)")
+
+
 def export_deck(scene: Scene, out: Path, *, ranks: int = 1, force: bool = False) -> list[Path]:
-    """Write the folder ``out``; refuses to overwrite an earlier export unless ``force``."""
+    """Write the folder ``out``; refuses to overwrite an earlier export unless ``force``, and a
+    scene whose seed no run can have (check_seed: a seed set past the scene's own checks)."""
     if ranks < 1:
         raise UserError(f"--np {ranks}: the number of MPI ranks must be >= 1")
+    check_seed(scene.seed)
     out = Path(out)
     if out.exists() and not out.is_dir():
         raise UserError(f"--out {out}: exists and is not a folder")
