@@ -355,3 +355,126 @@ def test_export_deck_refuses_a_seed_set_past_the_scene_checks(tmp_path):
     with pytest.raises(UserError, match=f"1 .. {MAX_SEED}"):
         export_deck(dataclasses.replace(load_scene("tiny"), seed=MAX_SEED + 2), tmp_path / "d")
     assert not (tmp_path / "d").exists()
+
+
+# ---- item 7: one measurement, one name, one builder ---------------------------------------------
+def test_the_sweep_scores_every_estimator_of_the_registry(monkeypatch):
+    """A fifth estimator in the registry is a score of the sweep and a column of its tables (the
+    lists were spelled by hand, so it would have been scored and then dropped from sweep.json)."""
+    import workflow.analysis.estimators as est
+    from workflow.report import sweep_tables
+    from workflow.sweep import scores
+
+    assert {f"C_liq_{n}" for n in est.NAMES} <= set(scores.SCORES)
+    assert scores.SCORES.index("C_liq_field_early") == scores.SCORES.index("C_liq_field") + 1
+    try:
+        monkeypatch.setattr(est, "NAMES", est.NAMES + ("fifth",))
+        fresh = importlib.reload(scores)
+        assert "C_liq_fifth" in fresh.SCORES and fresh.SCORES.index("C_liq_fifth") > fresh.SCORES.index("C_liq_xc")
+        assert fresh.C_SCORES[-1] == "C_liq_fifth"
+    finally:
+        monkeypatch.undo()
+        importlib.reload(scores)
+    doc = _doc_with_a_point_never_run()
+    doc["score_keys"] = doc["score_keys"] + ["C_liq_fifth"]
+    for p in doc["points"]:
+        p["scores"]["C_liq_fifth"], p["spread"]["C_liq_fifth"] = 0.07, None
+        p["n"]["C_liq_fifth"] = 1
+    assert "C_liq_fifth" in sweep_tables.points_table(doc).splitlines()[0]
+    assert "0.07" in sweep_tables.points_table(doc)
+    assert "C_liq_fifth" in sweep_tables.elasticity_table(doc).splitlines()[0]
+
+
+def test_the_band_centre_row_mean_is_the_drain_curve_at_one_height_and_not_over_the_bulk():
+    """dem_scores.band_centre_liquid (the sweep's and the DEM trade's drain_late) weighs rows
+    equally; the drain estimator's curve weighs every point of its region: one height, one number;
+    over rows of different widths, two (the estimator's is named D(t), this one the row mean)."""
+    from workflow.analysis.dem_scores import band_centre_liquid
+    from workflow.analysis.estimators.drain import centre_mask, curve
+
+    x = np.linspace(-5, 5, 41)
+    z = np.array([0.5, 1.5, 2.5, 3.5])
+    W = np.array([1.0, 1.0, 3.0, 3.0])
+    Q = np.ones((2, 4, 41))
+    Q[:, 2, :] = 2.0                     # the wide row holds more liquid
+    for r in (1, 2):
+        m = np.zeros((4, 41), bool)
+        m[r] = np.abs(x) < W[r] / math.sqrt(2)
+        assert band_centre_liquid(Q, x, z, W, 1.0, [r]) == pytest.approx(curve(Q, m, 1.0), rel=1e-15)
+    rows = band_centre_liquid(Q, x, z, W, 1.0, [1, 2])
+    points = curve(Q, centre_mask(np.abs(x), z, W, 4.0, 1.0), 1.0)
+    assert rows == pytest.approx([1.5, 1.5]) and points == pytest.approx([39 / 22, 39 / 22])
+
+
+@pytest.fixture(scope="module")
+def truth(tmp_path_factory):
+    run = make_cg_run(tmp_path_factory.mktemp("truth") / "truth")
+    rj = json.loads((run / "dem" / "run.json").read_text())
+    s0 = rj["shear_start_time"] / rj["dt"]
+    rj["dump_times_since_shear_start"] = [(s - s0) * rj["dt"] for s in rj["dump_steps"]]
+    (run / "dem" / "run.json").write_text(json.dumps(rj))
+    return run
+
+
+def _context(run):
+    from workflow.analysis.continuum_setup import build_setup
+    from workflow.analysis.estimators.model import build_context
+    from workflow.analysis.inputs import load
+
+    dem = load(run)
+    return build_context(dem, run, build_setup(dem, convention="paper"), n_boot=0)
+
+
+def test_the_window_groups_are_built_once(truth):
+    """run_windows (the forecast's first T s) and the estimators' window subtimes take the same
+    dumps for every window: each window's last subtime is its end."""
+    from workflow.analysis.inputs import load
+    from workflow.analysis.windows import run_windows
+
+    dem = load(truth)
+    win = run_windows(truth, dem)
+    ctx = _context(truth)
+    assert [s.size for s in ctx.subtimes] == [5] * 7
+    ends = [float(dem.scales.time_to_si(s[-1])) for s in ctx.subtimes]
+    assert ends == pytest.approx(win.end_s.tolist(), abs=1e-9)
+
+
+@pytest.mark.parametrize("damage,words", [
+    ("n_snapshots", ["scalars/n_snapshots", "coarse-grain the run again"]),
+    ("step", ["CG window 2 is centred on step", "coarse-grain the run again"]),
+    ("window", ["CG windows, but run.json's 35 dumps in windows of 4 make 9"]),
+])
+def test_damaged_windows_are_refused_by_both_readers(truth, tmp_path, damage, words):
+    """Where the fields' windows and run.json's dumps disagree, the estimators' subtimes raise as
+    run_windows does (they fell back to the window centres silently)."""
+    from workflow.analysis.inputs import load
+    from workflow.analysis.windows import run_windows
+
+    run = tmp_path / "truth"
+    shutil.copytree(truth, run)
+    with h5py.File(run / "cg" / "fields.h5", "a") as f:
+        if damage == "n_snapshots":
+            n = f["scalars/n_snapshots"][()]
+            n[0] -= 1
+            f["scalars/n_snapshots"][...] = n
+        elif damage == "step":
+            s = f["step"][()]
+            s[2] += 7
+            f["step"][...] = s
+        else:
+            f.attrs["window"] = 4
+    for read in (lambda: run_windows(run, load(run)), lambda: _context(run)):
+        with pytest.raises(UserError) as exc:
+            read()
+        for w in words:
+            assert w in str(exc.value), (w, str(exc.value))
+
+
+def test_a_run_json_without_dump_steps_is_refused_not_averaged_at_the_centres(truth, tmp_path):
+    run = tmp_path / "truth"
+    shutil.copytree(truth, run)
+    rj = json.loads((run / "dem" / "run.json").read_text())
+    del rj["dump_steps"]
+    (run / "dem" / "run.json").write_text(json.dumps(rj))
+    with pytest.raises(UserError, match="has no dump_steps"):
+        _context(run)

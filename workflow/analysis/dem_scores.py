@@ -6,13 +6,25 @@ A run is scored on what its earlier pipeline stages wrote (no DEM is run here):
 - the (2.1) fit of cg/fit.json: W_top, H, alpha (d_p) with their fit errors;
 - the calibrated C_liq* of calibrate/calibration.json (every estimator it holds, with its
   shear-rate convention);
-- the band-centre drain curve from cg/fields.h5: the mean Q/Q0 over |x| < W(z)/sqrt(2), W(z) of
+- the band-centre row means from cg/fields.h5: the mean Q/Q0 over |x| < W(z)/sqrt(2), W(z) of
   the (2.1) fit (floored at 1.5 d_p, docs/model.md §2), at the comparison heights 0.45 H and 0.675 H
-  and averaged over the bulk 1 d_p <= z <= H_bed - 1 d_p, against t* (docs/model.md §2 units);
+  and averaged row by row over the bulk 1 d_p <= z <= H_bed - 1 d_p (each row weighted equally),
+  against t* (docs/model.md §2 units);
 - from the bridge dumps of the shear stage: the mean volume of a wet bridge (d_p^3) and the
   wet-contact number per free particle (wet bridge ends on free particles / free particles);
 - dem/complete.json: the total liquid drift and the cost (wall s, particle-steps, rate, ranks,
   machine load).
+
+The band-centre row mean is not the drain estimator's D(t) (workflow/analysis/estimators/drain.py
+``centre_mask`` / ``curve``: one mean over every point of the region, so a wider row weighs more,
+and W(z) of the calibration's set-up): at one height the two are the same number, over the bulk
+they differ (0.4 % on a tiny run, more than the digits docs/sensitivity.md quotes), so this
+one keeps its definition and is named for it in the code: the band-centre *row mean*
+(band_centre_liquid, band_centre_row_scores).  Its records keep the keys ``drain`` (the curves),
+``drain_late`` and ``drain_late_z*``, which the shipped measurements (validation/dem_settings,
+validation/sensitivity), the DEM trade and the design sweeps' closure (workflow/closure/data.py)
+read: "drain_late" in a record is this row mean, never the late D(t) of the drain estimator
+(docs/scenes.md, "The DEM's speed-accuracy trade").
 """
 from __future__ import annotations
 
@@ -42,9 +54,10 @@ BULK_MARGIN_DP = 1.0        # bulk rows: 1 d_p from the plate and from the surfa
 # --- pure measurements -------------------------------------------------------------------------
 def band_centre_liquid(Q: np.ndarray, x: np.ndarray, z: np.ndarray, W: np.ndarray, Q0: float,
                        rows: np.ndarray) -> np.ndarray:
-    """Mean Q/Q0 over the band centre |x| < W(z)/sqrt(2) of the CG rows ``rows`` (bool or
-    index array into z), per time window: Q (nt, nz, nx), x (nx), z (nz), W (nz), same length
-    unit; returns (nt,).  Rows are weighted equally (each row is a mean over its own band)."""
+    """The band-centre row mean: mean Q/Q0 over the band centre |x| < W(z)/sqrt(2) of each CG row
+    of ``rows`` (bool or index array into z), then over the rows, per time window: Q (nt, nz, nx),
+    x (nx), z (nz), W (nz), same length unit; returns (nt,).  Rows are weighted equally (each row
+    is a mean over its own band): not the drain estimator's point mean (module docstring)."""
     Q = np.asarray(Q, float)
     inside = np.abs(np.asarray(x, float))[None, :] < (np.asarray(W, float) / math.sqrt(2.0))[:, None]
     sel = np.zeros(len(z), bool)
@@ -56,6 +69,7 @@ def band_centre_liquid(Q: np.ndarray, x: np.ndarray, z: np.ndarray, W: np.ndarra
         raise ValueError("no CG cell inside the band centre on the chosen rows")
     row_mean = (Q * inside[None]).sum(axis=2)[:, keep] / n[keep][None, :]
     return row_mean.mean(axis=1) / Q0
+
 
 
 def bridge_counts(free_ids: np.ndarray, id_i: np.ndarray, id_j: np.ndarray, vb: np.ndarray
@@ -117,9 +131,11 @@ def calibration_scores(run: Path) -> dict:
     return out
 
 
-def drain_scores(run: Path, rj: RunRecord, fit: dict) -> dict:
-    """Band-centre liquid Q/Q0 against t* at the comparison heights and over the bulk (curves),
-    and its late value (the mean of the CG windows in the last quarter of the shear)."""
+def band_centre_row_scores(run: Path, rj: RunRecord, fit: dict) -> dict:
+    """The band-centre row mean Q/Q0 (band_centre_liquid) against t* at the comparison heights and
+    over the bulk (curves, key "drain"), and its late value (the mean of the CG windows in the last
+    quarter of the shear, keys "drain_late", "drain_late_z*": the module docstring says why the
+    keys keep that name)."""
     import h5py
 
     d_p, Q0, H_fill, H_bed = (float(v) for v in rj.require("d_p", "Q0", "H", "H_bed"))
@@ -219,7 +235,7 @@ def score_run(run: Path, bridge_stride: int = 1) -> dict:
            "setting": setting_of(rj, complete, run)}
     out.update({k: v for k, v in fit.items() if k not in ("W_z_dp", "z_dp")})
     out.update(calibration_scores(run))
-    out.update(drain_scores(run, rj, fit))
+    out.update(band_centre_row_scores(run, rj, fit))
     out.update(bridge_scores(run, rj, bridge_stride))
     steps = complete.require("steps")
     ps = float(complete.atoms) * float(steps)

@@ -33,30 +33,70 @@ class Windows:
     snapshots: int
 
 
+@dataclass(frozen=True)
+class WindowGroups:
+    """Which of run.json's shear dumps each CG window of ``dem`` averaged."""
+
+    groups: list          # dump indices of every CG window of fields.h5 (coarse_grain.smoothing.window_groups)
+    keep: list            # the fields.h5 window of each of dem's windows (dem.t_si)
+    window: int           # snapshots per CG window (fields.h5 attribute "window")
+
+
+def window_groups(dem, n_dumps: int, steps=None) -> WindowGroups:
+    """The dump groups of ``dem``'s CG windows: run.json's ``n_dumps`` shear dumps partitioned as
+    coarse_grain.pipeline averaged them (coarse_grain.smoothing.window_groups, windows of the
+    fields' "window" snapshots, the last one possibly shorter), checked against fields.h5: one
+    group per CG window, each of the size scalars/n_snapshots records, and (given run.json's dump
+    ``steps``) centred on the window's "step".  The one builder of the groups (run_windows and the
+    estimators' window subtimes, estimators.model.window_subtimes); a mismatch is a UserError
+    naming the file (coarse-grain the run again), never a silent fallback."""
+    import h5py
+
+    from coarse_grain.smoothing import window_groups as partition
+
+    path = dem.paths["cg"]
+    with h5py.File(path, "r") as f:
+        n = int(f.attrs.get("window", 1))
+        centre = f["step"][()] if "step" in f else None
+        nsnap = f["scalars/n_snapshots"][()] if "scalars/n_snapshots" in f else None
+    t_all = np.asarray(dem.raw["t_all_s"], float)
+    groups = partition(int(n_dumps), n)
+    again = "coarse-grain the run again (`wetshear cg RUN`)"
+    if len(groups) != t_all.size:
+        raise UserError(f"{path}: {t_all.size} CG windows, but run.json's {n_dumps} dumps in windows of {n} make "
+                        f"{len(groups)}; {again}")
+    if nsnap is not None and [g.size for g in groups] != [int(k) for k in nsnap]:
+        raise UserError(f"{path}: scalars/n_snapshots {[int(k) for k in nsnap][:6]}... are not run.json's {n_dumps} "
+                        f"dumps in windows of {n} ({[g.size for g in groups][:6]}...); {again}")
+    if centre is not None and steps is not None:
+        steps = np.asarray(steps, float)
+        want = np.array([0.5 * (steps[g[0]] + steps[g[-1]]) for g in groups])
+        if want.shape != np.shape(centre) or not np.allclose(want, centre, atol=0.5):
+            bad = int(np.argmax(np.abs(want - centre) > 0.5)) if want.shape == np.shape(centre) else 0
+            raise UserError(f"{path}: CG window {bad} is centred on step {float(np.ravel(centre)[bad]):.0f}, but "
+                            f"run.json's dumps {groups[bad][0]}..{groups[bad][-1]} are centred on {want[bad]:.0f}; "
+                            f"{again}")
+    keep = [nearest(t_all, t) for t in dem.t_si]
+    return WindowGroups(groups=groups, keep=keep, window=n)
+
+
 def run_windows(run: Path, dem) -> Windows:
     """The CG windows of ``dem`` (workflow.analysis.inputs.DemData of ``run``) in shear time: each
     window's snapshots are the groups of run.json's dumps that coarse_grain.pipeline averaged
-    (coarse_grain.smoothing.window_groups; the last window may be shorter)."""
-    import h5py
-
-    from coarse_grain.smoothing import window_groups
-
-    times = RunRecord.from_json(layout.run_json(run)).dump_times_since_shear_start
+    (window_groups; the last window may be shorter)."""
+    rj = RunRecord.from_json(layout.run_json(run))
+    times = rj.dump_times_since_shear_start
     if not (times is not None and len(times) >= 2):
         raise UserError(f"{layout.run_json(run)}: field 'dump_times_since_shear_start' missing or shorter than 2")
     times = np.asarray(times, float)
-    with h5py.File(layout.cg_file(run), "r") as f:
-        n = int(f.attrs.get("window", 1))
-    t_all = np.asarray(dem.raw["t_all_s"], float)
-    t_shear = float(dem.raw["t_shear_s"])
-    groups = window_groups(times.size, n)
-    if len(groups) != t_all.size:
-        raise UserError(f"{layout.cg_file(run)}: {t_all.size} CG windows, but run.json's {times.size} dumps in "
-                        f"windows of {n} make {len(groups)}; coarse-grain the run again (`wetshear cg RUN`)")
-    keep = [nearest(t_all, t) for t in dem.t_si]
-    centre = np.asarray(dem.t_si, float) - t_shear
-    end = np.array([times[groups[k][-1]] for k in keep])
-    return Windows(centre_s=centre, end_s=end, dump_interval_s=float(times[1] - times[0]), snapshots=n)
+    steps = rj.dump_steps
+    if steps is not None and len(steps) != times.size:
+        raise UserError(f"{layout.run_json(run)}: {len(steps)} dump_steps but {times.size} "
+                        "dump_times_since_shear_start; not a run record the DEM runner writes")
+    wg = window_groups(dem, times.size, steps)
+    centre = np.asarray(dem.t_si, float) - float(dem.raw["t_shear_s"])
+    end = np.array([times[wg.groups[k][-1]] for k in wg.keep])
+    return Windows(centre_s=centre, end_s=end, dump_interval_s=float(times[1] - times[0]), snapshots=wg.window)
 
 
 def windows_until(win: Windows, T_s: float, what: str) -> int:

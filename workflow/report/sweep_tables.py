@@ -15,10 +15,11 @@ from __future__ import annotations
 
 import math
 
-#: the scores of the points table (a subset of sweep.json's score_keys, in this order)
-POINT_COLUMNS = ("W_top", "alpha", "W_z3.6", "W_z5.4", "C_liq_field", "C_liq_field_early", "C_liq_drain",
-                 "C_liq_micro", "C_liq_xc", "drain_late", "band_solid_fraction_change", "saturation_change",
-                 "bridge_volume_dp3", "wet_contacts_per_particle")
+def columns(doc: dict) -> list[str]:
+    """The score columns of the tables: every score of sweep.json's ``score_keys``, in its order
+    (the sweep's scores, one C_liq per estimator of the registry: workflow.sweep.scores.SCORES), so
+    that no score the sweep measured is left out of a table."""
+    return list(doc["score_keys"])
 
 
 def _fmt(m, s, key: str = "") -> str:
@@ -43,7 +44,7 @@ def _ordered(doc: dict) -> list[dict]:
 
 
 def points_table(doc: dict) -> str:
-    cols = [c for c in POINT_COLUMNS if c in doc["score_keys"]]
+    cols = columns(doc)
     lines = ["| parameter | value | seeds | direction of Q / of Q/phi | " + " | ".join(cols) + " |",
              "|---|---|---|---|" + "---|" * len(cols)]
     for p in _ordered(doc):
@@ -57,7 +58,7 @@ def points_table(doc: dict) -> str:
 
 
 def elasticity_table(doc: dict) -> str:
-    cols = [c for c in POINT_COLUMNS if c in doc["score_keys"]]
+    cols = columns(doc)
     lines = ["| parameter (base value) | " + " | ".join(cols) + " |", "|---|" + "---|" * len(cols)]
     for par, by in doc["elasticities"].items():
         cells = []

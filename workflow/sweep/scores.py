@@ -1,7 +1,8 @@
 # SPDX-License-Identifier: GPL-2.0-or-later
 """The scores of one sweep run (docs/sensitivity.md): the DEM trade's scores of the run
 (workflow.analysis.dem_scores.score_run: the (2.1) fit, every C_liq estimator, the band-centre
-drain, bridge volume and wet contacts) and what a sensitivity needs besides:
+row mean ``drain_late`` - not the drain estimator's D(t), dem_scores says why -, bridge volume and
+wet contacts) and what a sensitivity needs besides:
 
 - W(z) at the paper's heights 3.6 and 5.4 d_p (measured erf widths, fit.json);
 - the field C_liq of the first quarter of the shear (workflow.analysis.forecast.calibrate_until);
@@ -28,9 +29,17 @@ W_HEIGHTS_DP = (3.6, 5.4)
 #: the early window: the first quarter of the shear
 EARLY_FRACTION = 0.25
 ESTIMATORS = NAMES            # the registry's estimators (workflow.analysis.estimators)
-#: the numeric scores of a run, in the order of sweep.json and of the figure
-SCORES = ("W_top", "alpha", "W_z3.6", "W_z5.4", "C_liq_field", "C_liq_field_early", "C_liq_drain",
-          "C_liq_micro", "C_liq_xc", "drain_late", "band_solid_fraction_change", "saturation_change",
+#: the estimators' column order of the sweeps made so far (validation/sensitivity/sweep.json); an
+#: estimator the registry holds beyond them follows in the registry's order (docs/architecture.md,
+#: "A new C_liq estimator": every list of names derives from the registry)
+_COLUMN_ORDER = ("field", "drain", "micro", "xc")
+_C_NAMES = sorted(ESTIMATORS, key=lambda n: (_COLUMN_ORDER.index(n) if n in _COLUMN_ORDER else len(_COLUMN_ORDER),
+                                             ESTIMATORS.index(n)))
+#: the numeric scores of a run, in the order of sweep.json and of the figure: one C_liq_NAME per
+#: estimator of the registry (the field fit's early window beside the field fit)
+SCORES = ("W_top", "alpha", "W_z3.6", "W_z5.4",
+          *[k for n in _C_NAMES for k in ((f"C_liq_{n}", "C_liq_field_early") if n == "field" else (f"C_liq_{n}",))],
+          "drain_late", "band_solid_fraction_change", "saturation_change",
           "bridge_volume_dp3", "wet_contacts_per_particle")
 #: the scores that are a number only when the run resolves them (C_liq estimators)
 C_SCORES = tuple(k for k in SCORES if k.startswith("C_liq"))

@@ -88,31 +88,24 @@ def window_subtimes(dem, run_json: RunRecord | None, kernel: CGKernel | None) ->
     """Times since the start of shearing (non-dimensional, >= 0) of the dumps in each kept CG
     window of ``dem`` (window 0 = the initial state), and how they were found.
 
-    From run.json ``dump_steps`` x ``dt`` partitioned as coarse_grain.pipeline does (windows of
-    ``kernel.window`` snapshots), checked against the windows' centre steps; otherwise every
-    window is its centre time alone (dem.t)."""
-    import h5py
+    From run.json ``dump_steps`` x ``dt`` in the groups coarse_grain.pipeline averaged
+    (workflow.analysis.windows.window_groups, the one builder, which checks them against the
+    fields' windows and raises where they disagree).  Without a run (fields given directly, no
+    run.json) or a recorded kernel every window is its centre time alone (dem.t); a run.json
+    without its dump steps or time step is a UserError, not a silent fallback."""
+    from workflow.analysis.windows import window_groups as dump_groups
 
-    fallback = [np.array([t]) for t in dem.t], "window centre times (no dump list to average over)"
-    steps = run_json.dump_steps if run_json is not None else None
-    dt = run_json.dt if run_json is not None else None
-    if kernel is None or not steps or dt is None:
-        return fallback
-    with h5py.File(dem.paths["cg"], "r") as f:
-        centre = f["step"][()] if "step" in f else None
-        nsnap = f["scalars/n_snapshots"][()] if "scalars/n_snapshots" in f else None
+    if run_json is None or kernel is None:
+        return [np.array([t]) for t in dem.t], "window centre times (no dump list to average over)"
+    steps, dt = run_json.dump_steps, run_json.dt
+    if not steps or dt is None:
+        raise UserError(f"{dem.paths['cg']}: the run's run.json has no "
+                        f"{'dump_steps' if not steps else 'dt'}: the dumps each CG window averaged are unknown")
     steps = np.sort(np.asarray(steps, float))
-    groups = window_groups(steps.size, kernel.window)
-    t_all = np.asarray(dem.raw["t_all_s"], float)
-    if centre is None or len(groups) != t_all.size or (nsnap is not None and
-                                                       [g.size for g in groups] != [int(n) for n in nsnap]):
-        return fallback
-    if not np.allclose([0.5 * (steps[g[0]] + steps[g[-1]]) for g in groups], centre, atol=0.5):
-        return fallback
-    keep = [nearest(t_all, t) for t in dem.t_si]
+    wg = dump_groups(dem, steps.size, steps)
     t_shear = float(dem.raw["t_shear_s"])
-    out = [np.maximum(dem.scales.time_to_nd(steps[groups[k]] * dt - t_shear), 0.0) for k in keep]
-    return out, f"the {kernel.window} dump times of each CG window (run.json dump_steps)"
+    out = [np.maximum(dem.scales.time_to_nd(steps[wg.groups[k]] * dt - t_shear), 0.0) for k in wg.keep]
+    return out, f"the {wg.window} dump times of each CG window (run.json dump_steps)"
 
 
 class ForwardModel:
