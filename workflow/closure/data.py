@@ -74,10 +74,82 @@ def sha256(path: Path) -> str:
 def _read(path: Path) -> dict:
     import json
 
+    from workflow.closure.record import read_regular
+
     try:
-        return json.loads(Path(path).read_text(encoding="utf-8"))
-    except (OSError, ValueError) as exc:
+        doc = json.loads(read_regular(Path(path), "a sweep.json"))
+    except FileNotFoundError:
+        raise UserError(f"{path}: missing (a sweep.json: run the sweep with --analyse-only first)") from None
+    except ValueError as exc:
         raise UserError(f"{path}: not a readable sweep.json ({exc.__class__.__name__})") from None
+    if not isinstance(doc, dict):
+        raise UserError(f"{path}: a JSON {type(doc).__name__}, not the object a sweep.json holds")
+    return doc
+
+
+def _number(v) -> bool:
+    return isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
+
+
+def _bad(path, what: str):
+    raise UserError(f"{path}: {what}; not a sweep.json `wetshear sweep` writes")
+
+
+def _check_design(path: Path, d: dict) -> None:
+    """The fields of a design's sweep.json the closure reads (UserError naming the first wrong one)."""
+    des = d["design"]
+    if not isinstance(des, dict):
+        _bad(path, f"'design' is a {type(des).__name__}, not an object")
+    ranges = des.get("ranges")
+    if not isinstance(ranges, list) or not ranges:
+        _bad(path, "'design.ranges' is not a non-empty list")
+    keys = []
+    for i, r in enumerate(ranges):
+        if not isinstance(r, dict) or not isinstance(r.get("parameter"), str) or not r["parameter"]:
+            _bad(path, f"design.ranges[{i}] names no parameter")
+        k, lo, hi, lg = r["parameter"], r.get("lo"), r.get("hi"), r.get("log")
+        if not (_number(lo) and _number(hi) and lo < hi):
+            _bad(path, f"the range of {k} ({lo!r} .. {hi!r}) is not finite with lo < hi")
+        if not isinstance(lg, bool) or (lg and lo <= 0):
+            _bad(path, f"the range of {k}: 'log' = {lg!r}" + (" with lo <= 0" if lg is True else ", not true or false"))
+        keys.append(k)
+    if len(set(keys)) != len(keys):
+        _bad(path, f"a key of design.ranges is given twice ({', '.join(keys)})")
+    _check_common(path, d)
+    for i, pt in enumerate(d["points"]):
+        if not isinstance(pt.get("value"), dict):
+            _bad(path, f"points[{i}] ({pt.get('name')!r}): 'value' is not an object of the box's keys")
+
+
+def _check_common(path: Path, d: dict) -> None:
+    """base, and every point's name and per-seed scores (lists of numbers or null)."""
+    if not isinstance(d.get("base"), str) or not d["base"].strip():
+        _bad(path, f"'base' = {d.get('base')!r} is not a scene name")
+    pts = d.get("points")
+    if not isinstance(pts, list):
+        _bad(path, "'points' is not a list")
+    for i, pt in enumerate(pts):
+        if not isinstance(pt, dict) or not isinstance(pt.get("name"), str):
+            _bad(path, f"points[{i}] is not a point with a name")
+        vals = pt.get("values")
+        if not isinstance(vals, dict):
+            _bad(path, f"points[{i}] ({pt['name']}): 'values' is not an object of per-seed scores")
+        for k in TARGETS:
+            v = vals.get(k)
+            if v is not None and not (isinstance(v, list) and all(x is None or _number(x) for x in v)):
+                _bad(path, f"points[{i}] ({pt['name']}): values.{k} is not a list of numbers (one per seed)")
+
+
+def _check_sweep(path: Path, d: dict) -> None:
+    """The fields of a one-at-a-time sweep.json the closure reads."""
+    if not isinstance(d.get("base_values"), dict) or "points" not in d:
+        raise UserError(f"{path}: not a one-at-a-time sweep.json (no base_values)")
+    _check_common(path, d)
+    for i, pt in enumerate(d["points"]):
+        if "parameter" not in pt or not (pt["parameter"] is None or isinstance(pt["parameter"], str)):
+            _bad(path, f"points[{i}] ({pt['name']}): 'parameter' is not a key name or null")
+        if pt["parameter"] is not None and pt["parameter"] not in d["base_values"]:
+            _bad(path, f"points[{i}] ({pt['name']}): its parameter {pt['parameter']} is not among base_values")
 
 
 def table(design_files: list[Path], sweep_files: list[Path]) -> Table:
@@ -89,29 +161,33 @@ def table(design_files: list[Path], sweep_files: list[Path]) -> Table:
     for p, d in docs:
         if "design" not in d:
             raise UserError(f"{p}: not a design's sweep.json (no 'design'; one-at-a-time sweeps go with --sweep)")
+        _check_design(p, d)
     box = Box.of(docs[0][1]["design"])
     for p, d in docs[1:]:
         if Box.of(d["design"]) != box:
             raise UserError(f"{p}: its design's box differs from {docs[0][0]}'s")
     base = docs[0][1]["base"]
+    for p, d in docs[1:]:
+        if d["base"] != base:
+            raise UserError(f"{p}: a design around {d['base']!r}, the first design's base is {base!r}")
     t = Table(box=box)
     for p, d in docs:
         n = 0
         for pt in d["points"]:
             values = dict(pt["value"])
-            n += _add(t, f"{p.parent.name}:{pt['name']}", pt["parameter"], values, pt)
+            role = "holdout" if pt.get("parameter") == "holdout" else "design"
+            n += _add(t, f"{p.parent.name}:{pt['name']}", role, values, pt)
         t.inputs.append({"path": str(p), "sha256": sha256(p), "points": n, "kind": "design"})
     for p in sweep_files:
         d = _read(Path(p))
-        if "base_values" not in d or "points" not in d:
-            raise UserError(f"{p}: not a one-at-a-time sweep.json (no base_values)")
+        _check_sweep(Path(p), d)
         if d.get("base") != base:
             raise UserError(f"{p}: a sweep around {d.get('base')!r}, the design's base is {base!r}")
         n = 0
         for pt in d["points"]:
             values = dict(d["base_values"])
             if pt["parameter"] is not None:
-                values[pt["parameter"]] = pt["value"]
+                values[pt["parameter"]] = pt.get("value")
             others = [k for k in d["base_values"] if k not in box.parameters and values[k] != d["base_values"][k]]
             if others:
                 t.left_out.append((f"{Path(p).parent.name}:{pt['name']}", f"varies {others[0]}, which the design does not span"))
@@ -125,7 +201,7 @@ def table(design_files: list[Path], sweep_files: list[Path]) -> Table:
 
 
 def _add(t: Table, name: str, role: str, values: dict, pt: dict) -> int:
-    missing = [k for k in t.box.parameters if not isinstance(values.get(k), (int, float)) or isinstance(values.get(k), bool)]
+    missing = [k for k in t.box.parameters if not _number(values.get(k))]
     if missing:
         t.left_out.append((name, f"no numeric value of {missing[0]}"))
         return 0
