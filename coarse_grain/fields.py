@@ -82,8 +82,10 @@ class CGConfig:
     def __post_init__(self):
         if self.width is not None and not self.width > 0:
             raise ValueError(f"--width must be > 0, got {self.width}")
-        if not 1 <= self.window <= MAX_INT:
-            raise ValueError(f"--window must lie in 1 .. {MAX_INT} (snapshots per window), got {self.window}")
+        if self.window < 1:
+            raise ValueError(f"--window must be >= 1, got {self.window}")
+        if self.window > MAX_INT:
+            raise ValueError(f"--window must be <= {MAX_INT} (snapshots per window), got {self.window}")
         if self.types is not None and not all(0 < t <= MAX_INT for t in self.types):
             raise ValueError(f"--types must be atom types in 1 .. {MAX_INT}, got {','.join(map(str, self.types))}")
         if not 1 <= self.n_gl <= MAX_GL_POINTS:

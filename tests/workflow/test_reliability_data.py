@@ -199,7 +199,7 @@ def test_types_keep_the_halves_of_the_other_types_bridges(dem_copy, capsys):
     assert main(["cg", str(dem_copy), "--no-progress", "--types", "1"]) == 0, capsys.readouterr().err
 
 
-@pytest.mark.parametrize("option,value,words", [("--window", "999999999999999999999", "--window must lie in 1 .."),
+@pytest.mark.parametrize("option,value,words", [("--window", "999999999999999999999", "--window must be <= 2147483647"),
                                                ("--types", "1,999999999999999999999", "--types must be atom types")])
 def test_out_of_range_integers_are_refused(dem_copy, capsys, option, value, words):
     """Values beyond what LIGGGHTS and an HDF5 attribute hold (a traceback before)."""
