@@ -188,12 +188,13 @@ def test_a_real_sweep_runs_analyses_and_resumes(tmp_path, monkeypatch, capsys, l
     capsys.readouterr()
     assert main(other) == 2 and "made from another scene" in capsys.readouterr().err
     assert {p: p.read_text() for p in (sweep / "scenes").glob("*.toml")} == scenes
-    # --analyse-only --partial: a point whose run is gone is left out, the rest summarised
+    # --analyse-only --partial: a point whose run is gone is listed as not finished, the rest summarised
     import shutil
     shutil.rmtree(sweep / "friction-0.2-s1" / "dem")
     assert main(argv + ["--analyse-only", "--partial"]) == 0
     doc2 = json.loads((sweep / "sweep.json").read_text())
-    assert [p["name"] for p in doc2["points"]] == ["base"]
+    assert [p["name"] for p in doc2["points"]] == ["base", "friction-0.2"]
+    assert doc2["points"][1]["seeds_not_finished"] == [1] and doc2["points"][1]["runs"] == []
     capsys.readouterr()
     assert main(argv + ["--analyse-only"]) == 2           # without --partial: refused, naming the run
     assert "friction-0.2-s1" in capsys.readouterr().err

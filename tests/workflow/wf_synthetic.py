@@ -41,6 +41,7 @@ def make_run(run: Path, *, C_true: float = 2.0, noise: float = 0.002, nx: int = 
         warnings.simplefilter("ignore")
         Q = np.asarray(solve_setup(st, t, C_liq=C_true, rtol=1e-6).Q)   # a truth tighter than the fit
     Q[1:] += noise * Q0 * rng.standard_normal(Q[1:].shape)
+    np.maximum(Q, 0.0, out=Q)        # a liquid content is never negative (the fields' own check refuses it)
     t_shear = 0.5
     t_si = t_shear + sc.time_to_si(t)
     x_full = np.concatenate([-x[::-1], x]) * D_P
