@@ -180,14 +180,27 @@ def band_centre_row_scores(run: Path, rj: RunRecord, fit: dict) -> dict:
     return out
 
 
+def _own_files(run: Path, pattern: str, what: str) -> list[str]:
+    """The run's own regular files matching ``pattern`` (none: []); a link out of the run or a pipe
+    is refused before any is read (coarse_grain.dump_reader.expand_glob)."""
+    from coarse_grain.dump_reader import expand_glob
+
+    try:
+        return expand_glob(pattern, what, inside=str(run))
+    except FileNotFoundError:
+        return []
+    except ValueError as exc:
+        raise UserError(str(exc)) from None
+
+
 def bridge_scores(run: Path, rj: RunRecord, stride: int = 1) -> dict:
     """Mean wet-bridge volume (d_p^3) and wet-contact number per free particle over the shear:
     every ``stride``-th dump after the shear start (atoms + bridges of the same timestep),
     averaged as totals (sum of volumes / sum of bridges, sum of ends / sum of free particles)."""
     d_p = float(rj.require("d_p"))
     start = int(rj.require("shear_start_step"))
-    atoms = {int(Path(p).name.split(".")[1]): p for p in glob.glob(layout.atoms_glob(run))}
-    bridges = {int(Path(p).name.split(".")[1]): p for p in glob.glob(layout.bridges_glob(run))}
+    atoms = {int(Path(p).name.split(".")[1]): p for p in _own_files(run, layout.atoms_glob(run), "atoms dump")}
+    bridges = {int(Path(p).name.split(".")[1]): p for p in _own_files(run, layout.bridges_glob(run), "bridges dump")}
     steps = sorted(s for s in atoms if s > start and s in bridges)[::max(1, int(stride))]
     if not steps:
         raise UserError(f"{layout.dumps_dir(run)}: no atoms + bridges dumps after the shear start "

@@ -45,7 +45,9 @@ def run(args) -> int:
     gdot = output_file(args.gdot, "--gdot", (".h5", ".hdf5"))
     z0 = args.z0
     run_dir = None
-    if src.is_dir() or not src.suffix:
+    from workflow.cli.run_arg import _probe
+
+    if _probe(src, Path.is_dir) or not src.suffix:      # a hostile path: one line, not a traceback
         from workflow import layout
         from workflow.cli.run_arg import resolve_run
 

@@ -53,8 +53,10 @@ def open_run(arg: str, stack: contextlib.ExitStack) -> tuple[Path, str, Path]:
 
     from workflow.reference.verify import looks_like_reference
 
+    from workflow.cli.run_arg import _probe
+
     p = Path(arg)
-    if looks_like_reference(p):
+    if _probe(p, looks_like_reference):          # a hostile path: one line, not a traceback
         from workflow.reference.rederive import stage_reference
 
         where = stack.enter_context(tempfile.TemporaryDirectory(prefix="wetshear-forecast-"))

@@ -27,6 +27,8 @@ from __future__ import annotations
 import math
 import warnings
 
+from pathlib import Path
+
 import numpy as np
 
 from continuum.grid import bulk_rows
@@ -47,8 +49,9 @@ def burst_paths(run_dir) -> tuple[list[str], list[str]]:
     if not atoms:
         raise Unavailable(f"{d}: no burst dumps (set time.burst_duration_s in the scene and rerun the DEM)")
     try:
-        return expand_glob(str(d / "atoms.*.txt"), "burst atoms dump"), expand_glob(str(d / "bridges.*.txt"),
-                                                                                     "burst bridges dump")
+        inside = str(Path(run_dir))            # only the run's own regular files (no link out of it)
+        return (expand_glob(str(d / "atoms.*.txt"), "burst atoms dump", inside=inside),
+                expand_glob(str(d / "bridges.*.txt"), "burst bridges dump", inside=inside))
     except (FileNotFoundError, ValueError) as exc:
         raise UserError(str(exc)) from None
 
