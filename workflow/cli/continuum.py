@@ -30,6 +30,8 @@ from workflow.errors import UserError
 #: the paper's comparison heights z = 3.6, 5.4 and final time (docs/model.md §5: x_c(t) up to t = 72)
 DEFAULT_Z = tuple(f * pr.H_FILL for f in pr.COMPARISON_HEIGHT_FRACTIONS)
 T_END = 72.0
+#: the most fixed steps the paper scheme takes on request (the paper's own run: 720,000)
+MAX_PAPER_STEPS = 1e8
 
 #: options of the standalone solver and their defaults (a RUN takes none of them)
 #: the cell's defaults are the paper's problem (workflow.analysis.cell_problem.CellProblem.paper)
@@ -136,6 +138,11 @@ def _validate(a):
     if a.out is not None and not a.out.endswith((".h5", ".hdf5")):
         raise UserError(f"--out must name an HDF5 file (*.h5), got {a.out!r}")
     output_file(a.out, "--out")
+    if a.scheme == "paper":        # a fixed step: its count is known before the run (refuse a run of days)
+        steps = max(times) / (a.dt if a.dt else PAPER_DT)
+        if steps > MAX_PAPER_STEPS:
+            raise UserError(f"--scheme paper: {steps:.3g} time steps of {a.dt or PAPER_DT:g} to t = {max(times):g}, more "
+                            f"than {MAX_PAPER_STEPS:.0e}; take the fast scheme or a larger --dt")
     from workflow.memory import FULL_BYTES_PER_CELL, SIMPLIFIED_BYTES_PER_CELL, require
     if model == "full":
         require(float(a.nx) * a.nz * (FULL_BYTES_PER_CELL + 16.0 * len(times)), f"--nx {a.nx} --nz {a.nz}")

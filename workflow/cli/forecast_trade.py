@@ -60,6 +60,9 @@ def run(args) -> int:
                         f"(known: {', '.join(ESTIMATORS)})")
     if args.bootstrap < 0:
         raise UserError(f"--bootstrap must be >= 0, got {args.bootstrap}")
+    from workflow.memory import require_bootstrap
+
+    require_bootstrap(args.bootstrap, 1000)     # before any calibration (an upper bound of the windows)
     with contextlib.ExitStack() as stack:
         def opened(arg):
             run_dir, name, out_run = open_run(arg, stack)
