@@ -30,16 +30,49 @@ QUARTERS = 4
 
 
 def _paths(run: Path) -> tuple[list[str], list[str]]:
+    """The run's own regular dump files (coarse_grain.dump_reader.expand_glob inside=RUN: no
+    symbolic link, nothing resolving outside the run, no pipe or device; refused before any is read)."""
     from coarse_grain.dump_reader import expand_glob
 
     d = layout.dumps_dir(run)
+    if d.is_symlink() or (d.exists() and not d.is_dir()):
+        raise UserError(f"{d}: not the run's own dumps folder (a symbolic link or a file); the grounds read only "
+                        "the run's own dumps")
     try:
         return (expand_glob(str(d / "atoms.*.txt"), "atoms dump", inside=str(run)),
                 expand_glob(str(d / "bridges.*.txt"), "bridges dump", inside=str(run)))
-    except TypeError:              # an expand_glob without the inside= check
-        return expand_glob(str(d / "atoms.*.txt"), "atoms dump"), expand_glob(str(d / "bridges.*.txt"), "bridges dump")
     except (FileNotFoundError, ValueError) as exc:
         raise UserError(str(exc)) from None
+
+
+def check_inputs(run: Path) -> None:
+    """What the grounds read besides the CG fields, checked before anything is written: the
+    run's dumps (_paths) and run.json's time step."""
+    from workflow.records import RunRecord
+
+    _paths(Path(run))
+    rj = RunRecord.from_json(layout.run_json(run))
+    dt = rj.require("dt")
+    if not (isinstance(dt, (int, float)) and math.isfinite(dt) and dt > 0):
+        raise UserError(f"{layout.run_json(run)}: dt = {dt!r}; the time step must be a number > 0")
+
+
+def _check_frames(frames, atoms: list[str]) -> None:
+    """Every snapshot the statistics use holds finite numbers and the first snapshot's particles
+    (a damaged dump would otherwise enter as a NaN dropped by every mask, or a particle lost)."""
+    import numpy as np
+
+    first = frames[0].ids
+    for f in frames:
+        where = next((p for p in atoms if Path(p).name == f"atoms.{f.step}.txt"), f"timestep {f.step}")
+        for name in ("x", "z", "centre_liquid", "bx", "bz", "vb"):
+            v = np.asarray(getattr(f, name), float)
+            if v.size and not np.all(np.isfinite(v)):
+                raise UserError(f"{where}: a value of {name} that is not a finite number (timestep {f.step}); "
+                                "a damaged dump")
+        if f.ids.size != first.size or not np.array_equal(f.ids, first):
+            raise UserError(f"{where}: {f.ids.size} particles at timestep {f.step}, the first snapshot has "
+                            f"{first.size} (other ids); the grounds follow the same particles through the shear")
 
 
 def grounds(run: Path) -> dict:
@@ -65,10 +98,12 @@ def grounds(run: Path) -> dict:
     atoms, bridges = _paths(run)
     try:
         frames = read_frames(atoms, bridges, dt=dt, length=dem.scales.d_p)
-    except DumpFormatError as exc:
-        raise UserError(str(exc)) from None
+    except DumpFormatError as exc:           # it may quote a damaged line: one line, its controls escaped
+        raise UserError("".join(c if c.isprintable() else repr(c)[1:-1] for c in str(exc))) from None
     t_shear = float(dem.raw["t_shear_s"])
     frames = [f for f in frames if f.t >= t_shear - 1e-9]
+    if frames:
+        _check_frames(frames, atoms)
     if len(frames) < 2 * QUARTERS:
         raise UserError(f"{layout.dumps_dir(run)}: {len(frames)} dumps of the shear; the grounds need >= {2 * QUARTERS}")
     z_rows = np.linspace(0.0, dem.H, 64)

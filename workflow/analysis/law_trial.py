@@ -86,6 +86,22 @@ def _forecast(target: TrialRun, cal, name_of_cal: str):
     return forecast(target.path, cal, target_name=target.name).record
 
 
+def check_T(runs: list[TrialRun], T_s: float) -> None:
+    """--calibrate-until T on every run of the trial, before any fit: at least MIN_WINDOWS CG
+    windows end by T (workflow.analysis.windows.windows_until) and at least one ends after it (the
+    held-out windows the forecasts from T s are scored on); UserError naming the run otherwise."""
+    from workflow.analysis.inputs import load
+    from workflow.analysis.windows import run_windows, windows_until
+
+    for r in runs:
+        win = run_windows(r.path, load(r.path))
+        k = windows_until(win, T_s, r.name)
+        if k >= len(win.end_s) - 1:
+            raise UserError(f"--calibrate-until {T_s:g}: every CG window of {r.name} ends by then (the last at "
+                            f"{float(win.end_s[-1]):.4g} s of shear); a law trial scores forecasts from the first T s "
+                            f"on the windows after it: give T < {float(win.end_s[-1]):.4g}")
+
+
 def trial(runs: list[TrialRun], T_s: float, law_names: list[str], *, n_boot: int = 100, log=print) -> dict:
     """The trial's record (laws.json; see the module docstring)."""
     from workflow.analysis.forecast import calibrate_until
@@ -97,6 +113,7 @@ def trial(runs: list[TrialRun], T_s: float, law_names: list[str], *, n_boot: int
         raise UserError("laws: give at least one run")
     for n in law_names:
         laws.get(n)
+    check_T(runs, T_s)
     entries, whole_records = {}, {}
     # whole runs first: their fitted parameters are the priors of the other runs' short fits
     whole = {}

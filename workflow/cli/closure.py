@@ -66,15 +66,23 @@ def check_out(out: Path) -> None:
 def write_closure(out: Path, doc: dict) -> None:
     """closure.json and closure.png written together: both or neither (each through its temporary
     file, renamed when both are complete; a full disk is one line and removes both temporaries)."""
-    from workflow.atomic import atomic_path, dumps
-    from workflow.report.closure_figure import fig_closure
+    import os
 
+    from workflow.atomic import atomic_path, dumps
+    from workflow.cli.laws import remove_made
+    from workflow.report import closure_figure
+
+    made = [d for d in (out, *out.parents) if not os.path.lexists(d)]
     try:
         with atomic_path(out / "closure.png") as png, atomic_path(out / "closure.json") as js:
             js.write_text(dumps(doc, indent=2) + "\n", encoding="utf-8")
-            fig_closure(doc, png)
+            closure_figure.fig_closure(doc, png)
     except OSError as exc:      # ENOSPC, EDQUOT, EIO while writing: the temporaries are gone (atomic_path)
+        remove_made(made)
         raise UserError(f"--out {out}: cannot write the closure ({exc.strerror or exc}); is the file system full?") from None
+    except BaseException:
+        remove_made(made)
+        raise
 
 
 def run(args) -> int:

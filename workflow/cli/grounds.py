@@ -13,22 +13,32 @@ def add_arguments(p) -> None:
 
 
 def run(args) -> int:
-    from workflow.analysis.grounds import grounds
+    from workflow.analysis.grounds import check_inputs, grounds
     from workflow.atomic import dumps, write_json
+    from workflow.cli.laws import stage_folder
     from workflow.cli.run_arg import resolve_run
-    from workflow.locks import acquire
+    from workflow.errors import UserError
+    from workflow.reference.verify import looks_like_reference
 
-    run_dir = resolve_run(args.run, need=layout.fit_file, what="W(z) fit; run `wetshear fit RUN`")
-    acquire(run_dir, "laws")
-    rec = grounds(run_dir)
-    out = layout.laws_dir(run_dir) / "grounds.json"
-    write_json(out, rec)
+    run_dir = resolve_run(args.run, need=None)
+    if looks_like_reference(run_dir):
+        raise UserError(f"{layout.short(run_dir)}: a shipped reference directory holds no DEM dumps; the grounds "
+                        "are measured from a run's dem/dumps (give the run folder)")
+    run_dir = resolve_run(str(run_dir), need=layout.fit_file, what="W(z) fit; run `wetshear fit RUN`")
+    check_inputs(run_dir)                   # the dumps and run.json, before the lock makes laws/
+    with stage_folder(run_dir, "laws"):
+        rec = grounds(run_dir)
+        out = layout.laws_dir(run_dir) / "grounds.json"
+        write_json(out, rec)
     if args.json:
         print(dumps(rec, indent=2))
     else:
         q = rec["quarters"]
-        print(f"grounds {run_dir.name}: rupture rate per unit strain (dump interval) {q[0]['nu']:.3g} +- {q[0]['nu_err']:.2g} "
-              f"in the first quarter, {q[-1]['nu']:.3g} +- {q[-1]['nu_err']:.2g} in the last; k = D_self/(gdot d_p^2) "
-              f"{q[-1]['k_centre'] if q[-1]['k_centre'] is not None else float('nan'):.3g} in the band centre")
+
+        def g(v, spec=".3g"):
+            return "n/a" if v is None else format(v, spec)
+        print(f"grounds {run_dir.name}: rupture rate per unit strain (dump interval) {g(q[0]['nu'])} +- "
+              f"{g(q[0]['nu_err'], '.2g')} in the first quarter, {g(q[-1]['nu'])} +- {g(q[-1]['nu_err'], '.2g')} in the "
+              f"last; k = D_self/(gdot d_p^2) {g(q[-1]['k_centre'])} in the band centre")
         print(out)
     return 0

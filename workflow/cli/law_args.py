@@ -29,19 +29,36 @@ def add_law_arguments(p, default: str | None = laws.DEFAULT, auto: bool = False)
 
 def selected_law(run) -> tuple[str, dict]:
     """(law, the selection's record) of RUN/laws/laws.json (`wetshear laws`); UserError when the
-    run has no law trial or the trial selected none."""
+    run has no law trial, the trial selected none, or the file is not a law trial's record (a
+    link, a folder or a pipe, not JSON, a selection that names no known law): one line naming
+    the file (docs/workflow.md, "Bad input")."""
     from workflow import layout
     from workflow.records import read_json
 
     path = layout.laws_file(run)
+    if path.is_symlink() or (path.exists() and not path.is_file()):
+        raise UserError(f"--law auto: {path}: not a regular file (a symbolic link, a folder or a pipe); only the "
+                        "run's own law trial is read: run `wetshear laws RUN --calibrate-until T` again")
     if not path.exists():
         raise UserError(f"--law auto: {path} missing; run `wetshear laws RUN --calibrate-until T` first")
-    sel = (read_json(path, "law trial; run `wetshear laws RUN`").get("selection") or {})
-    if not sel.get("law"):
-        raise UserError(f"--law auto: {path} selects no law ({sel.get('reason', 'no reason recorded')[:200]}); "
-                        "force one with --law NAME")
-    laws.get(sel["law"])
-    return sel["law"], {**sel, "file": str(path)}
+    sel = read_json(path, "law trial; run `wetshear laws RUN`").get("selection")
+    if sel is None:
+        sel = {}
+    if not isinstance(sel, dict):
+        raise UserError(f"--law auto: {path}: 'selection' is a {type(sel).__name__}, not the object `wetshear laws` "
+                        "writes; run the law trial again")
+    law = sel.get("law")
+    if law is None or law == "":
+        reason = sel.get("reason")
+        reason = reason if isinstance(reason, str) and reason else "no reason recorded"
+        raise UserError(f"--law auto: {path} selects no law ({reason[:200]}); force one with --law NAME")
+    if not isinstance(law, str):
+        raise UserError(f"--law auto: {path}: the selected law {law!r} is not a law name")
+    try:
+        laws.get(law)
+    except laws.LawError as exc:
+        raise UserError(f"--law auto: {path}: {exc}") from None
+    return law, {**sel, "file": str(path)}
 
 
 def law_from_args(a, run=None) -> tuple[str, dict]:

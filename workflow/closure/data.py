@@ -115,6 +115,21 @@ def _check_design(path: Path, d: dict) -> None:
         keys.append(k)
     if len(set(keys)) != len(keys):
         _bad(path, f"a key of design.ranges is given twice ({', '.join(keys)})")
+    from workflow.closure.predict import MATERIAL
+    from workflow.sweep.points import resolve_key
+
+    canon = {}
+    for k in keys:
+        try:
+            sec, key, _ = resolve_key(k)
+        except UserError as exc:
+            raise UserError(f"{path}: design key {k}: {str(exc).split(': ', 1)[-1]}") from None
+        if f"{sec}.{key}" in canon:
+            _bad(path, f"design keys {canon[f'{sec}.{key}']} and {k} are one scene key")
+        canon[f"{sec}.{key}"] = k
+        if sec not in MATERIAL:
+            raise UserError(f"{path}: design key {k} is not a material key ({', '.join(MATERIAL)}); the closure "
+                            "predicts a material over a design of its keys")
     _check_common(path, d)
     for i, pt in enumerate(d["points"]):
         if not isinstance(pt.get("value"), dict):

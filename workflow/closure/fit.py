@@ -51,12 +51,11 @@ def fit_closure(design_files, sweep_files) -> dict:
             pred = float(model.predict(xi)[0])
             hold.append({"name": t.names[i], "observed": mean, "predicted": pred,
                          "predicted_sd": float(gp.latent_sd(model, xi)[0]), "error": pred - mean,
-                         "within_2_seed_sigma": bool(abs(pred - mean) <= 2 * sigma)})
+                         "within_2_seed_sigma": gp.within_2_sigma(pred - mean, sigma)})
         entry = {"kind": kind, "theta": model.kernel_.theta.tolist(), "kernel": str(model.kernel_),
                  "X": Xt.tolist(), "y": yt.tolist(), "point": it.tolist(), "seed_sigma": sigma,
                  "loo": {**loo, "design_fraction_within_2_seed_sigma": _frac(loo["points"], "design")},
-                 "holdout": {"points": hold, "fraction_within_2_seed_sigma":
-                             float(np.mean([h["within_2_seed_sigma"] for h in hold])) if hold else None}}
+                 "holdout": {"points": hold, "fraction_within_2_seed_sigma": _frac(hold, None)}}
         if kind == "linear" and target.startswith("W_"):
             entry["loo"]["fraction_within_W_tol"] = _frac_tol(loo["points"], W_TOL_DP)
             entry["holdout"]["fraction_within_W_tol"] = _frac_tol(hold, W_TOL_DP) if hold else None
@@ -77,7 +76,10 @@ def fit_closure(design_files, sweep_files) -> dict:
 
 
 def _frac(rows, role):
-    v = [r["within_2_seed_sigma"] for r in rows if r.get("role") == role]
+    """The fraction of ``rows`` (of ``role``; None: all) within 2 seed sigma; None when none is
+    known (no rows, or no seed sigma: a design of one seed a point)."""
+    v = [r["within_2_seed_sigma"] for r in rows
+         if (role is None or r.get("role") == role) and r["within_2_seed_sigma"] is not None]
     return float(np.mean(v)) if v else None
 
 

@@ -11,6 +11,7 @@ paper's (the closure predicts its C)."""
 from __future__ import annotations
 
 import math
+import re
 import time
 from dataclasses import replace
 from pathlib import Path
@@ -31,6 +32,27 @@ def band_through(W1: float, W2: float, z1: float, z2: float, H: float) -> tuple[
     return W1 / g1 ** alpha, alpha
 
 
+def check_until_memory(target: Path, until_star: float, name: str) -> None:
+    """--until TSTAR checked before the work (as `wetshear forecast --calibrate-until` checks it,
+    workflow/memory.py): the forecast keeps the continuum at every output time to TSTAR, one per CG
+    window interval past the run's end, on the calibration's grid."""
+    import inspect
+
+    from workflow.analysis.calibrate import calibrate
+    from workflow.analysis.forecast import check_until, paper_times
+    from workflow.analysis.inputs import load
+    from workflow.memory import require_output_times
+
+    tp = paper_times(load(target))
+    check_until(until_star, float(tp[-1]), name)
+    step = float(np.median(np.diff(tp))) if tp.size > 1 else 1.0
+    extra = (until_star - float(tp[-1])) / step if step > 0 else float("inf")
+    grid = {k: inspect.signature(calibrate).parameters[k].default for k in ("nx", "nz")}
+    require_output_times(tp.size + extra, grid["nx"], grid["nz"],
+                         f"--until {until_star:g} ({extra:.3g} output times past t* = {float(tp[-1]):.4g}, one per "
+                         f"{step:.3g} of t*, on {grid['nx']} x {grid['nz']} cells)", "give an earlier --until")
+
+
 def closure_forecast(target: Path, target_name: str, doc: dict, path: Path, *, extrapolate: bool = False,
                      until_star: float | None = None) -> dict:
     from workflow.analysis.forecast import WindowCalibration, forecast
@@ -42,9 +64,14 @@ def closure_forecast(target: Path, target_name: str, doc: dict, path: Path, *, e
     scene = rj.scene
     if not scene:
         raise UserError(f"{layout.run_json(target)}: names no scene; the closure predicts a scene's material")
+    if not isinstance(scene, str) or not re.fullmatch(r"[A-Za-z0-9_-][A-Za-z0-9_.-]*", scene):
+        raise UserError(f"{layout.run_json(target)}: scene {scene!r} is not a scene name (dem_inputs/scenes/NAME.toml); "
+                        "the closure reads only a shipped scene's material")
+    if until_star is not None:
+        check_until_memory(target, until_star, target_name)
     u, values, warn = coordinates(doc, scene, doc["base"], extrapolate)
     pr = predict(doc, u)
-    C, W1, W2 = (pr[k]["value"] for k in ("C_liq_field", "W_z3.6", "W_z5.4"))
+    C, W1, W2 = ((pr.get(k) or {}).get("value") for k in ("C_liq_field", "W_z3.6", "W_z5.4"))
     if None in (C, W1, W2):
         raise UserError(f"{path}: the closure has no prediction of C_liq*, W(3.6) or W(5.4)")
     d_p = float(rj.require("d_p"))

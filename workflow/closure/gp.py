@@ -55,6 +55,13 @@ def pooled_seed_sigma(y: np.ndarray, idx: np.ndarray) -> float:
     return math.sqrt(ss / dof) if dof else float("nan")
 
 
+def within_2_sigma(error: float, sigma: float) -> bool | None:
+    """|error| <= 2 sigma; None when the seed sigma is unknown (no point with two seeds)."""
+    if not math.isfinite(sigma):
+        return None
+    return bool(abs(error) <= 2 * sigma)
+
+
 def latent_sd(gp, X) -> np.ndarray:
     """Predictive standard deviation of the mean function (the white seed noise taken out)."""
     _, sd = gp.predict(X, return_std=True)
@@ -75,7 +82,7 @@ def leave_one_out(X: np.ndarray, y: np.ndarray, idx: np.ndarray, sigma: float) -
         pred = float(gp.predict(xi)[0])
         sd = float(latent_sd(gp, xi)[0])
         rows.append({"point": int(i), "observed": mean, "predicted": pred, "predicted_sd": sd,
-                     "error": pred - mean, "within_2_seed_sigma": bool(abs(pred - mean) <= 2 * sigma)})
-    within = [r["within_2_seed_sigma"] for r in rows]
+                     "error": pred - mean, "within_2_seed_sigma": within_2_sigma(pred - mean, sigma)})
+    within = [r["within_2_seed_sigma"] for r in rows if r["within_2_seed_sigma"] is not None]
     return {"points": rows, "fraction_within_2_seed_sigma": float(np.mean(within)) if within else None,
             "rms_error": float(np.sqrt(np.mean([r["error"] ** 2 for r in rows]))) if rows else None}

@@ -24,7 +24,12 @@ def material(scene: str) -> dict:
     from workflow.dem.scene import DEFAULTS
     from workflow.sweep.points import Vary, base_raw, base_value_of
 
-    raw, sc = base_raw(scene, None)
+    try:
+        raw, sc = base_raw(scene, None)
+    except OSError as exc:               # a name too long for the file system, a loop of links
+        from workflow import layout
+
+        raise UserError(f"{layout.short(scene)}: not a usable scene name or .toml path ({exc.strerror or exc})") from None
     out = {}
     for sec in MATERIAL:
         for key in DEFAULTS[sec]:
@@ -35,15 +40,28 @@ def material(scene: str) -> dict:
 def _canon(p: str) -> str:
     from workflow.sweep.points import resolve_key
 
-    sec, canon, _ = resolve_key(p)
+    try:
+        sec, canon, _ = resolve_key(p)
+    except UserError as exc:
+        raise UserError(f"the closure's box key {p!r}: " + str(exc).split(": ", 1)[-1]) from None
     return f"{sec}.{canon}"
 
 
 def coordinates(doc: dict, scene: str, base: str, extrapolate: bool = False) -> tuple[np.ndarray, dict, list]:
     """(unit coordinates, the scene's box values, warnings) of ``scene`` in the closure ``doc``."""
     box = Box.of({"ranges": doc["box"]})
-    mine, ref = material(scene), material(base)
     keys = {_canon(p): p for p in box.parameters}
+    if len(keys) != len(box.parameters):
+        raise UserError(f"the closure's box names one scene key twice ({', '.join(box.parameters)})")
+    off = [p for c, p in keys.items() if c.split(".")[0] not in MATERIAL]
+    if off:
+        raise UserError(f"the closure's box key {off[0]} is not a material key ({', '.join(MATERIAL)}); "
+                        "the closure predicts a material")
+    try:
+        ref = material(base)
+    except UserError as exc:
+        raise UserError(f"the closure's base scene {base!r}: {exc}") from None
+    mine = material(scene)
     for k, v in mine.items():
         if k in keys:
             continue
@@ -80,10 +98,14 @@ def predict(doc: dict, u: np.ndarray) -> dict:
         x = np.asarray(u, float)[None, :]
         m = float(model.predict(x)[0])
         sd = float(gp.latent_sd(model, x)[0])
-        s = math.sqrt(sd ** 2 + t["seed_sigma"] ** 2) if math.isfinite(t["seed_sigma"]) else sd
+        sigma = t.get("seed_sigma")
+        if isinstance(sigma, (int, float)) and math.isfinite(sigma):
+            s = math.sqrt(sd ** 2 + sigma ** 2)
+        else:        # null: no point had two seeds; one run's scatter is then the GP's white noise
+            s = float(model.predict(x, return_std=True)[1][0])
         f = math.exp if t["kind"] == "log" else (lambda v: v)
         out[name] = {"value": f(m), "interval_2sd": [f(m - 2 * sd), f(m + 2 * sd)],
-                     "interval_with_seed": [f(m - 2 * s), f(m + 2 * s)], "sd": sd, "seed_sigma": t["seed_sigma"],
+                     "interval_with_seed": [f(m - 2 * s), f(m + 2 * s)], "sd": sd, "seed_sigma": sigma,
                      "scale": "ln" if t["kind"] == "log" else "linear"}
     d = out.get("drain_late", {})
     if d.get("value") is not None:

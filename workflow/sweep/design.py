@@ -72,7 +72,7 @@ class Design:
 
 def parse_design(text: str, seed: int = 1) -> Design:
     """``lhs:N`` or ``sobol:N`` -> Design."""
-    m = re.fullmatch(r"([a-z]+):(\d+)", text.strip())
+    m = re.fullmatch(r"([a-z]+):([0-9]+)", text.strip())          # ASCII digits only (not '२', '８')
     if not m or m.group(1) not in KINDS:
         raise UserError(f"--design {text!r}: expected {' or '.join(k + ':N' for k in KINDS)} (e.g. lhs:24)")
     n = int(m.group(2))
