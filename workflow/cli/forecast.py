@@ -91,17 +91,38 @@ def scores_text(rec: dict) -> str:
             f"{rec['score_window_star'][0]:.3g}-{rec['score_window_star'][1]:.3g}")
 
 
+def read_prior(path: Path) -> dict:
+    """The law trial of --prior, checked before any work: a regular file of at most 50 MB holding
+    a JSON object with an 'entries' object (UserError naming it otherwise)."""
+    import stat
+
+    from workflow.records import read_json
+
+    try:
+        st = Path(path).stat()
+    except (OSError, ValueError) as exc:
+        raise UserError(f"--prior {layout.short(Path(path))}: {getattr(exc, 'strerror', None) or exc}") from None
+    if not stat.S_ISREG(st.st_mode):
+        raise UserError(f"--prior {layout.short(Path(path))}: not a regular file (a law trial's laws.json)")
+    if st.st_size > 50e6:
+        raise UserError(f"--prior {path}: {st.st_size / 1e6:.3g} MB, not a law trial's laws.json")
+    doc = read_json(Path(path), "law trial (`wetshear laws`)")
+    if not isinstance(doc, dict) or not isinstance(doc.get("entries"), dict):
+        raise UserError(f"--prior {path}: not a law trial (no 'entries' object; `wetshear laws` writes one)")
+    return doc
+
+
 def prior_params(path: Path, law: str, names: list[str], exclude: str) -> dict:
     """{"params", "from", "file"}: the mean whole-run fits of ``names`` of ``law`` in the law trial
     ``path`` over its runs other than ``exclude`` (the forecast's own calibration run)."""
-    from workflow.records import read_json
-
-    doc = read_json(path, "law trial (`wetshear laws`)")
-    entry = (doc.get("entries") or {}).get(law)
-    if not entry:
-        raise UserError(f"--prior {path}: holds no trial of law {law} (its laws: {', '.join(doc.get('entries') or {})})")
-    runs = {r: v for r, v in (entry.get("whole_run") or {}).items() if r != exclude and isinstance(v.get("params"), dict)}
-    vals = {n: [v["params"][n] for v in runs.values() if isinstance(v["params"].get(n), (int, float))] for n in names}
+    doc = read_prior(path)
+    entry = doc["entries"].get(law)
+    if not isinstance(entry, dict):
+        raise UserError(f"--prior {path}: holds no trial of law {law} (its laws: {', '.join(map(str, doc['entries']))})")
+    whole = entry.get("whole_run") if isinstance(entry.get("whole_run"), dict) else {}
+    runs = {r: v for r, v in whole.items() if r != exclude and isinstance(v, dict) and isinstance(v.get("params"), dict)}
+    vals = {n: [float(v["params"][n]) for v in runs.values() if isinstance(v["params"].get(n), (int, float))
+                and not isinstance(v["params"].get(n), bool) and math.isfinite(v["params"][n])] for n in names}
     missing = [n for n, v in vals.items() if not v]
     if missing:
         raise UserError(f"--prior {path}: no whole-run fit of {missing[0]} of law {law} on a run other than {exclude}")
@@ -190,6 +211,8 @@ def run(args) -> int:
         with contextlib.ExitStack() as st:
             law_run = open_run(args.calibrate_on or args.run, st)[2]
     law, law_params = law_from_args(args, law_run)
+    if args.prior is not None:
+        read_prior(Path(args.prior))            # checked before any folder is made
     if laws.get(law).data_over_run:
         raise UserError(f"--law {law}: its data are measured over the whole run, so a forecast from the first T s "
                         "would see the windows it is scored on; use it with `wetshear calibrate` or `wetshear laws`")
